@@ -1,0 +1,33 @@
+# Two entry points (see README): `make demo` runs the main job on shipped defaults,
+# `make test` runs lint, types and the test suite. Both create .venv/ when it is missing.
+PY ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test lint typecheck clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/hprl demo
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+# mypy cannot follow setuptools' editable-install finder, so it checks an installed copy
+# of the package (same files, real `hprl.*` module names).
+typecheck: $(STAMP)
+	rm -rf build/typecheck
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation --target build/typecheck .
+	cd build/typecheck && ../../$(BIN)/mypy --config-file ../../pyproject.toml -p hprl
+
+test: lint typecheck
+	$(BIN)/pytest
+
+clean:
+	rm -rf build $(VENV)

@@ -1,0 +1,1 @@
+"""hprl: hierarchical program-triggered RL with LTL safety shields."""
