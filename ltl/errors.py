@@ -1,0 +1,63 @@
+"""Diagnostics for bad specs and formulas: file, line, column, caret snippet, expectation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One problem at one place. Lines and columns are 1-based; `width` is the caret span."""
+
+    message: str
+    file: str
+    line: int
+    column: int
+    source_line: str = ""
+    width: int = 1
+
+    def headline(self) -> str:
+        """The one-line form: `file:line:col: error: message` (line 0: the whole file)."""
+        where = f"{self.file}:{self.line}:{self.column}" if self.line else self.file
+        return f"{where}: error: {self.message}"
+
+    def render(self) -> str:
+        """Headline, the offending line and a caret under the offending span."""
+        if not self.source_line:
+            return self.headline()
+        text = self.source_line.expandtabs(1)
+        caret = " " * (self.column - 1) + "^" * max(1, min(self.width, len(text) - self.column + 1))
+        return f"{self.headline()}\n    {text}\n    {caret}"
+
+
+class SpecError(Exception):
+    """Every problem found in a spec or formula; the parser raises nothing else on bad input.
+
+    `str(err)` renders all diagnostics with carets; `err.diagnostics` holds them.
+    """
+
+    def __init__(self, diagnostics: list[Diagnostic]) -> None:
+        if not diagnostics:
+            raise ValueError("SpecError needs at least one diagnostic")
+        self.diagnostics = sorted(diagnostics, key=lambda d: (d.file, d.line, d.column))
+        super().__init__(self.render())
+
+    @property
+    def first(self) -> Diagnostic:
+        return self.diagnostics[0]
+
+    # convenience accessors for the first (usually the only) problem
+    @property
+    def file(self) -> str:
+        return self.first.file
+
+    @property
+    def line(self) -> int:
+        return self.first.line
+
+    @property
+    def column(self) -> int:
+        return self.first.column
+
+    def render(self) -> str:
+        return "\n".join(d.render() for d in self.diagnostics)

@@ -1,0 +1,370 @@
+"""Spec files: declared signals and controls, consts, propositions and named properties.
+
+A spec is checked as a whole: every syntax error (one per statement), unknown name, type
+error and duplicate is reported, each with file, line, column and a caret. Statements start
+at a line whose first word is `signal`, `control`, `const`, `prop` or `property`; that is
+what lets one bad statement be reported without hiding the next.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import keyword
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Literal
+
+import lark
+from lark import Token, Tree
+
+from .errors import Diagnostic, SpecError
+from .formula import Abs, Ap, BinOp, Expr, Formula, Neg, Num, Var, expr_names
+from .parser import Builder, Typed, _line_of, _parser, syntax_error
+
+TypeKind = Literal["bool", "int", "float", "enum"]
+
+
+@dataclass(frozen=True)
+class SignalType:
+    """The type of a signal: bool, int, float, or an enum with its ordered members."""
+
+    kind: TypeKind
+    members: tuple[str, ...] = ()
+
+    def __str__(self) -> str:
+        return f"enum {{{', '.join(self.members)}}}" if self.kind == "enum" else self.kind
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A declared name read each step: observed (`signal`) or actuated (`control`)."""
+
+    name: str
+    type: SignalType
+    is_control: bool
+    line: int
+
+
+@dataclass(frozen=True)
+class Const:
+    name: str
+    value: float
+    is_int: bool
+    line: int
+
+
+@dataclass(frozen=True)
+class Proposition:
+    """A named boolean expression over one step's signals (no temporal operator)."""
+
+    name: str
+    formula: Formula
+    line: int
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Property:
+    """A named LTL property; its atoms are proposition names, boolean signals and
+    inline comparisons."""
+
+    name: str
+    formula: Formula
+    line: int
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A checked spec file. Mappings keep declaration order and are read-only."""
+
+    file: str
+    source: str
+    signals: Mapping[str, Signal]
+    consts: Mapping[str, Const]
+    props: Mapping[str, Proposition]
+    properties: Mapping[str, Property]
+    sha256: str = field(default="")
+
+    @property
+    def enum_members(self) -> frozenset[str]:
+        return frozenset(m for s in self.signals.values() for m in s.type.members)
+
+
+_STATEMENT_START = re.compile(r"^[ \t]*(signal|control|const|prop|property)(?![A-Za-z0-9_])")
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Read and check a spec file; raises `SpecError` naming the file on any problem."""
+    name = str(path)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as err:
+        raise SpecError([Diagnostic(f"cannot read spec: {err.strerror}", name, 0, 0)]) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data[: err.start].count(b"\n") + 1
+        raise SpecError([Diagnostic("spec is not UTF-8 text", name, line, 1)]) from None
+    return parse_spec(text, file=name)
+
+
+def parse_spec(text: str, *, file: str = "<spec>") -> Spec:
+    """Check spec text; raises `SpecError` with every problem found."""
+    checker = _Checker(file, text)
+    statements = checker.parse_statements()
+    checker.check(statements)
+    if checker.errors:
+        raise SpecError(checker.errors)
+    return Spec(
+        file=file,
+        source=text,
+        signals=MappingProxyType(checker.signals),
+        consts=MappingProxyType(checker.consts),
+        props=MappingProxyType(checker.props),
+        properties=MappingProxyType(checker.properties),
+        sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
+    )
+
+
+@dataclass
+class _Checker:
+    file: str
+    text: str
+    errors: list[Diagnostic] = field(default_factory=list)
+    signals: dict[str, Signal] = field(default_factory=dict)
+    consts: dict[str, Const] = field(default_factory=dict)
+    props: dict[str, Proposition] = field(default_factory=dict)
+    properties: dict[str, Property] = field(default_factory=dict)
+    members: dict[str, int] = field(default_factory=dict)  # enum member -> first line
+    declared_at: dict[str, int] = field(default_factory=dict)  # every declared name -> line
+    all_declared: dict[str, int] = field(default_factory=dict)  # including those below
+
+    # -- syntax: one statement at a time -------------------------------------------------
+
+    def parse_statements(self) -> list[Tree]:
+        lines = self.text.splitlines(keepends=True)
+        starts = [i for i, ln in enumerate(lines) if _STATEMENT_START.match(ln)]
+        if not starts or any(ln.strip() and not ln.lstrip().startswith("#") for ln in lines[: starts[0]]):
+            starts = [0, *starts]
+        bounds = list(zip(starts, [*starts[1:], len(lines)], strict=True))
+        trees: list[Tree] = []
+        for begin, end in bounds:
+            trees.extend(self._parse_chunk(lines, begin, end))
+        return trees
+
+    def _parse_chunk(self, lines: list[str], begin: int, end: int) -> list[Tree]:
+        parser = _parser("spec")
+        # padding with newlines keeps lark's line numbers those of the whole file
+        chunk = "\n" * begin + "".join(lines[begin:end])
+        try:
+            tree = parser.parse(chunk)
+        except lark.exceptions.LarkError as err:
+            diag = syntax_error(parser, err, self.file, chunk)
+            self.errors.append(diag)
+            # keep the part of the statement before the bad line, if it stands on its own
+            if begin < diag.line - 1 < end:
+                try:
+                    return list(parser.parse("\n" * begin + "".join(lines[begin : diag.line - 1])).children)
+                except lark.exceptions.LarkError:
+                    return []
+            return []
+        return [c for c in tree.children if isinstance(c, Tree)]
+
+    # -- meaning -------------------------------------------------------------------------
+
+    def error(self, node: Tree | Token, message: str) -> None:
+        b = Builder(self.file, self.text)
+        b.error(node, message)
+        self.errors.extend(b.errors)
+
+    def check(self, statements: list[Tree]) -> None:
+        self.all_declared = {
+            str(st.children[1] if st.data == "decl" else st.children[0]): _line(st)
+            for st in reversed(statements)
+            if st.data != "property_decl"
+        }
+        for st in statements:
+            getattr(self, f"_check_{st.data}")(st)
+
+    def _declare(self, tok: Token, *, namespace: dict[str, int] | None = None) -> bool:
+        name = str(tok)
+        table = self.declared_at if namespace is None else namespace
+        if keyword.iskeyword(name) or keyword.issoftkeyword(name) or name.startswith("__"):
+            self.error(tok, f"{name!r} cannot be used as a name (reserved in generated Python)")
+            return False
+        clash = table.get(name, self.members.get(name) if namespace is None else None)
+        if clash is not None:
+            self.error(tok, f"duplicate name {name!r} (first declared on line {clash})")
+            return False
+        table[name] = tok.line or 0
+        return True
+
+    def _check_decl(self, st: Tree) -> None:
+        kind_tok, name_tok, type_tree = st.children
+        sig_type = self._signal_type(type_tree)
+        if not self._declare(name_tok) or sig_type is None:
+            return
+        self.signals[str(name_tok)] = Signal(
+            str(name_tok), sig_type, str(kind_tok) == "control", name_tok.line or 0
+        )
+
+    def _signal_type(self, tree: Tree) -> SignalType | None:
+        if tree.data == "scalar_type":
+            kind: TypeKind = str(tree.children[0])  # type: ignore[assignment]
+            return SignalType(kind)
+        seen: list[str] = []
+        ok = True
+        for tok in tree.children:
+            name = str(tok)
+            if name in seen:
+                self.error(tok, f"duplicate enum value {name!r}")
+                ok = False
+            elif name in self.declared_at:
+                self.error(tok, f"enum value {name!r} clashes with the name declared on line "
+                           f"{self.declared_at[name]}")
+                ok = False
+            else:
+                seen.append(name)
+                self.members.setdefault(name, tok.line or 0)
+        return SignalType("enum", tuple(seen)) if ok else None
+
+    def _check_const_decl(self, st: Tree) -> None:
+        name_tok, expr_tree = st.children
+        builder = self._builder()
+        expr = builder.as_number(expr_tree, builder.build(expr_tree))
+        self.errors.extend(builder.errors)
+        if expr is None:
+            return
+        if any(n not in self.consts for n in expr_names(expr)):
+            self.error(expr_tree, "a const may only use numbers and other consts")
+            return
+        try:
+            value = _evaluate_const(expr, self.consts)
+        except ZeroDivisionError:
+            self.error(expr_tree, "division by zero in const")
+            return
+        if not self._declare(name_tok):
+            return
+        is_int = all(self.consts[n].is_int for n in expr_names(expr)) and _all_int(expr)
+        self.consts[str(name_tok)] = Const(str(name_tok), value, is_int, name_tok.line or 0)
+
+    def _check_prop_decl(self, st: Tree) -> None:
+        name_tok, expr_tree = st.children
+        f = self._formula(expr_tree)
+        if f is not None and f.is_temporal():
+            self.error(expr_tree, "a proposition is evaluated on one step; it cannot use "
+                       "temporal operators (write a property instead)")
+            f = None
+        if self._declare(name_tok) and f is not None:
+            name = str(name_tok)
+            self.props[name] = Proposition(name, f, name_tok.line or 0, self._doc(st))
+
+    def _check_property_decl(self, st: Tree) -> None:
+        name_tok, expr_tree = st.children
+        builder = self._builder()
+        f = builder.formula(expr_tree)
+        self.errors.extend(builder.errors)
+        if f is not None and not builder.names_used:
+            self.error(expr_tree, "property uses no declared signal, control or proposition")
+            f = None
+        names = {n: line for n, line in ((p.name, p.line) for p in self.properties.values())}
+        if self._declare(name_tok, namespace=names) and f is not None:
+            name = str(name_tok)
+            self.properties[name] = Property(name, f, name_tok.line or 0, self._doc(st))
+
+    def _formula(self, tree: Tree) -> Formula | None:
+        builder = self._builder()
+        f = builder.formula(tree)
+        self.errors.extend(builder.errors)
+        return f
+
+    def _builder(self) -> Builder:
+        return Builder(self.file, self.text, _Scope(self))
+
+    def _doc(self, st: Tree) -> str:
+        """The comment block right above a statement: what the property means."""
+        lines = self.text.splitlines()
+        i = _line(st) - 2
+        doc: list[str] = []
+        while i >= 0 and lines[i].lstrip().startswith("#"):
+            doc.append(lines[i].lstrip()[1:].strip())
+            i -= 1
+        return "\n".join(reversed(doc))
+
+
+@dataclass
+class _Scope:
+    """Names visible to a statement: those declared above it."""
+
+    checker: _Checker
+
+    def resolve(self, name: str) -> Typed | None:
+        c = self.checker
+        if name in c.signals:
+            t = c.signals[name].type
+            if t.kind == "bool":
+                return Typed("bool", Ap(name))
+            if t.kind == "enum":
+                return Typed("enum", expr=Var(name), members=t.members)
+            return Typed("num", expr=Var(name))
+        if name in c.consts:
+            return Typed("num", expr=Var(name))
+        if name in c.props:
+            return Typed("bool", Ap(name))
+        if name in c.members:
+            return Typed("member", expr=Var(name), name=name)
+        return None
+
+    def unknown(self, name: str) -> str:
+        c = self.checker
+        if name in c.all_declared:
+            return f"{name!r} is used before its declaration on line {c.all_declared[name]}"
+        known = [*c.signals, *c.consts, *c.props, *c.members]
+        close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        return f"unknown name {name!r}{hint}"
+
+
+def _line(st: Tree) -> int:
+    return int(getattr(st.meta, "line", 1))
+
+
+def _all_int(e: Expr) -> bool:
+    if isinstance(e, Num):
+        return e.is_int
+    if isinstance(e, BinOp):
+        return e.op != "/" and _all_int(e.left) and _all_int(e.right)
+    if isinstance(e, Neg | Abs):
+        return _all_int(e.arg)
+    return True
+
+
+def _evaluate_const(e: Expr, consts: Mapping[str, Const]) -> float:
+    if isinstance(e, Num):
+        return e.value
+    if isinstance(e, Var):
+        return consts[e.name].value
+    if isinstance(e, Neg):
+        return -_evaluate_const(e.arg, consts)
+    if isinstance(e, Abs):
+        return abs(_evaluate_const(e.arg, consts))
+    a, b = _evaluate_const(e.left, consts), _evaluate_const(e.right, consts)
+    return {"+": a + b, "-": a - b, "*": a * b}[e.op] if e.op != "/" else a / b
+
+
+__all__ = [
+    "Const",
+    "Property",
+    "Proposition",
+    "Signal",
+    "SignalType",
+    "Spec",
+    "SpecError",
+    "load_spec",
+    "parse_spec",
+]

@@ -1,0 +1,245 @@
+"""Rewrites that keep meaning: negation normal form, simplification, classification.
+
+Every rule here is checked against the reference semantics (`hprl.ltl.semantics`) on random
+formulas and lassos by the property tests, so a wrong rule cannot hide.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from functools import lru_cache
+
+from .formula import (
+    FALSE,
+    FUTURE_OPS,
+    TRUE,
+    And,
+    Formula,
+    Not,
+    Op,
+    Or,
+    make,
+)
+
+# The dual of each operator under negation: !(a op b) == (!a) dual (!b), except Rbar,
+# whose dual swaps its operands: !(a Rbar b) == !(b W a) == (!b) M (!a).
+_DUAL = {
+    Op.AND: Op.OR, Op.OR: Op.AND,
+    Op.X: Op.X, Op.F: Op.G, Op.G: Op.F,
+    Op.U: Op.R, Op.R: Op.U, Op.W: Op.M, Op.M: Op.W,
+    Op.Y: Op.Z, Op.Z: Op.Y, Op.O: Op.H, Op.H: Op.O,
+    Op.S: Op.T, Op.T: Op.S,
+}  # fmt: skip
+
+
+@lru_cache(maxsize=1 << 16)
+def nnf(f: Formula) -> Formula:
+    """Negation normal form: `!` only on atoms; `->` and `<->` expanded.
+
+    `Rbar` is kept as written; under a negation it becomes `M` with swapped operands.
+    (Infinite-word semantics: `X` is its own dual. `Y` and `Z` are each other's dual.)
+    """
+    return _nnf(f, False)
+
+
+@lru_cache(maxsize=1 << 16)
+def _nnf(f: Formula, neg: bool) -> Formula:
+    op = f.op
+    if op is Op.TRUE:
+        return FALSE if neg else TRUE
+    if op is Op.FALSE:
+        return TRUE if neg else FALSE
+    if op is Op.AP:
+        return Not(f) if neg else f
+    if op is Op.NOT:
+        return _nnf(f.left, not neg)
+    if op is Op.IMPLIES:
+        return _nnf(Or(Not(f.left), f.right), neg)
+    if op is Op.EQUIV:
+        a, b = f.left, f.right
+        return _nnf(Or(And(a, b), And(Not(a), Not(b))), neg)
+    if op is Op.RBAR:
+        if neg:
+            return make(Op.M, _nnf(f.right, True), _nnf(f.left, True))
+        return make(Op.RBAR, _nnf(f.left, False), _nnf(f.right, False))
+    new_op = _DUAL[op] if neg else op
+    return make(new_op, *(_nnf(c, neg) for c in f.children))
+
+
+@lru_cache(maxsize=1 << 16)
+def simplify(f: Formula) -> Formula:
+    """Bottom-up rewriting with rules that hold on every infinite word (and at every
+    position, so they are safe under past operators too). Not a decision procedure:
+    it removes constants, double negations and idempotent nestings."""
+    if not f.children:
+        return f
+    kids = tuple(simplify(c) for c in f.children)
+    return _rule(f.op, kids)
+
+
+def _rule(op: Op, kids: tuple[Formula, ...]) -> Formula:  # noqa: C901 - a rule table
+    a = kids[0]
+    b = kids[1] if len(kids) > 1 else a
+    if op is Op.NOT:
+        if a is TRUE:
+            return FALSE
+        if a is FALSE:
+            return TRUE
+        if a.op is Op.NOT:
+            return a.left
+        return Not(a)
+    if op is Op.AND:
+        if FALSE in (a, b):
+            return FALSE
+        if a is TRUE or a is b:
+            return b
+        if b is TRUE:
+            return a
+        if _complementary(a, b):
+            return FALSE
+    elif op is Op.OR:
+        if TRUE in (a, b):
+            return TRUE
+        if a is FALSE or a is b:
+            return b
+        if b is FALSE:
+            return a
+        if _complementary(a, b):
+            return TRUE
+    elif op is Op.IMPLIES:
+        if a is FALSE or b is TRUE or a is b:
+            return TRUE
+        if a is TRUE:
+            return b
+        if b is FALSE:
+            return _rule(Op.NOT, (a,))
+    elif op is Op.EQUIV:
+        if a is b:
+            return TRUE
+        if a is TRUE:
+            return b
+        if b is TRUE:
+            return a
+        if a is FALSE:
+            return _rule(Op.NOT, (b,))
+        if b is FALSE:
+            return _rule(Op.NOT, (a,))
+    elif op in (Op.X, Op.F, Op.G):
+        if a in (TRUE, FALSE):
+            return a
+        if op is not Op.X and a.op is op:  # F F a == F a, G G a == G a
+            return a
+    elif op in (Op.O, Op.H):
+        if a in (TRUE, FALSE):
+            return a
+        if a.op is op:
+            return a
+    elif op is Op.Y:
+        if a is FALSE:
+            return FALSE
+    elif op is Op.Z:
+        if a is TRUE:
+            return TRUE
+    elif op is Op.U:  # a U b
+        if b in (TRUE, FALSE) or a is FALSE or a is b:
+            return b
+        if a is TRUE:
+            return _rule(Op.F, (b,))
+    elif op is Op.R:  # a R b
+        if b in (TRUE, FALSE) or a is TRUE or a is b:
+            return b
+        if a is FALSE:
+            return _rule(Op.G, (b,))
+    elif op is Op.W:  # a W b
+        if b is TRUE or a is TRUE:
+            return TRUE
+        if a is FALSE or a is b:
+            return b
+        if b is FALSE:
+            return _rule(Op.G, (a,))
+    elif op is Op.M:  # a M b == b U (a & b)
+        if b is FALSE or a is FALSE:
+            return FALSE
+        if a is TRUE or a is b:
+            return b
+        if b is TRUE:
+            return _rule(Op.F, (a,))
+    elif op is Op.RBAR:  # a Rbar b == b W a
+        if a is TRUE or b is TRUE:
+            return TRUE
+        if b is FALSE or a is b:
+            return a
+        if a is FALSE:
+            return _rule(Op.G, (b,))
+    elif op is Op.S:  # a S b
+        if b is FALSE:
+            return FALSE
+        if b is TRUE or a is b or a is FALSE:
+            return b
+        if a is TRUE:
+            return _rule(Op.O, (b,))
+    elif op is Op.T:  # a T b == !(!a S !b)
+        if b is TRUE:
+            return TRUE
+        if b is FALSE or a is b or a is TRUE:
+            return b
+        if a is FALSE:
+            return _rule(Op.H, (b,))
+    return make(op, *kids)
+
+
+def _complementary(a: Formula, b: Formula) -> bool:
+    return (a.op is Op.NOT and a.left is b) or (b.op is Op.NOT and b.left is a)
+
+
+def normal_form(f: Formula) -> Formula:
+    """What `hprl-ltl check` prints: simplified negation normal form."""
+    return simplify(nnf(simplify(f)))
+
+
+class FormulaClass(str, Enum):
+    """Syntactic class of a property, checked in this order.
+
+    - `past-only`: no future operator; its truth is decided by the first step.
+    - `safety`: in NNF only `X G R W Rbar` over past-only subformulas (every violation has
+      a finite bad prefix).
+    - `co-safety`: in NNF only `X F U M` over past-only subformulas (every satisfaction has a
+      finite good prefix).
+    - `general`: anything else.
+    A formula in both safety and co-safety fragments (e.g. `X a`) is reported as safety.
+    """
+
+    PAST_ONLY = "past-only"
+    SAFETY = "safety"
+    CO_SAFETY = "co-safety"
+    GENERAL = "general"
+
+
+_SAFETY_OPS = frozenset({Op.X, Op.G, Op.R, Op.W, Op.RBAR})
+_CO_SAFETY_OPS = frozenset({Op.X, Op.F, Op.U, Op.M})
+
+
+def classify(f: Formula) -> FormulaClass:
+    """The syntactic class of `f` (see `FormulaClass`)."""
+    if not f.has_future():
+        return FormulaClass.PAST_ONLY
+    future_ops = {g.op for g in _future_skeleton(nnf(f))}
+    if future_ops <= _SAFETY_OPS:
+        return FormulaClass.SAFETY
+    if future_ops <= _CO_SAFETY_OPS:
+        return FormulaClass.CO_SAFETY
+    return FormulaClass.GENERAL
+
+
+def _future_skeleton(f: Formula) -> list[Formula]:
+    """Future-operator nodes of an NNF formula, not descending into past-only parts."""
+    out: list[Formula] = []
+    stack = [f]
+    while stack:
+        g = stack.pop()
+        if not g.has_future():
+            continue
+        if g.op in FUTURE_OPS:
+            out.append(g)
+        stack.extend(g.children)
+    return out
