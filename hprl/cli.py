@@ -1,13 +1,96 @@
-"""Command lines."""
+"""Command lines: `hprl-ltl` (specs and monitors), `hprl-verify` (Nagini), `hprl` (the rest).
+
+Commands are thin: they parse options, call the library, and print. Bad input is reported
+as one line per problem (`file:line:col: error: ...`, with a caret snippet for spec errors)
+and exit code 2; heavy imports (torch, highway-env) happen inside the commands that need
+them so `--help` stays fast.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hprl.ltl import SpecError, classify, load_spec, normal_form
+from hprl.ltl.spec import Spec
+
+from .defaults import default_spec_path
 
 
-def main() -> None:
-    """Entry point for `hprl`."""
+ltl_app = typer.Typer(
+    name="hprl-ltl",
+    help="Check LTL spec files, monitor traces, generate monitor code.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+@ltl_app.callback()
+def _ltl_group() -> None:
+    """Check LTL spec files, monitor traces, generate monitor code."""
+
+
+def _fail(message: str, code: int = 2) -> typer.Exit:
+    typer.echo(message, err=True)
+    return typer.Exit(code)
+
+
+def load_spec_or_exit(path: Path) -> Spec:
+    """Load a spec, or print every problem and exit 2."""
+    try:
+        return load_spec(path)
+    except SpecError as err:
+        raise _fail(err.render()) from None
+
+
+SpecArg = Annotated[Path, typer.Argument(help="Spec file (.ltl).", show_default=False)]
+
+
+@ltl_app.command("check")
+def check(spec: SpecArg) -> None:
+    """Check a spec; print each property's normal form and class, or every error."""
+    loaded = load_spec_or_exit(spec)
+    typer.echo(f"{spec}: ok, {len(loaded.signals)} signals, {len(loaded.props)} propositions, "
+               f"{len(loaded.properties)} properties")
+    width = max((len(p) for p in loaded.properties), default=0)
+    for prop in loaded.properties.values():
+        cls = classify(prop.formula).value
+        typer.echo(f"  {prop.name:<{width}}  {cls:<9}  {normal_form(prop.formula)}")
 
 
 def ltl_main() -> None:
-    """Entry point for `hprl-ltl`."""
+    """Entry point of `hprl-ltl`."""
+    ltl_app()
+
+
+# ---------------------------------------------------------------------------------------
+
+app = typer.Typer(
+    name="hprl",
+    help="Hierarchical program-triggered RL with LTL safety shields.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+app.add_typer(ltl_app, name="ltl")
+
+
+@app.command("demo")
+def demo() -> None:
+    """The main job on shipped defaults: check and compile the shipped driving spec."""
+    path = default_spec_path()
+    typer.echo(f"== 1. checking the shipped spec {path}")
+    check(path)
+
+
+def main() -> None:
+    """Entry point of `hprl`."""
+    app()
 
 
 def verify_main() -> None:
-    """Entry point for `hprl-verify`."""
+    """Entry point of `hprl-verify` (Nagini over proofs/): not implemented yet."""
+    raise SystemExit(_fail("hprl-verify: not implemented yet (see the verification issue)").exit_code)

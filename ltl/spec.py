@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import lark
 from lark import Token, Tree
@@ -24,6 +24,9 @@ from lark import Token, Tree
 from .errors import Diagnostic, SpecError
 from .formula import Abs, Ap, BinOp, Expr, Formula, Neg, Num, Var, expr_names
 from .parser import Builder, Typed, _line_of, _parser, syntax_error
+
+if TYPE_CHECKING:
+    from hprl.monitors import SpecMonitor
 
 TypeKind = Literal["bool", "int", "float", "enum"]
 
@@ -93,6 +96,12 @@ class Spec:
     @property
     def enum_members(self) -> frozenset[str]:
         return frozenset(m for s in self.signals.values() for m in s.type.members)
+
+    def monitor(self) -> SpecMonitor:
+        """One object stepping every property on a row of signal values."""
+        from hprl.monitors import SpecMonitor
+
+        return SpecMonitor(self)
 
 
 _STATEMENT_START = re.compile(r"^[ \t]*(signal|control|const|prop|property)(?![A-Za-z0-9_])")
