@@ -34,8 +34,8 @@ from hprl.agents.world import (
     Phase,
     SignalController,
     StopLine,
-    TrafficLight,
     Traffic,
+    TrafficLight,
     lane_gap,
     wrap_angle,
 )
@@ -311,7 +311,7 @@ class DriveStraightEnv(_StraightRoadEnv):
 
     def reward_terms(self) -> dict[str, float]:
         dx_t, lat, v, gap = self.features()
-        beta = -1.0 if V_TARGET >= v else 1.0
+        beta = -1.0 if v <= V_TARGET else 1.0
         return {
             "r_c": -C1 if self.ego.crashed else 0.0,
             "r_l": -abs(lat),
@@ -354,7 +354,7 @@ class _TurnEnv(ManoeuvreEnv):
         self.route = [("o0", "ir0", 0), ("ir0", "il" + self.EXIT, 0),
                       ("il" + self.EXIT, "o" + self.EXIT, 0)]
         approach = self.road.network.get_lane(self.route[0])
-        self._add_ego(self.route[0], approach.length - 3.0, rng.uniform(5.0, 8.0),
+        self._add_ego(self.route[0], approach.length - 3.5, rng.uniform(5.0, 8.0),
                       rng.uniform(-0.3, 0.3), rng.uniform(-0.03, 0.03))
         exit_lane = self.road.network.get_lane(self.route[2])
         self.target = exit_lane.position(5.0, 0.0)

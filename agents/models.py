@@ -1,0 +1,79 @@
+"""The shipped trained models (`agents/models/<agent>_<algo>.zip`) and their loading."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from hprl.agents.envs import NAMES, check_name
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    from hprl.agents.training import EvalResult
+
+MODEL_DIR = Path(__file__).parent / "models"
+ALGO_NAMES = ("dqn", "ddpg")
+#: The acceptance bar each shipped model must meet on its own env.
+MIN_SUCCESS = 0.90
+MAX_COLLISIONS = 0.02
+
+
+class ModelError(ValueError):
+    """A model file is missing or does not fit its manoeuvre env."""
+
+
+def model_path(agent: str, algo: str) -> Path:
+    return MODEL_DIR / f"{agent}_{algo}.zip"
+
+
+def shipped_models() -> list[tuple[str, str]]:
+    """(agent, algo) pairs whose model file is present, in canonical order."""
+    return [(a, g) for a in NAMES for g in ALGO_NAMES if model_path(a, g).is_file()]
+
+
+def load_model(agent: str, algo: str, path: Path | None = None) -> BaseAlgorithm:
+    """Load a trained model and check its spaces against the agent's env.
+
+    Raises `ModelError` naming the file when it is missing or its observation/action spaces
+    differ from those of `make_env(agent, algo)`.
+    """
+    from hprl.agents.envs import make_env
+    from hprl.agents.training import ALGOS, check_algo
+
+    check_name(agent)
+    check_algo(algo)
+    path = path or model_path(agent, algo)
+    if not path.is_file():
+        raise ModelError(f"model file not found: {path}")
+    env = make_env(agent, algo)
+    try:
+        model = ALGOS[algo].load(path, device="cpu")
+    except Exception as exc:
+        raise ModelError(f"{path}: not a loadable {algo} model ({exc})") from exc
+    for kind, mine, theirs in (("observation", model.observation_space, env.observation_space),
+                               ("action", model.action_space, env.action_space)):
+        if mine != theirs:
+            raise ModelError(f"{path}: {kind} space {mine} does not match {agent} env's {theirs}")
+    env.close()
+    return model
+
+
+def check_shipped_models(episodes: int = 10, first_seed: int = 10_000) -> list[EvalResult]:
+    """Load all ten shipped models, evaluate each on its env and check the bar.
+
+    Raises `ModelError` if a model is missing, mismatched, or below the bar
+    (success ≥ 90%, collisions ≤ 2%).
+    """
+    from hprl.agents.training import evaluate
+
+    results = []
+    for agent in NAMES:
+        for algo in ALGO_NAMES:
+            result = evaluate(load_model(agent, algo), agent, algo, episodes, first_seed)
+            if result.success_rate < MIN_SUCCESS or result.collision_rate > MAX_COLLISIONS:
+                raise ModelError(
+                    f"{model_path(agent, algo)}: success {result.success_rate:.0%}, collisions "
+                    f"{result.collision_rate:.0%} (bar: ≥{MIN_SUCCESS:.0%}, ≤{MAX_COLLISIONS:.0%})")
+            results.append(result)
+    return results

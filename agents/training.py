@@ -1,0 +1,95 @@
+"""Train and evaluate manoeuvre agents with stable-baselines3 on the envs of `hprl.agents.envs`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3 import DDPG, DQN
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.noise import NormalActionNoise
+
+from hprl.agents import ddpg_config, dqn_config
+from hprl.agents.envs import check_name, make_env
+
+ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ddpg": DDPG}
+
+
+def check_algo(algo: str) -> None:
+    if algo not in ALGOS:
+        raise ValueError(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
+
+
+def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None) -> BaseAlgorithm:
+    """A fresh SB3 learner with the configured hyper-parameters on a monitored env."""
+    check_name(name)
+    check_algo(algo)
+    monitor_file = None if log_dir is None else str(log_dir / "monitor")
+    env = Monitor(make_env(name, algo), monitor_file, info_keywords=("success", "crashed"))
+    tensorboard = None if log_dir is None else str(log_dir / "tb")
+    if algo == "dqn":
+        return DQN("MlpPolicy", env, seed=seed, tensorboard_log=tensorboard, verbose=0,
+                   **dqn_config.HYPERPARAMS)
+    n_actions = int(np.prod(env.action_space.shape or (1,)))
+    noise = NormalActionNoise(np.zeros(n_actions), ddpg_config.NOISE_SIGMA * np.ones(n_actions))
+    return DDPG("MlpPolicy", env, seed=seed, action_noise=noise, tensorboard_log=tensorboard,
+                verbose=0, **ddpg_config.HYPERPARAMS)
+
+
+def train(name: str, algo: str, steps: int, seed: int, out: Path,
+          log_dir: Path | None = None, progress_bar: bool = False) -> float:
+    """Train for `steps` env steps, save to `out` (.zip); return wall time [s]."""
+    if steps <= 0:
+        raise ValueError(f"steps must be positive, got {steps}")
+    if log_dir is not None:
+        log_dir.mkdir(parents=True, exist_ok=True)
+    model = build_model(name, algo, seed, log_dir)
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps, progress_bar=progress_bar,
+                tb_log_name=f"{name}_{algo}")
+    wall = time.perf_counter() - start
+    out.parent.mkdir(parents=True, exist_ok=True)
+    model.save(out)
+    return wall
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    agent: str
+    algo: str
+    episodes: int
+    first_seed: int
+    success_rate: float
+    collision_rate: float
+    mean_return: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def evaluate(model: BaseAlgorithm, name: str, algo: str, episodes: int,
+             first_seed: int = 0) -> EvalResult:
+    """Run `episodes` deterministic episodes seeded `first_seed`, `first_seed + 1`, …"""
+    if episodes <= 0:
+        raise ValueError(f"episodes must be positive, got {episodes}")
+    env = make_env(name, algo)
+    successes = collisions = 0
+    returns = []
+    for i in range(episodes):
+        obs, info = env.reset(seed=first_seed + i)
+        total, done = 0.0, False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, info = env.step(action)
+            total += float(reward)
+            done = terminated or truncated
+        successes += bool(info["success"])
+        collisions += bool(info["crashed"])
+        returns.append(total)
+    env.close()
+    return EvalResult(name, algo, episodes, first_seed, successes / episodes,
+                      collisions / episodes, float(np.mean(returns)))
