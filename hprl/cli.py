@@ -18,7 +18,6 @@ from hprl.ltl.spec import Spec
 
 from .defaults import default_spec_path
 
-
 ltl_app = typer.Typer(
     name="hprl-ltl",
     help="Check LTL spec files, monitor traces, generate monitor code.",
@@ -53,8 +52,10 @@ SpecArg = Annotated[Path, typer.Argument(help="Spec file (.ltl).", show_default=
 def check(spec: SpecArg) -> None:
     """Check a spec; print each property's normal form and class, or every error."""
     loaded = load_spec_or_exit(spec)
-    typer.echo(f"{spec}: ok, {len(loaded.signals)} signals, {len(loaded.props)} propositions, "
-               f"{len(loaded.properties)} properties")
+    typer.echo(
+        f"{spec}: ok, {len(loaded.signals)} signals, {len(loaded.props)} propositions, "
+        f"{len(loaded.properties)} properties"
+    )
     width = max((len(p) for p in loaded.properties), default=0)
     for prop in loaded.properties.values():
         cls = classify(prop.formula).value
@@ -93,4 +94,5 @@ def main() -> None:
 
 def verify_main() -> None:
     """Entry point of `hprl-verify` (Nagini over proofs/): not implemented yet."""
-    raise SystemExit(_fail("hprl-verify: not implemented yet (see the verification issue)").exit_code)
+    typer.echo("hprl-verify: not implemented yet (see the verification issue)", err=True)
+    raise SystemExit(2)

@@ -16,8 +16,8 @@ import threading
 import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
-from enum import Enum
-from typing import ClassVar, Union
+from enum import StrEnum
+from typing import ClassVar
 
 # ---------------------------------------------------------------------------------------
 # Arithmetic expressions (inside comparison atoms and proposition definitions)
@@ -85,7 +85,7 @@ class Abs:
         return f"abs({self.arg})"
 
 
-Expr = Union[Num, Var, Neg, BinOp, Abs]
+Expr = Num | Var | Neg | BinOp | Abs
 
 _EXPR_PREC = {"+": 1, "-": 1, "*": 2, "/": 2}
 
@@ -132,7 +132,7 @@ def expr_names(e: Expr) -> Iterator[str]:
 # Formulas
 
 
-class Op(str, Enum):
+class Op(StrEnum):
     """Operator tags. The value is the canonical ASCII spelling."""
 
     TRUE = "true"
@@ -166,7 +166,7 @@ BINARY_OPS = BOOL_BINARY_OPS | TEMPORAL_BINARY_OPS
 PAST_OPS = frozenset({Op.Y, Op.Z, Op.O, Op.H, Op.S, Op.T})
 FUTURE_OPS = frozenset({Op.X, Op.F, Op.G, Op.U, Op.R, Op.W, Op.M, Op.RBAR})
 
-Atom = Union[str, Cmp]
+Atom = str | Cmp
 
 # Printing levels, loosest (0) to tightest (4); see docs/syntax.md.
 _LEVEL = {Op.IMPLIES: 0, Op.EQUIV: 0, Op.OR: 1, Op.AND: 2}
@@ -189,7 +189,9 @@ class Formula:
     atom: Atom | None
     _hash: int
 
-    def __new__(cls, op: Op, children: tuple[Formula, ...] = (), atom: Atom | None = None) -> Formula:
+    def __new__(
+        cls, op: Op, children: tuple[Formula, ...] = (), atom: Atom | None = None
+    ) -> Formula:
         key = (op, children, atom)
         with cls._lock:
             node = cls._table.get(key)

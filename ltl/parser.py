@@ -34,6 +34,8 @@ from .formula import (
     make,
 )
 
+ParseTree = Tree[Token]
+Node = ParseTree | Token
 Kind = Literal["bool", "num", "enum", "member", "free", "error"]
 
 
@@ -112,37 +114,54 @@ def _describe_expected(parser: lark.Lark, expected: set[str]) -> str:
     return ", ".join(sorted(words))
 
 
-def syntax_error(parser: lark.Lark, err: lark.exceptions.LarkError, file: str, text: str) -> Diagnostic:
+def syntax_error(
+    parser: lark.Lark, err: lark.exceptions.LarkError, file: str, text: str
+) -> Diagnostic:
     """Turn a lark exception into one diagnostic at the offending character."""
     if isinstance(err, lark.exceptions.UnexpectedEOF) or (
         isinstance(err, lark.exceptions.UnexpectedToken) and err.token.type == "$END"
     ):
-        expected = err.expected if isinstance(err, lark.exceptions.UnexpectedEOF) else err.expected
+        expected = err.expected
         stripped = text.rstrip()
         line = stripped.count("\n") + 1
         column = len(stripped) - (stripped.rfind("\n") + 1) + 1
         return Diagnostic(
             f"unexpected end of input; expected {_describe_expected(parser, set(expected))}",
-            file, line, column, _line_of(text, line),
+            file,
+            line,
+            column,
+            _line_of(text, line),
         )
     if isinstance(err, lark.exceptions.UnexpectedToken):
         tok = err.token
         return Diagnostic(
             f"unexpected {tok.value!r}; expected {_describe_expected(parser, set(err.expected))}",
-            file, err.line, err.column, _line_of(text, err.line), max(1, len(str(tok.value))),
+            file,
+            err.line,
+            err.column,
+            _line_of(text, err.line),
+            max(1, len(str(tok.value))),
         )
     if isinstance(err, lark.exceptions.UnexpectedCharacters):
-        word = _RESERVED.match(text, err.pos_in_stream)
+        pos = err.pos_in_stream or 0
+        word = _RESERVED.match(text, pos)
         if word:
             return Diagnostic(
-                f"{word.group(1)!r} is a reserved word and cannot be used here", file,
-                err.line, err.column, _line_of(text, err.line), len(word.group(1)),
+                f"{word.group(1)!r} is a reserved word and cannot be used here",
+                file,
+                err.line,
+                err.column,
+                _line_of(text, err.line),
+                len(word.group(1)),
             )
-        char = text[err.pos_in_stream] if 0 <= err.pos_in_stream < len(text) else "?"
+        char = text[pos] if 0 <= pos < len(text) else "?"
         allowed = _describe_expected(parser, set(err.allowed or ()))
         more = f"; expected {allowed}" if allowed else ""
         return Diagnostic(
-            f"unexpected character {char!r}{more}", file, err.line, err.column,
+            f"unexpected character {char!r}{more}",
+            file,
+            err.line,
+            err.column,
             _line_of(text, err.line),
         )
     return Diagnostic(f"syntax error: {err}", file, 1, 1, _line_of(text, 1))
@@ -164,7 +183,7 @@ class Builder:
 
     # -- diagnostics -------------------------------------------------------------------
 
-    def error(self, node: Tree | Token, message: str) -> Typed:
+    def error(self, node: Node, message: str) -> Typed:
         line, column, width = _position(node)
         self.errors.append(
             Diagnostic(message, self.file, line, column, _line_of(self.text, line), width)
@@ -173,7 +192,7 @@ class Builder:
 
     # -- coercions -----------------------------------------------------------------------
 
-    def as_formula(self, node: Tree | Token, t: Typed, role: str) -> Formula | None:
+    def as_formula(self, node: Node, t: Typed, role: str) -> Formula | None:
         if t.kind == "bool":
             return t.formula
         if t.kind == "free":
@@ -184,7 +203,7 @@ class Builder:
         self.error(node, f"{what} used as {role}; compare it to get a truth value")
         return None
 
-    def as_number(self, node: Tree | Token, t: Typed) -> Expr | None:
+    def as_number(self, node: Node, t: Typed) -> Expr | None:
         if t.kind == "num":
             return t.expr
         if t.kind == "free":
@@ -197,7 +216,7 @@ class Builder:
 
     # -- the walk ------------------------------------------------------------------------
 
-    def formula(self, tree: Tree | Token) -> Formula | None:
+    def formula(self, tree: Node) -> Formula | None:
         """Build `tree` as a formula (type bool)."""
         try:
             return self.as_formula(tree, self.build(tree), "a formula")
@@ -205,23 +224,23 @@ class Builder:
             self.error(tree, "formula is nested too deeply")
             return None
 
-    def build(self, node: Tree | Token) -> Typed:
+    def build(self, node: Node) -> Typed:
         if isinstance(node, Token):  # pragma: no cover - every token sits under a rule
             return self.error(node, f"unexpected {node.value!r}")
         handler = getattr(self, f"_on_{node.data}")
         result: Typed = handler(node)
         return result
 
-    def _on_formula(self, node: Tree) -> Typed:
+    def _on_formula(self, node: ParseTree) -> Typed:
         return self.build(node.children[0])
 
-    def _on_true(self, node: Tree) -> Typed:
+    def _on_true(self, node: ParseTree) -> Typed:
         return Typed("bool", TRUE)
 
-    def _on_false(self, node: Tree) -> Typed:
+    def _on_false(self, node: ParseTree) -> Typed:
         return Typed("bool", FALSE)
 
-    def _on_number(self, node: Tree) -> Typed:
+    def _on_number(self, node: ParseTree) -> Typed:
         tok = node.children[0]
         text = str(tok)
         is_int = not any(c in text for c in ".eE")
@@ -230,7 +249,7 @@ class Builder:
         except (ValueError, OverflowError):
             return self.error(tok, f"number {text} is out of range")
 
-    def _on_name(self, node: Tree) -> Typed:
+    def _on_name(self, node: ParseTree) -> Typed:
         tok = node.children[0]
         name = str(tok)
         if self.scope is None:
@@ -242,13 +261,13 @@ class Builder:
             self.names_used.add(name)
         return found
 
-    def _on_unary(self, node: Tree) -> Typed:
+    def _on_unary(self, node: ParseTree) -> Typed:
         op_tok, operand = node.children
         op = _UNARY[str(op_tok)]
         inner = self.as_formula(operand, self.build(operand), f"operand of {op.value!r}")
         return ERROR if inner is None else Typed("bool", make(op, inner))
 
-    def _on_binary(self, node: Tree) -> Typed:
+    def _on_binary(self, node: ParseTree) -> Typed:
         left, op_tok, right = node.children
         op = _BINARY[str(op_tok)]
         role = f"operand of {op.value!r}"
@@ -258,17 +277,17 @@ class Builder:
             return ERROR
         return Typed("bool", make(op, a, b))
 
-    def _on_neg(self, node: Tree) -> Typed:
+    def _on_neg(self, node: ParseTree) -> Typed:
         operand = node.children[0]
         e = self.as_number(operand, self.build(operand))
         return ERROR if e is None else Typed("num", expr=Neg(e))
 
-    def _on_abs(self, node: Tree) -> Typed:
+    def _on_abs(self, node: ParseTree) -> Typed:
         operand = node.children[0]
         e = self.as_number(operand, self.build(operand))
         return ERROR if e is None else Typed("num", expr=Abs(e))
 
-    def _on_arith(self, node: Tree) -> Typed:
+    def _on_arith(self, node: ParseTree) -> Typed:
         left, op_tok, right = node.children
         a = self.as_number(left, self.build(left))
         b = self.as_number(right, self.build(right))
@@ -276,7 +295,7 @@ class Builder:
             return ERROR
         return Typed("num", expr=BinOp(str(op_tok), a, b))
 
-    def _on_compare(self, node: Tree) -> Typed:
+    def _on_compare(self, node: ParseTree) -> Typed:
         left, op_tok, right = node.children
         op = str(op_tok)
         a, b = self.build(left), self.build(right)
@@ -291,7 +310,7 @@ class Builder:
             return ERROR
         return Typed("bool", Ap(Cmp(op, ea, eb)))
 
-    def _compare_enums(self, node: Tree, op: str, a: Typed, b: Typed) -> Typed:
+    def _compare_enums(self, node: ParseTree, op: str, a: Typed, b: Typed) -> Typed:
         if op not in ("==", "!="):
             return self.error(node, f"enum values can only be compared with == or !=, not {op}")
         for this, other in ((a, b), (b, a)):
@@ -314,7 +333,7 @@ class Builder:
         return Typed("bool", Ap(Cmp(op, a.expr, b.expr)))
 
 
-def _position(node: Tree | Token) -> tuple[int, int, int]:
+def _position(node: Node) -> tuple[int, int, int]:
     if isinstance(node, Token):
         return node.line or 1, node.column or 1, max(1, len(str(node.value)))
     meta = node.meta
@@ -324,7 +343,7 @@ def _position(node: Tree | Token) -> tuple[int, int, int]:
     return meta.line, meta.column, max(1, width)
 
 
-def parse_tree(text: str, start: str, file: str) -> Tree:
+def parse_tree(text: str, start: str, file: str) -> ParseTree:
     """Parse `text` from rule `start`, raising `SpecError` on a syntax error."""
     parser = _parser(start)
     try:

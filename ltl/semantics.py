@@ -116,7 +116,7 @@ class _Evaluation:
         last, before = vals[self.n - v :], vals[self.n - 2 * v : self.n - v]
         assert last == before, f"oracle: {g} not periodic after {self.copies} unrollings"
 
-    def _at(self, g: Formula, i: int) -> bool:  # noqa: C901 - one branch per operator
+    def _at(self, g: Formula, i: int) -> bool:
         t = self.table
         op = g.op
         if op is Op.TRUE:

@@ -23,7 +23,7 @@ from lark import Token, Tree
 
 from .errors import Diagnostic, SpecError
 from .formula import Abs, Ap, BinOp, Expr, Formula, Neg, Num, Var, expr_names
-from .parser import Builder, Typed, _line_of, _parser, syntax_error
+from .parser import Builder, Typed, _parser, syntax_error
 
 if TYPE_CHECKING:
     from hprl.monitors import SpecMonitor
@@ -155,18 +155,19 @@ class _Checker:
 
     # -- syntax: one statement at a time -------------------------------------------------
 
-    def parse_statements(self) -> list[Tree]:
+    def parse_statements(self) -> list[Tree[Token]]:
         lines = self.text.splitlines(keepends=True)
         starts = [i for i, ln in enumerate(lines) if _STATEMENT_START.match(ln)]
-        if not starts or any(ln.strip() and not ln.lstrip().startswith("#") for ln in lines[: starts[0]]):
+        preamble = lines[: starts[0]] if starts else lines
+        if not starts or any(ln.strip() and not ln.lstrip().startswith("#") for ln in preamble):
             starts = [0, *starts]
         bounds = list(zip(starts, [*starts[1:], len(lines)], strict=True))
-        trees: list[Tree] = []
+        trees: list[Tree[Token]] = []
         for begin, end in bounds:
             trees.extend(self._parse_chunk(lines, begin, end))
         return trees
 
-    def _parse_chunk(self, lines: list[str], begin: int, end: int) -> list[Tree]:
+    def _parse_chunk(self, lines: list[str], begin: int, end: int) -> list[Tree[Token]]:
         parser = _parser("spec")
         # padding with newlines keeps lark's line numbers those of the whole file
         chunk = "\n" * begin + "".join(lines[begin:end])
@@ -177,8 +178,9 @@ class _Checker:
             self.errors.append(diag)
             # keep the part of the statement before the bad line, if it stands on its own
             if begin < diag.line - 1 < end:
+                head = "\n" * begin + "".join(lines[begin : diag.line - 1])
                 try:
-                    return list(parser.parse("\n" * begin + "".join(lines[begin : diag.line - 1])).children)
+                    return [c for c in parser.parse(head).children if isinstance(c, Tree)]
                 except lark.exceptions.LarkError:
                     return []
             return []
@@ -186,12 +188,12 @@ class _Checker:
 
     # -- meaning -------------------------------------------------------------------------
 
-    def error(self, node: Tree | Token, message: str) -> None:
+    def error(self, node: Tree[Token] | Token, message: str) -> None:
         b = Builder(self.file, self.text)
         b.error(node, message)
         self.errors.extend(b.errors)
 
-    def check(self, statements: list[Tree]) -> None:
+    def check(self, statements: list[Tree[Token]]) -> None:
         self.all_declared = {
             str(st.children[1] if st.data == "decl" else st.children[0]): _line(st)
             for st in reversed(statements)
@@ -213,8 +215,12 @@ class _Checker:
         table[name] = tok.line or 0
         return True
 
-    def _check_decl(self, st: Tree) -> None:
-        kind_tok, name_tok, type_tree = st.children
+    def _check_decl(self, st: Tree[Token]) -> None:
+        kind_tok, name_tok, type_tree = (
+            _tok(st.children[0]),
+            _tok(st.children[1]),
+            _tree(st.children[2]),
+        )
         sig_type = self._signal_type(type_tree)
         if not self._declare(name_tok) or sig_type is None:
             return
@@ -222,28 +228,31 @@ class _Checker:
             str(name_tok), sig_type, str(kind_tok) == "control", name_tok.line or 0
         )
 
-    def _signal_type(self, tree: Tree) -> SignalType | None:
+    def _signal_type(self, tree: Tree[Token]) -> SignalType | None:
         if tree.data == "scalar_type":
             kind: TypeKind = str(tree.children[0])  # type: ignore[assignment]
             return SignalType(kind)
         seen: list[str] = []
         ok = True
-        for tok in tree.children:
+        for tok in map(_tok, tree.children):
             name = str(tok)
             if name in seen:
                 self.error(tok, f"duplicate enum value {name!r}")
                 ok = False
             elif name in self.declared_at:
-                self.error(tok, f"enum value {name!r} clashes with the name declared on line "
-                           f"{self.declared_at[name]}")
+                self.error(
+                    tok,
+                    f"enum value {name!r} clashes with the name declared on line "
+                    f"{self.declared_at[name]}",
+                )
                 ok = False
             else:
                 seen.append(name)
                 self.members.setdefault(name, tok.line or 0)
         return SignalType("enum", tuple(seen)) if ok else None
 
-    def _check_const_decl(self, st: Tree) -> None:
-        name_tok, expr_tree = st.children
+    def _check_const_decl(self, st: Tree[Token]) -> None:
+        name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
         builder = self._builder()
         expr = builder.as_number(expr_tree, builder.build(expr_tree))
         self.errors.extend(builder.errors)
@@ -262,19 +271,22 @@ class _Checker:
         is_int = all(self.consts[n].is_int for n in expr_names(expr)) and _all_int(expr)
         self.consts[str(name_tok)] = Const(str(name_tok), value, is_int, name_tok.line or 0)
 
-    def _check_prop_decl(self, st: Tree) -> None:
-        name_tok, expr_tree = st.children
+    def _check_prop_decl(self, st: Tree[Token]) -> None:
+        name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
         f = self._formula(expr_tree)
         if f is not None and f.is_temporal():
-            self.error(expr_tree, "a proposition is evaluated on one step; it cannot use "
-                       "temporal operators (write a property instead)")
+            self.error(
+                expr_tree,
+                "a proposition is evaluated on one step; it cannot use "
+                "temporal operators (write a property instead)",
+            )
             f = None
         if self._declare(name_tok) and f is not None:
             name = str(name_tok)
             self.props[name] = Proposition(name, f, name_tok.line or 0, self._doc(st))
 
-    def _check_property_decl(self, st: Tree) -> None:
-        name_tok, expr_tree = st.children
+    def _check_property_decl(self, st: Tree[Token]) -> None:
+        name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
         builder = self._builder()
         f = builder.formula(expr_tree)
         self.errors.extend(builder.errors)
@@ -286,7 +298,7 @@ class _Checker:
             name = str(name_tok)
             self.properties[name] = Property(name, f, name_tok.line or 0, self._doc(st))
 
-    def _formula(self, tree: Tree) -> Formula | None:
+    def _formula(self, tree: Tree[Token]) -> Formula | None:
         builder = self._builder()
         f = builder.formula(tree)
         self.errors.extend(builder.errors)
@@ -295,7 +307,7 @@ class _Checker:
     def _builder(self) -> Builder:
         return Builder(self.file, self.text, _Scope(self))
 
-    def _doc(self, st: Tree) -> str:
+    def _doc(self, st: Tree[Token]) -> str:
         """The comment block right above a statement: what the property means."""
         lines = self.text.splitlines()
         i = _line(st) - 2
@@ -339,7 +351,17 @@ class _Scope:
         return f"unknown name {name!r}{hint}"
 
 
-def _line(st: Tree) -> int:
+def _tok(node: Tree[Token] | Token) -> Token:
+    assert isinstance(node, Token), node
+    return node
+
+
+def _tree(node: Tree[Token] | Token) -> Tree[Token]:
+    assert isinstance(node, Tree), node
+    return node
+
+
+def _line(st: Tree[Token]) -> int:
     return int(getattr(st.meta, "line", 1))
 
 

@@ -6,7 +6,7 @@ formulas and lassos by the property tests, so a wrong rule cannot hide.
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from functools import lru_cache
 
 from .formula import (
@@ -77,7 +77,7 @@ def simplify(f: Formula) -> Formula:
     return _rule(f.op, kids)
 
 
-def _rule(op: Op, kids: tuple[Formula, ...]) -> Formula:  # noqa: C901 - a rule table
+def _rule(op: Op, kids: tuple[Formula, ...]) -> Formula:
     a = kids[0]
     b = kids[1] if len(kids) > 1 else a
     if op is Op.NOT:
@@ -197,7 +197,7 @@ def normal_form(f: Formula) -> Formula:
     return simplify(nnf(simplify(f)))
 
 
-class FormulaClass(str, Enum):
+class FormulaClass(StrEnum):
     """Syntactic class of a property, checked in this order.
 
     - `past-only`: no future operator; its truth is decided by the first step.

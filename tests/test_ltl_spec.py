@@ -1,0 +1,181 @@
+"""Spec files: the shipped driving spec, every kind of error with its position, and a fuzz
+test that the checker raises nothing but `SpecError`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from hprl.ltl import SpecError, load_spec, parse_formula, parse_spec
+from hprl.ltl.spec import SignalType
+
+ROOT = Path(__file__).resolve().parents[1]
+DRIVING = ROOT / "specs" / "driving.ltl"
+
+# Section 4.3 of the paper, with its proposition names spelt in ASCII
+PAPER = {
+    "red_light": "G((!T_red & X T_red) -> X(!T_red Rbar e_stop))",
+    "lon_distance": "G(D_lon & !X D_lon -> X((D_lon | L_e) Rbar e_stop_lon))",
+    "lat_distance": "G(D_lat & !X D_lat -> X((D_lat | L_ev) Rbar e_stop_lat))",
+    "junction_priority": "G(J_ev & (priority_other > priority_ego) -> !J_ev Rbar e_stop)",
+    "lane_clearance": "G(L_e & !C_eps -> C_eps Rbar e_stop)",
+}
+
+
+def test_driving_spec_has_the_papers_five_properties() -> None:
+    spec = load_spec(DRIVING)
+    assert list(spec.properties) == list(PAPER)
+    for name, text in PAPER.items():
+        assert spec.properties[name].formula is parse_formula(text)
+        assert spec.properties[name].doc  # each property carries its comment
+    assert spec.signals["light"].type == SignalType("enum", ("red", "yellow", "green"))
+    assert spec.signals["brake"].is_control and not spec.signals["speed"].is_control
+    assert spec.consts["SAFE_GAP_LON"].value == 15.0
+    assert str(spec.props["e_stop"].formula) == "e_stop_lon & e_stop_lat"
+    assert len(spec.sha256) == 64
+
+
+def test_shipped_copy_is_the_packaged_default() -> None:
+    from hprl.defaults import default_spec_path
+
+    assert default_spec_path().read_text() == DRIVING.read_text()
+
+
+HEADER = """\
+signal light : enum {red, yellow, green}
+signal speed : float
+signal flag : bool
+signal n : int
+control brake : float
+const K = 2.5
+"""
+ERRORS = [
+    ("prop p := spede > 3", "unknown name 'spede'; did you mean 'speed'?", 1, 11),
+    ("prop p := light == blue", "unknown name 'blue'", 1, 20),
+    ("prop p := light < red", "enum values can only be compared with == or !=", 1, 11),
+    ("prop p := light == 3.0", "comparing an enum value with a number", 1, 11),
+    ("prop p := speed + flag > 1", "a truth value used as a number", 1, 19),
+    ("prop p := flag == flag", "truth values cannot be compared with '=='", 1, 11),
+    ("property p : G speed", "a number used as operand of 'G'", 1, 16),
+    ("prop p := X flag", "cannot use temporal operators", 1, 11),
+    ("prop speed := flag", "duplicate name 'speed' (first declared on line 2)", 1, 6),
+    ("prop p := q\nprop q := flag", "'q' is used before its declaration on line 8", 1, 11),
+    ("property p : G true", "property uses no declared", 1, 14),
+    ("property p : G flag\nproperty p : F flag", "duplicate name 'p'", 2, 10),
+    ("signal class : bool", "'class' cannot be used as a name", 1, 8),
+    ("signal s : enum {a, a}", "duplicate enum value 'a'", 1, 21),
+    ("signal red : bool", "duplicate name 'red'", 1, 8),
+    ("const C = speed", "a const may only use numbers and other consts", 1, 11),
+    ("const C = 1 / 0", "division by zero", 1, 11),
+    ("signal x : double", "unexpected 'double'; expected 'enum', a type", 1, 12),
+    ("property p : G(flag ->)", "unexpected ')'", 1, 23),
+    ("property p : G(flag", "unexpected end of input; expected ')'", 1, 20),
+    ("sgnal x : bool", "unexpected 'sgnal'", 1, 1),
+]
+
+
+@pytest.mark.parametrize(("body", "message", "line", "column"), ERRORS)
+def test_error_kinds(body: str, message: str, line: int, column: int) -> None:
+    offset = HEADER.count("\n")
+    with pytest.raises(SpecError) as info:
+        parse_spec(HEADER + body, file="s.ltl")
+    diag = info.value.first
+    assert message in diag.message
+    assert (diag.file, diag.line, diag.column) == ("s.ltl", line + offset, column)
+
+
+def test_every_error_is_reported_with_carets() -> None:
+    text = (
+        "signal speed : float\n"
+        "prop p := spede > 3\n"
+        "sigal x : bool\n"
+        "property q : G(speed)\n"
+        "property r : G(p ->)\n"
+    )
+    with pytest.raises(SpecError) as info:
+        parse_spec(text, file="bad.ltl")
+    err = info.value
+    assert [(d.line, d.column) for d in err.diagnostics] == [(2, 11), (3, 1), (4, 16), (5, 20)]
+    assert str(err).splitlines()[:3] == [
+        "bad.ltl:2:11: error: unknown name 'spede'; did you mean 'speed'?",
+        "    prop p := spede > 3",
+        "              ^^^^^",
+    ]
+
+
+def test_unreadable_and_non_utf8_files(tmp_path: Path) -> None:
+    with pytest.raises(SpecError, match="cannot read spec"):
+        load_spec(tmp_path / "missing.ltl")
+    bad = tmp_path / "bad.ltl"
+    bad.write_bytes(b"signal x : bool\n\xff\xfe\n")
+    with pytest.raises(SpecError) as info:
+        load_spec(bad)
+    assert (info.value.line, "not UTF-8") == (2, "not UTF-8")
+
+
+def _check_only_spec_errors(text: str) -> None:
+    try:
+        parse_spec(text)
+    except SpecError as err:
+        for d in err.diagnostics:
+            assert d.line >= 0 and d.column >= 0 and d.message
+            assert d.headline().startswith("<spec>")
+
+
+@given(st.text(max_size=200))
+def test_fuzz_random_text(text: str) -> None:
+    _check_only_spec_errors(text)
+
+
+@given(st.binary(max_size=200))
+def test_fuzz_random_bytes(data: bytes) -> None:
+    _check_only_spec_errors(data.decode("latin-1"))
+
+
+TOKENS = [
+    "(",
+    ")",
+    "->",
+    "Rbar",
+    "U",
+    "X",
+    "!",
+    "&",
+    "|",
+    "==",
+    "<",
+    "1.5",
+    "red",
+    "speed",
+    "prop",
+    "property",
+    ":",
+    ":=",
+    "\n",
+    "#",
+    "{",
+    ",",
+    "-",
+    "abs(",
+    "G",
+    "R\u0304",
+]
+
+
+@given(st.data())
+def test_fuzz_mutated_driving_spec(data: st.DataObject) -> None:
+    text = DRIVING.read_text()
+    for _ in range(data.draw(st.integers(1, 4))):
+        i = data.draw(st.integers(0, len(text)))
+        j = data.draw(st.integers(i, min(len(text), i + 12)))
+        insert = data.draw(st.sampled_from(["", *TOKENS]))
+        text = text[:i] + insert + text[j:]
+    _check_only_spec_errors(text)
+
+
+def test_deep_nesting_is_a_spec_error() -> None:
+    with pytest.raises(SpecError, match="nested too deeply"):
+        parse_formula("X(" * 5000 + "a" + ")" * 5000)
