@@ -1,0 +1,290 @@
+"""LTL with past to a Büchi automaton: the tableau half of Bauer–Leucker–Schallhart.
+
+The formula is put in negation normal form and rewritten to the core `U R X Y Z S T`.
+Past is handled in two ways, both exact:
+
+- A past-operator node with no future operator below it (`Y a`, `red S (red & Y !red)`) is
+  a *past atom*: its value at each step is computed from the real letters by the
+  deterministic `PastTracker`, and the tableau treats it as a literal. Taking the product
+  with the tracker (in `automaton.py`) is what makes continuations respect the past
+  dynamics: `G(a -> X Y a)` is valid, not merely pending.
+- A past operator over a future formula (`Y F a`) cannot be computed from the letters
+  read so far, so the tableau guesses: at each step it may *commit* to the truth of such
+  an argument (asserting it as an obligation), and `Y θ` one step later is only allowed
+  if `θ` was committed. Guessing is complete because NNF is monotone.
+
+States are (obligations now, committed set, first step?); edges carry a cube over real
+atoms and past atoms, and a transition-based generalised Büchi mark: one bit per `U`
+formula, set when the edge does not postpone it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from functools import lru_cache
+from itertools import combinations
+
+from hprl.ltl.formula import FALSE, TRUE, And, Formula, Op, Or, R, S, T, U, make
+from hprl.ltl.transform import nnf
+
+_PAST_CORE = frozenset({Op.Y, Op.Z, Op.S, Op.T})
+
+
+@lru_cache(maxsize=1 << 14)
+def core(f: Formula) -> Formula:
+    """NNF over `true false ap ! & | X U R Y Z S T` (the other operators are sugar)."""
+    return _core(nnf(f))
+
+
+@lru_cache(maxsize=1 << 14)
+def _core(f: Formula) -> Formula:
+    if not f.children or f.op is Op.NOT:  # NNF: `!` only on atoms
+        return f
+    kids = [_core(c) for c in f.children]
+    op = f.op
+    if op is Op.F:
+        return U(TRUE, kids[0])
+    if op is Op.G:
+        return R(FALSE, kids[0])
+    if op is Op.W:  # a W b == b R (a | b)
+        return R(kids[1], Or(kids[0], kids[1]))
+    if op is Op.M:  # a M b == b U (a & b)
+        return U(kids[1], And(kids[0], kids[1]))
+    if op is Op.RBAR:  # a Rbar b == b W a == a R (b | a)
+        return R(kids[0], Or(kids[1], kids[0]))
+    if op is Op.O:
+        return S(TRUE, kids[0])
+    if op is Op.H:
+        return T(FALSE, kids[0])
+    return make(op, *kids)
+
+
+def is_past_atom(f: Formula) -> bool:
+    """A past-operator node with nothing future below it: computed, not guessed."""
+    return f.op in _PAST_CORE and not f.has_future()
+
+
+class PastTracker:
+    """The deterministic transducer computing past atoms from real letters.
+
+    One carry bit per past node: for `Y a`/`Z a` the previous value of `a`, for `S`/`T`
+    the previous value of the node itself. `step(bits, letter)` returns the past atoms'
+    values at this step (bit i = `outputs[i]`) and the next carries.
+    """
+
+    def __init__(self, outputs: Iterable[Formula], atom_index: dict[str, int]) -> None:
+        self.outputs: tuple[Formula, ...] = tuple(outputs)
+        nodes: list[Formula] = []
+        for out in self.outputs:
+            nodes.extend(g for g in out.subformulas() if g.op in _PAST_CORE and g not in nodes)
+        self.nodes = tuple(nodes)
+        self._carry = {g: i for i, g in enumerate(self.nodes)}
+        self.initial = sum(1 << i for i, g in enumerate(self.nodes) if g.op in (Op.Z, Op.T))
+        self.atom_mask = 0
+        for out in self.outputs:
+            for a in out.atoms():
+                self.atom_mask |= 1 << atom_index[a.atom_key]
+        self._atom_index = atom_index
+        self._memo: dict[tuple[int, int], tuple[int, int]] = {}
+
+    def step(self, bits: int, letter: int) -> tuple[int, int]:
+        key = (bits, letter & self.atom_mask)
+        hit = self._memo.get(key)
+        if hit is None:
+            hit = self._memo[key] = self._compute(bits, letter)
+        return hit
+
+    def _compute(self, bits: int, letter: int) -> tuple[int, int]:
+        now: dict[Formula, bool] = {}
+        new_bits = 0
+
+        def val(g: Formula) -> bool:
+            if g.op is Op.TRUE:
+                return True
+            if g.op is Op.FALSE:
+                return False
+            if g.op is Op.AP:
+                return bool(letter >> self._atom_index[g.atom_key] & 1)
+            if g.op is Op.NOT:
+                return not val(g.left)
+            if g.op is Op.AND:
+                return val(g.left) and val(g.right)
+            if g.op is Op.OR:
+                return val(g.left) or val(g.right)
+            return now[g]
+
+        for g in self.nodes:  # post-order: children first
+            i = self._carry[g]
+            carry = bool(bits >> i & 1)
+            if g.op in (Op.Y, Op.Z):
+                now[g] = carry
+                nxt = val(g.left)
+            elif g.op is Op.S:
+                now[g] = nxt = val(g.right) or (val(g.left) and carry)
+            else:  # T
+                now[g] = nxt = val(g.right) and (val(g.left) or carry)
+            new_bits |= int(nxt) << i
+        out = sum(1 << i for i, g in enumerate(self.outputs) if now[g])
+        return out, new_bits
+
+
+@dataclass(frozen=True, slots=True)
+class Edge:
+    """A tableau transition: literal masks over real atoms (`pos`, `neg`) and past atoms
+    (`ppos`, `pneg`), the target state, and the Büchi marks it carries."""
+
+    pos: int
+    neg: int
+    ppos: int
+    pneg: int
+    target: int
+    marks: int
+
+
+@dataclass(frozen=True, slots=True)
+class _Cover:
+    pos: int
+    neg: int
+    ppos: int
+    pneg: int
+    nxt: frozenset[Formula]
+    yreq: frozenset[Formula]
+    zreq: frozenset[Formula]
+    postponed: int
+
+
+@dataclass(frozen=True)
+class Tableau:
+    """A Büchi automaton with one initial state per root formula (φ and ¬φ share it)."""
+
+    atoms: tuple[str, ...]
+    tracker: PastTracker
+    initials: tuple[int, ...]
+    edges: tuple[tuple[Edge, ...], ...]
+    all_marks: int
+
+
+def build_tableau(roots: Iterable[Formula], atoms: tuple[str, ...]) -> Tableau:
+    """The tableau of each root (already in `core` form) over the given real atoms."""
+    return _Builder(tuple(roots), atoms).build()
+
+
+class _Builder:
+    def __init__(self, roots: tuple[Formula, ...], atoms: tuple[str, ...]) -> None:
+        self.roots = roots
+        self.atoms = atoms
+        self.atom_index = {a: i for i, a in enumerate(atoms)}
+        closure: list[Formula] = []
+        seen: set[Formula] = set()
+        for r in roots:
+            for g in r.subformulas():
+                if g not in seen:
+                    seen.add(g)
+                    closure.append(g)
+        past_atoms = [g for g in closure if is_past_atom(g)]
+        self.tracker = PastTracker(past_atoms, self.atom_index)
+        self.past_index = {g: i for i, g in enumerate(past_atoms)}
+        self.until_bit = {g: 1 << i for i, g in enumerate(g for g in closure if g.op is Op.U)}
+        commit: list[Formula] = []
+        for g in closure:
+            if g.op in _PAST_CORE and g.has_future():
+                theta = g.left if g.op in (Op.Y, Op.Z) else g
+                if theta not in commit:
+                    commit.append(theta)
+        self.commit_sets = [
+            frozenset(c) for k in range(len(commit) + 1) for c in combinations(commit, k)
+        ]
+        self.has_z_commit = any(g.op in (Op.Z, Op.T) and g.has_future() for g in closure)
+        self.cover_memo: dict[frozenset[Formula], list[_Cover]] = {}
+
+    def build(self) -> Tableau:
+        index: dict[tuple[frozenset[Formula], frozenset[Formula], bool], int] = {}
+        keys: list[tuple[frozenset[Formula], frozenset[Formula], bool]] = []
+
+        def state(key: tuple[frozenset[Formula], frozenset[Formula], bool]) -> int:
+            if key not in index:
+                index[key] = len(keys)
+                keys.append(key)
+            return index[key]
+
+        initials = tuple(state((frozenset([r]), frozenset(), self.has_z_commit)) for r in self.roots)
+        edges: list[tuple[Edge, ...]] = []
+        all_marks = sum(self.until_bit.values())
+        while len(edges) < len(keys):
+            obligations, committed, first = keys[len(edges)]
+            out: list[Edge] = []
+            for k in self.commit_sets:
+                for c in self._covers(obligations | k):
+                    if not c.yreq <= committed or not (first or c.zreq <= committed):
+                        continue
+                    target = state((c.nxt, k, False))
+                    e = Edge(c.pos, c.neg, c.ppos, c.pneg, target, all_marks & ~c.postponed)
+                    if e not in out:
+                        out.append(e)
+            edges.append(tuple(out))
+        return Tableau(self.atoms, self.tracker, initials, tuple(edges), all_marks)
+
+    def _covers(self, obligations: frozenset[Formula]) -> list[_Cover]:
+        """Every way to satisfy all obligations at this step (the GPVW node expansion)."""
+        memo = self.cover_memo.get(obligations)
+        if memo is not None:
+            return memo
+        result: list[_Cover] = []
+        empty: frozenset[Formula] = frozenset()
+        # (pending, done, pos, neg, ppos, pneg, next, yreq, zreq, postponed)
+        start = (tuple(sorted(obligations)), empty, 0, 0, 0, 0, empty, empty, empty, 0)
+        stack = [start]
+        while stack:
+            pending, done, pos, neg, ppos, pneg, nxt, yreq, zreq, post = stack.pop()
+            dead = False
+            while pending and not dead:
+                g, pending = pending[0], pending[1:]
+                if g in done:
+                    continue
+                done = done | {g}
+                op = g.op
+                if op is Op.TRUE:
+                    continue
+                if op is Op.FALSE:
+                    dead = True
+                elif g in self.past_index:
+                    ppos |= 1 << self.past_index[g]
+                    dead = bool(ppos & pneg)
+                elif op is Op.AP:
+                    pos |= 1 << self.atom_index[g.atom_key]
+                    dead = bool(pos & neg)
+                elif op is Op.NOT:
+                    neg |= 1 << self.atom_index[g.left.atom_key]
+                    dead = bool(pos & neg)
+                elif op is Op.AND:
+                    pending = (g.left, g.right, *pending)
+                elif op is Op.X:
+                    nxt = nxt | {g.left}
+                elif op is Op.Y:
+                    yreq = yreq | {g.left}
+                elif op is Op.Z:
+                    zreq = zreq | {g.left}
+                else:
+                    # binary choices: first alternative continues here, second is stacked
+                    if op is Op.OR:
+                        alt = ((g.right, *pending), nxt, yreq, zreq, post)
+                        pending = (g.left, *pending)
+                    elif op is Op.U:  # b | (a & X(a U b))
+                        alt = ((g.left, *pending), nxt | {g}, yreq, zreq, post | self.until_bit[g])
+                        pending = (g.right, *pending)
+                    elif op is Op.R:  # (a & b) | (b & X(a R b))
+                        alt = ((g.right, *pending), nxt | {g}, yreq, zreq, post)
+                        pending = (g.left, g.right, *pending)
+                    elif op is Op.S:  # b | (a & Y(a S b))
+                        alt = ((g.left, *pending), nxt, yreq | {g}, zreq, post)
+                        pending = (g.right, *pending)
+                    else:  # T: b & (a | Z(a T b))
+                        alt = ((g.right, *pending), nxt, yreq, zreq | {g}, post)
+                        pending = (g.right, g.left, *pending)
+                    a_pend, a_nxt, a_y, a_z, a_post = alt
+                    stack.append((a_pend, done, pos, neg, ppos, pneg, a_nxt, a_y, a_z, a_post))
+            if not dead:
+                result.append(_Cover(pos, neg, ppos, pneg, nxt, yreq, zreq, post))
+        self.cover_memo[obligations] = result
+        return result

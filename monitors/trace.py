@@ -1,0 +1,307 @@
+"""Offline checking: read a whole trace (CSV, JSON Lines, Parquet), evaluate the
+propositions on numpy columns, and run every property's automaton over the letter array.
+
+The run is vectorised by chunks: the trace is cut into C chunks of length L and each chunk
+is run from *every* automaton state at once (numpy, one gather per position for all
+chunks), which gives each chunk's state-to-state map; stitching C maps is a short loop.
+That is O(n·k) numpy work plus O(n/L + L) Python steps, and it visits exactly the states
+`Monitor.step` would (a test checks this). A decided verdict never changes again, so the
+step where a property became decided is found by re-running only the chunk where it did.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
+
+from hprl.ltl.spec import Signal, Spec
+
+from .automaton import Automaton, Verdict
+from .monitor import automaton_of
+from .signals import AtomEvaluator, SignalError, check_value, letters, signals_used
+
+
+class TraceError(ValueError):
+    """A bad trace: the message is one line naming the file, row and column."""
+
+
+@dataclass(frozen=True)
+class PropertyResult:
+    """The final verdict of one property and the step (0-based) where it was decided."""
+
+    property: str
+    verdict: Verdict
+    decided_at: int | None
+
+
+@dataclass(frozen=True)
+class TraceReport:
+    file: str
+    steps: int
+    results: tuple[PropertyResult, ...]
+    columns: Mapping[str, np.ndarray]
+
+    @property
+    def violated(self) -> bool:
+        return any(r.verdict is Verdict.VIOLATED for r in self.results)
+
+
+def check_trace(spec: Spec, path: str | Path) -> TraceReport:
+    """Read, validate and monitor a trace file; raises `TraceError` on bad input."""
+    columns = read_trace(spec, path)
+    results = check_columns(spec, columns)
+    steps = len(next(iter(columns.values()))) if columns else 0
+    return TraceReport(str(path), steps, results, columns)
+
+
+def check_columns(spec: Spec, columns: Mapping[str, np.ndarray]) -> tuple[PropertyResult, ...]:
+    """Every property's verdict on validated columns (one array per signal)."""
+    evaluator = AtomEvaluator(spec)
+    out = []
+    for name, prop in spec.properties.items():
+        auto = automaton_of(prop.formula)
+        word = letters(evaluator.values(auto.atoms, columns)) if auto.atoms else np.zeros(
+            len(next(iter(columns.values()))), dtype=np.int64)
+        state, decided = run_letters(auto, np.asarray(word, dtype=np.int64))
+        out.append(PropertyResult(name, auto.verdicts[state], decided))
+    return tuple(out)
+
+
+def run_letters(auto: Automaton, word: np.ndarray) -> tuple[int, int | None]:
+    """The final state after `word` and the first index after which the verdict is
+    decided (None if it never is)."""
+    n = len(word)
+    k, width = auto.num_states, 1 << len(auto.atoms)
+    decided = [v is not Verdict.PENDING for v in auto.verdicts]
+    # in a minimal automaton all violated (all satisfied) states are equivalent, so a
+    # decided state is an absorbing sink: the run can stop there
+    if decided[auto.initial]:
+        return auto.initial, 0 if n else None
+    length = max(16, math.isqrt(n // 4))
+    chunks = n // length
+    state = auto.initial
+    if chunks:
+        flat = np.asarray(auto.transitions, dtype=np.intp).ravel()
+        cols = word[: chunks * length].reshape(chunks, length).T.copy()
+        maps = np.broadcast_to(np.arange(k, dtype=np.intp) * width, (chunks, k)).copy()
+        for t in range(length):
+            maps = flat[maps + cols[t][:, None]]
+            maps *= width
+        table = (maps // width).tolist()
+        for c in range(chunks):
+            end = table[c][state]
+            if decided[end]:
+                return _first_decided(auto, word[c * length : (c + 1) * length], state, c * length)
+            state = end
+    return _first_decided(auto, word[chunks * length :], state, chunks * length)
+
+
+def _first_decided(
+    auto: Automaton, word: np.ndarray, state: int, offset: int
+) -> tuple[int, int | None]:
+    trans, verdicts = auto.transitions, auto.verdicts
+    for i, letter in enumerate(word.tolist()):
+        state = trans[state][letter]
+        if verdicts[state] is not Verdict.PENDING:
+            return state, offset + i
+    return state, None
+
+
+# ---------------------------------------------------------------------------------------
+# Reading traces: every format ends in one validated numpy column per needed signal.
+
+
+def read_trace(spec: Spec, path: str | Path) -> dict[str, np.ndarray]:
+    """The needed signals of `spec` as columns; `TraceError` names file, row and column."""
+    name = str(path)
+    needed = signals_used(spec, [p.formula for p in spec.properties.values()])
+    suffix = Path(path).suffix.lower()
+    try:
+        if suffix == ".csv":
+            columns = _read_csv(spec, needed, name)
+        elif suffix in (".jsonl", ".ndjson"):
+            columns = _read_jsonl(spec, needed, name)
+        elif suffix in (".parquet", ".pq"):
+            columns = _read_parquet(spec, needed, name)
+        else:
+            raise TraceError(f"{name}: unknown trace format {suffix!r} "
+                             "(expected .csv, .jsonl or .parquet)")
+    except OSError as err:
+        raise TraceError(f"{name}: cannot read trace: {err.strerror or err}") from None
+    if not columns or not len(next(iter(columns.values()))):
+        raise TraceError(f"{name}: trace has no rows")
+    return columns
+
+
+def _check_header(spec: Spec, needed: list[str], header: list[str], where: str) -> None:
+    for col in header:
+        if col not in spec.signals:
+            raise TraceError(f"{where}: unknown column {col!r} (not a signal of the spec)")
+    for sig in needed:
+        if sig not in header:
+            raise TraceError(f"{where}: missing column {sig!r}")
+
+
+def _read_csv(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]:
+    if not Path(name).stat().st_size:
+        raise TraceError(f"{name}: trace is empty")
+    try:  # every cell as text, so the typing below reports exact rows
+        table = pacsv.read_csv(
+            name,
+            read_options=pacsv.ReadOptions(autogenerate_column_names=False),
+            convert_options=pacsv.ConvertOptions(
+                column_types=_all_strings(name), strings_can_be_null=False),
+        )
+    except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
+        first = str(err).splitlines()[0]
+        raise TraceError(f"{name}: unreadable CSV: {first}") from None
+    _check_header(spec, needed, table.column_names, name)
+    out = {}
+    for sig in needed:
+        text = np.asarray(table.column(sig).to_numpy(zero_copy_only=False), dtype=object)
+        out[sig] = _parse_text(spec.signals[sig], text, name, line_offset=2)
+    return out
+
+
+def _all_strings(name: str) -> dict[str, pa.DataType]:
+    with open(name, encoding="utf-8", errors="replace") as fh:
+        header = fh.readline().strip().split(",")
+    return {h.strip('"'): pa.string() for h in header}
+
+
+_TRUE = frozenset({"true", "1"})
+_FALSE = frozenset({"false", "0"})
+
+
+def _parse_text(sig: Signal, text: np.ndarray, name: str, line_offset: int) -> np.ndarray:
+    """Typed column from CSV cells; the first bad cell is reported by its file line."""
+    kind = sig.type.kind
+
+    def bad(i: int, why: str) -> TraceError:
+        return TraceError(f"{name}: line {i + line_offset}, column {sig.name!r}: {why}")
+
+    if kind == "bool":
+        low = np.char.lower(np.char.strip(text.astype(str)))
+        is_true, is_false = np.isin(low, list(_TRUE)), np.isin(low, list(_FALSE))
+        wrong = ~(is_true | is_false)
+        if wrong.any():
+            i = int(np.argmax(wrong))
+            return _raise(bad(i, f"expected bool (true/false/1/0), got {text[i]!r}"))
+        return is_true
+    if kind == "enum":
+        stripped = np.char.strip(text.astype(str))
+        wrong = ~np.isin(stripped, list(sig.type.members))
+        if wrong.any():
+            i = int(np.argmax(wrong))
+            members = ", ".join(sig.type.members)
+            return _raise(bad(i, f"{text[i]!r} is not one of {{{members}}}"))
+        return stripped.astype(object)
+    dtype = np.int64 if kind == "int" else np.float64
+    try:
+        values = text.astype(str).astype(dtype)
+    except (ValueError, OverflowError):
+        for i, cell in enumerate(text):
+            try:
+                int(cell) if kind == "int" else float(cell)
+            except (ValueError, OverflowError):
+                return _raise(bad(i, f"expected {kind}, got {cell!r}"))
+        raise
+    if kind == "float" and np.isnan(values).any():
+        return _raise(bad(int(np.argmax(np.isnan(values))), "NaN is not a value"))
+    return values
+
+
+def _raise(err: TraceError) -> np.ndarray:
+    raise err
+
+
+def _read_jsonl(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]:
+    cells: dict[str, list[Any]] = {sig: [] for sig in needed}
+    with open(name, encoding="utf-8") as fh:
+        for lineno, line in enumerate(fh, start=1):
+            if not line.strip():
+                continue
+            where = f"{name}: line {lineno}"
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError as err:
+                raise TraceError(f"{where}: not JSON ({err.msg})") from None
+            if not isinstance(row, dict):
+                raise TraceError(f"{where}: expected a JSON object per line")
+            _check_header(spec, needed, list(row), where)
+            for sig in needed:
+                problem = check_value(spec.signals[sig], row[sig])
+                if problem:
+                    raise TraceError(f"{where}, column {sig!r}: {problem}")
+                cells[sig].append(row[sig])
+    return {sig: _typed(spec.signals[sig], vals) for sig, vals in cells.items()}
+
+
+def _typed(sig: Signal, values: list[Any]) -> np.ndarray:
+    kind = sig.type.kind
+    if kind == "enum":
+        return np.asarray(values, dtype=object)
+    return np.asarray(values, dtype={"bool": np.bool_, "int": np.int64}.get(kind, np.float64))
+
+
+def _read_parquet(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]:
+    try:
+        table = pq.read_table(name)
+    except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
+        raise TraceError(f"{name}: unreadable Parquet: {str(err).splitlines()[0]}") from None
+    _check_header(spec, needed, table.column_names, name)
+    out = {}
+    for sig_name in needed:
+        sig = spec.signals[sig_name]
+        col = table.column(sig_name)
+        where = f"{name}: column {sig_name!r}"
+        if col.null_count:
+            i = next(i for i, v in enumerate(col.is_null().to_pylist()) if v)
+            raise TraceError(f"{name}: row {i}, column {sig_name!r}: missing value (null)")
+        t = col.type
+        ok = {
+            "bool": pa.types.is_boolean(t),
+            "int": pa.types.is_integer(t),
+            "float": pa.types.is_integer(t) or pa.types.is_floating(t),
+            "enum": pa.types.is_string(t) or pa.types.is_large_string(t)
+            or pa.types.is_dictionary(t),
+        }[sig.type.kind]
+        if not ok:
+            raise TraceError(f"{where}: expected {sig.type.kind}, got Arrow type {t}")
+        values = col.to_numpy(zero_copy_only=False)
+        if sig.type.kind == "enum":
+            values = np.asarray(values, dtype=object)
+            wrong = ~np.isin(values.astype(str), list(sig.type.members))
+            if wrong.any():
+                i = int(np.argmax(wrong))
+                members = ", ".join(sig.type.members)
+                raise TraceError(f"{name}: row {i}, column {sig_name!r}: "
+                                 f"{values[i]!r} is not one of {{{members}}}")
+        elif sig.type.kind == "float":
+            values = values.astype(np.float64)
+            if np.isnan(values).any():
+                i = int(np.argmax(np.isnan(values)))
+                raise TraceError(f"{name}: row {i}, column {sig_name!r}: NaN is not a value")
+        out[sig_name] = values
+    return out
+
+
+__all__ = [
+    "PropertyResult",
+    "SignalError",
+    "TraceError",
+    "TraceReport",
+    "check_columns",
+    "check_trace",
+    "read_trace",
+    "run_letters",
+]
