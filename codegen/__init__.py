@@ -1,1 +1,5 @@
-"""hprl.codegen"""
+"""Code generation: standalone monitor modules (`hprl.codegen.monitor_module`)."""
+
+from .monitor_module import CodegenError, generate, write
+
+__all__ = ["CodegenError", "generate", "write"]

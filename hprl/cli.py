@@ -62,6 +62,49 @@ def check(spec: SpecArg) -> None:
         typer.echo(f"  {prop.name:<{width}}  {cls:<9}  {normal_form(prop.formula)}")
 
 
+TraceArg = Annotated[Path, typer.Argument(help="Trace: .csv, .jsonl or .parquet, one row "
+                                           "per step, columns named after signals.")]
+
+
+@ltl_app.command("monitor")
+def monitor(
+    spec: SpecArg,
+    trace: TraceArg,
+    as_json: Annotated[bool, typer.Option("--json", help="One JSON object per line.")] = False,
+) -> None:
+    """Monitor a trace offline: each property's final verdict and when it was decided.
+    Exit 0 when nothing is violated, 1 when something is, 2 on bad input."""
+    from hprl.monitors.signals import SignalError
+    from hprl.monitors.trace import TraceError, check_trace, render_json, render_text
+
+    loaded = load_spec_or_exit(spec)
+    try:
+        report = check_trace(loaded, trace)
+    except (TraceError, SignalError) as err:
+        message = str(err) if isinstance(err, TraceError) else f"{trace}: error: {err}"
+        raise _fail(message) from None
+    for line in render_json(report) if as_json else render_text(loaded, report):
+        typer.echo(line)
+    raise typer.Exit(1 if report.violated else 0)
+
+
+@ltl_app.command("compile")
+def compile(
+    spec: SpecArg,
+    out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path("."),
+) -> None:
+    """Generate a standalone Python monitor module (and a DOT file per property)."""
+    from hprl.codegen import CodegenError, write
+
+    loaded = load_spec_or_exit(spec)
+    try:
+        paths = write(loaded, out)
+    except (CodegenError, OSError) as err:
+        raise _fail(f"{spec}: error: {err}") from None
+    for path in paths:
+        typer.echo(str(path))
+
+
 def ltl_main() -> None:
     """Entry point of `hprl-ltl`."""
     ltl_app()

@@ -57,7 +57,8 @@ class Automaton:
 
     def to_dot(self, name: str = "monitor") -> str:
         """Graphviz text; edge labels are cube covers of the letter sets."""
-        lines = [f"digraph {_dot_id(name)} {{", "  rankdir=LR;", f"  label={_dot_str(self.formula)};"]
+        lines = [f"digraph {_dot_id(name)} {{", "  rankdir=LR;",
+                 f"  label={_dot_str(self.formula)};"]
         colour = {Verdict.VIOLATED: "red", Verdict.SATISFIED: "green", Verdict.PENDING: "black"}
         lines.append('  init [shape=point]; init -> s0;')
         for s, v in enumerate(self.verdicts):
@@ -120,9 +121,8 @@ def build_automaton(f: Formula) -> Automaton:
         raise ValueError(f"{len(atoms)} atoms: monitors take at most {MAX_ATOMS}")
     tab = build_tableau((core(f), core(Not(f))), atoms)
     alive = _alive(tab)
-    trans, verdicts = _determinise(tab, alive)
-    trans, verdicts = _minimise(trans, verdicts)
-    return Automaton(str(f), atoms, 0, trans, verdicts)
+    table, verdicts = _minimise(*_determinise(tab, alive))
+    return Automaton(str(f), atoms, 0, table, verdicts)
 
 
 def _successors(tab: Tableau, node: tuple[int, int]) -> dict[tuple[int, int], int]:

@@ -42,6 +42,8 @@ def signals_used(spec: Spec, formulas: list[Formula]) -> list[str]:
             if isinstance(atom, Cmp):
                 used.update(n for n in (*expr_names(atom.left), *expr_names(atom.right))
                             if n in spec.signals)
+            elif atom is None:
+                continue
             elif atom in spec.props and atom not in seen:
                 seen.add(atom)
                 visit(spec.props[atom].formula)

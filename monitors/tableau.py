@@ -208,7 +208,8 @@ class _Builder:
                 keys.append(key)
             return index[key]
 
-        initials = tuple(state((frozenset([r]), frozenset(), self.has_z_commit)) for r in self.roots)
+        first = self.has_z_commit
+        initials = tuple(state((frozenset([r]), frozenset(), first)) for r in self.roots)
         edges: list[tuple[Edge, ...]] = []
         all_marks = sum(self.until_bit.values())
         while len(edges) < len(keys):

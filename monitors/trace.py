@@ -116,6 +116,41 @@ def _first_decided(
     return state, None
 
 
+def render_text(spec: Spec, report: TraceReport, context: int = 2) -> list[str]:
+    """Human report: per property the verdict and decision step; for a violation the
+    offending step with the values of the signals it reads, `context` steps around it."""
+    bad = sum(r.verdict is Verdict.VIOLATED for r in report.results)
+    lines = [f"{report.file}: {report.steps} steps, {len(report.results)} properties, "
+             f"{bad} violated"]
+    width = max((len(r.property) for r in report.results), default=0)
+    for r in report.results:
+        when = (f"decided at step {r.decided_at}" if r.decided_at is not None
+                else f"undecided after {report.steps} steps")
+        lines.append(f"  {r.property:<{width}}  {r.verdict.value:<9}  {when}")
+        if r.verdict is Verdict.VIOLATED and r.decided_at is not None:
+            names = signals_used(spec, [spec.properties[r.property].formula])
+            lo, hi = max(0, r.decided_at - context), min(report.steps, r.decided_at + context + 1)
+            cells = [[str(report.columns[n][i].item() if hasattr(report.columns[n][i], "item")
+                          else report.columns[n][i]) for n in names] for i in range(lo, hi)]
+            widths = [max(len(n), *(len(c[j]) for c in cells)) for j, n in enumerate(names)]
+            head = "  ".join(n.ljust(w) for n, w in zip(names, widths, strict=True))
+            lines.append(f"       {'step':>7}  {head}".rstrip())
+            for i, row in zip(range(lo, hi), cells, strict=True):
+                mark = "  -> " if i == r.decided_at else "     "
+                body = "  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True))
+                lines.append(f"  {mark}{i:>7}  {body}".rstrip())
+    return lines
+
+
+def render_json(report: TraceReport) -> list[str]:
+    """One JSON object per property, then a summary object."""
+    out = [json.dumps({"property": r.property, "verdict": r.verdict.value,
+                       "decided_at": r.decided_at}) for r in report.results]
+    counts = {v.value: sum(r.verdict is v for r in report.results) for v in Verdict}
+    out.append(json.dumps({"summary": {"trace": report.file, "steps": report.steps, **counts}}))
+    return out
+
+
 # ---------------------------------------------------------------------------------------
 # Reading traces: every format ends in one validated numpy column per needed signal.
 
@@ -303,5 +338,7 @@ __all__ = [
     "check_columns",
     "check_trace",
     "read_trace",
+    "render_json",
+    "render_text",
     "run_letters",
 ]

@@ -1,0 +1,228 @@
+"""Standalone Python monitor modules from a spec (`hprl-ltl compile`).
+
+The module holds each property's minimal automaton as a flat transition tuple and a class
+whose `step(<signals>)` evaluates the property's atoms inline and takes one table lookup,
+so it runs without hprl at a few million steps per second. Spec text never reaches the
+output as code: names are checked against an identifier regex and Python's keywords,
+numbers are printed from their parsed values, strings and formulas go through `repr`.
+The output depends only on the spec (no time stamps), so it is byte-for-byte reproducible.
+"""
+
+from __future__ import annotations
+
+import keyword
+import os
+import re
+import shutil
+import tempfile
+from pathlib import Path
+
+from hprl.ltl.formula import Abs, BinOp, Cmp, Expr, Formula, Neg, Num, Op, Var
+from hprl.ltl.spec import Spec
+from hprl.monitors import Automaton, automaton_of
+from hprl.monitors.signals import signals_used
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+# module-level names a property class must not shadow, and the `step` receiver
+_RESERVED = frozenset({"VIOLATED", "SATISFIED", "PENDING", "SOURCE_SHA256", "SIGNALS",
+                       "PROPERTIES", "monitors", "self", "abs"})
+_PY_TYPE = {"bool": "bool", "int": "int", "float": "float", "enum": "str"}
+
+
+class CodegenError(ValueError):
+    """A spec that cannot be turned into a safe module (e.g. a name Python cannot hold)."""
+
+
+def identifier(name: str) -> str:
+    """`name` if it is safe to emit as a Python identifier here; else CodegenError."""
+    if (not _IDENT.match(name) or keyword.iskeyword(name) or keyword.issoftkeyword(name)
+            or name.startswith("_") or name in _RESERVED):
+        raise CodegenError(f"{name!r} cannot be used as a name in generated Python")
+    return name
+
+
+def module_name(spec: Spec) -> str:
+    """`<spec file stem>_monitor`, with anything but [A-Za-z0-9_] replaced by `_`."""
+    stem = re.sub(r"[^A-Za-z0-9_]", "_", Path(spec.file).stem) or "spec"
+    if not stem[0].isalpha():
+        stem = f"spec_{stem}"
+    return f"{stem}_monitor"
+
+
+class _Emitter:
+    """Python source for atoms: propositions inlined, consts and numbers as literals."""
+
+    def __init__(self, spec: Spec) -> None:
+        self.spec = spec
+
+    def formula(self, f: Formula) -> str:
+        op = f.op
+        if op is Op.TRUE or op is Op.FALSE:
+            return "True" if op is Op.TRUE else "False"
+        if op is Op.AP:
+            atom = f.atom
+            if isinstance(atom, Cmp):
+                if atom.op not in Cmp.OPS:
+                    raise CodegenError(f"unknown comparison {atom.op!r}")
+                return f"({self.expr(atom.left)} {atom.op} {self.expr(atom.right)})"
+            assert isinstance(atom, str)
+            if atom in self.spec.props:
+                return self.formula(self.spec.props[atom].formula)
+            return f"({identifier(atom)})"
+        if op is Op.NOT:
+            return f"(not {self.formula(f.left)})"
+        a, b = self.formula(f.left), self.formula(f.right)
+        if op is Op.AND:
+            return f"({a} and {b})"
+        if op is Op.OR:
+            return f"({a} or {b})"
+        if op is Op.IMPLIES:
+            return f"((not {a}) or {b})"
+        if op is Op.EQUIV:
+            return f"({a} == {b})"
+        raise CodegenError(f"temporal operator {op.value} inside a proposition")
+
+    def expr(self, e: Expr) -> str:
+        if isinstance(e, Num):
+            return repr(int(e.value)) if e.is_int else repr(float(e.value))
+        if isinstance(e, Var):
+            if e.name in self.spec.signals:
+                return identifier(e.name)
+            if e.name in self.spec.consts:
+                c = self.spec.consts[e.name]
+                return repr(int(c.value)) if c.is_int else repr(float(c.value))
+            return repr(identifier(e.name))  # enum member: its name as a string literal
+        if isinstance(e, Neg):
+            return f"(-{self.expr(e.arg)})"
+        if isinstance(e, Abs):
+            return f"abs({self.expr(e.arg)})"
+        if isinstance(e, BinOp) and e.op in "+-*/":
+            return f"({self.expr(e.left)} {e.op} {self.expr(e.right)})"
+        raise CodegenError(f"unknown expression {e!r}")
+
+
+def _tuple(items: list[str], indent: str = "    ", width: int = 96) -> str:
+    """A tuple literal wrapped at `width` columns."""
+    if not items:
+        return "()"
+    lines, line = [], indent
+    for item in items:
+        if len(line) + len(item) + 2 > width and line.strip():
+            lines.append(line.rstrip())
+            line = indent
+        line += item + ", "
+    lines.append(line.rstrip())
+    return "(\n" + "\n".join(lines) + "\n)"
+
+
+def _property_source(spec: Spec, name: str, auto: Automaton, emit: _Emitter) -> str:
+    cls = identifier(name)
+    prop = spec.properties[name]
+    params = signals_used(spec, [prop.formula])
+    for p in params:
+        identifier(p)
+    verdict_names = [v.name for v in auto.verdicts]
+    flat = [str(t) for row in auto.transitions for t in row]
+    n = len(auto.atoms)
+    terms = []
+    for i, key in enumerate(auto.atoms):
+        atom = next(a for a in prop.formula.atoms() if a.atom_key == key)
+        src = emit.formula(atom)
+        terms.append(src if i == 0 else f"{src} << {i}")
+    index = " | ".join([f"self.state << {n}", *terms]) if n else "self.state"
+    signature = ", ".join(f"{p}: {_PY_TYPE[spec.signals[p].type.kind]}" for p in params)
+    row_args = ", ".join(f"row[{p!r}]" for p in params)
+    return f'''
+
+_VERDICT_{cls} = {_tuple(verdict_names)}
+_NEXT_{cls} = {_tuple(flat)}
+
+
+class {cls}:
+    """Monitor of property {name!r}; `FORMULA` is its text, `ATOMS` its letter bits."""
+
+    FORMULA = {str(prop.formula)!r}
+    ATOMS = {auto.atoms!r}
+    SIGNALS = {tuple(params)!r}
+    __slots__ = ("state",)
+
+    def __init__(self) -> None:
+        self.state = 0
+
+    def reset(self) -> None:
+        self.state = 0
+
+    @property
+    def verdict(self) -> str:
+        return _VERDICT_{cls}[self.state]
+
+    def step(self{", " if signature else ""}{signature}) -> str:
+        s = self.state = _NEXT_{cls}[{index}]
+        return _VERDICT_{cls}[s]
+
+    def step_row(self, row: dict[str, object]) -> str:
+        return self.step({row_args})  # type: ignore[arg-type]
+'''
+
+
+def generate(spec: Spec) -> dict[str, str]:
+    """File name -> content: the module and one DOT file per property."""
+    mod = module_name(spec)
+    emit = _Emitter(spec)
+    if not re.fullmatch(r"[0-9a-f]{64}", spec.sha256):
+        raise CodegenError("spec has no sha256")
+    automata = {name: automaton_of(p.formula) for name, p in spec.properties.items()}
+    signals = [identifier(s) for s in spec.signals]
+    head = f'''"""Exact LTL3 runtime monitors for the properties of a spec, generated by
+`hprl-ltl compile` from a spec file with sha256 {spec.sha256}.
+
+Standalone: needs no hprl at run time. Each property class steps a minimal deterministic
+automaton; `step(<signals it reads>)` (or `step_row(row)`) returns VIOLATED, SATISFIED or
+PENDING for the prefix read so far. Do not edit; regenerate from the spec.
+"""
+
+from __future__ import annotations
+
+VIOLATED = "violated"
+SATISFIED = "satisfied"
+PENDING = "pending"
+SOURCE_SHA256 = {spec.sha256!r}
+SIGNALS = {_tuple([repr(s) for s in signals])}
+'''
+    body = "".join(_property_source(spec, name, auto, emit) for name, auto in automata.items())
+    names = ", ".join(f"{n!r}: {n}" for n in automata)
+    tail = f'''
+
+PROPERTIES = {{{names}}}
+
+
+def monitors() -> dict[str, object]:
+    """A fresh monitor for every property."""
+    return {{name: cls() for name, cls in PROPERTIES.items()}}
+'''
+    files = {f"{mod}.py": head + body + tail}
+    for name, auto in automata.items():
+        files[f"{mod}.{name}.dot"] = auto.to_dot(name)
+    return files
+
+
+def write(spec: Spec, out_dir: str | Path) -> list[Path]:
+    """Generate into a temporary directory next to `out_dir`, then move into place, so a
+    failure leaves no partial output. Returns the written paths."""
+    files = generate(spec)  # every error happens before anything touches the disk
+    out = Path(out_dir)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        for fname, text in files.items():
+            (tmp / fname).write_text(text, encoding="utf-8")
+        if not out.exists():
+            os.rename(tmp, out)
+        else:
+            for fname in files:
+                os.replace(tmp / fname, out / fname)
+            tmp.rmdir()
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return [out / fname for fname in files]
