@@ -27,6 +27,7 @@ from highway_env.envs.common.observation import ObservationType, observation_fac
 from highway_env.envs.intersection_env import IntersectionEnv
 from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, Road, RoadNetwork
+from highway_env.vehicle.kinematics import Vehicle
 
 from hprl.agents.control import Control
 from hprl.agents.world import (
@@ -132,7 +133,17 @@ class ManoeuvreEnv(AbstractEnv):
 
     def _reset(self) -> None:
         self.red_light_crossings = 0
+        #: id(vehicle) -> sim time it first entered the junction (turn scenes), for priority.
+        self.junction_entry: dict[int, float] = {}
         self._build()
+
+    def on_junction_route(self, vehicle: Vehicle) -> bool:
+        """Whether `vehicle` is on a lane into or through a junction (none by default)."""
+        return False
+
+    def in_junction_box(self, vehicle: Vehicle) -> bool:
+        """Whether `vehicle` is inside a junction (none by default)."""
+        return False
 
     def _build(self) -> None:
         """Create `self.road`, `self.signals` and the ego; subclasses place the actors."""
@@ -157,6 +168,16 @@ class ManoeuvreEnv(AbstractEnv):
         self.road.vehicles.append(car)
         return car
 
+    def place(self, vehicle: Vehicle, lane_index: LaneIndex, s: float, lat: float = 0.0,
+              heading_error: float = 0.0, speed: float | None = None) -> None:
+        """Put `vehicle` at lane coordinates (s, lat) with a heading error: hand-built states."""
+        lane = self.road.network.get_lane(lane_index)
+        vehicle.position = np.array(lane.position(s, lat), dtype=float)
+        vehicle.heading = float(lane.heading_at(s)) + heading_error
+        vehicle.lane_index, vehicle.lane = lane_index, lane
+        if speed is not None:
+            vehicle.speed = speed
+
     def _simulate(self, action: np.ndarray | Control | None = None) -> None:
         """Run the sim frames of one policy step, advancing lights and counting red crossings."""
         if action is not None:
@@ -172,6 +193,9 @@ class ManoeuvreEnv(AbstractEnv):
                 if s0 < 0.0 <= s1 and light.state(self.signals.time) == "red":
                     self.red_light_crossings += 1
             self.signals.update(dt)
+            for vehicle in self.road.vehicles:
+                if self.in_junction_box(vehicle):
+                    self.junction_entry.setdefault(id(vehicle), self.signals.time)
 
     def _stop_line_progress(self) -> list[float]:
         """Ego front bumper minus stop line, per light, along the light's lane [m]."""
@@ -401,6 +425,13 @@ class _TurnEnv(ManoeuvreEnv):
     def is_off_road(self) -> bool:
         return abs(self._route_coordinates()[2]) > LANE_WIDTH
 
+    def on_junction_route(self, vehicle: Vehicle) -> bool:
+        _from, _to, _ = vehicle.lane_index
+        return _to.startswith("ir") or _from.startswith("ir")
+
+    def in_junction_box(self, vehicle: Vehicle) -> bool:
+        return vehicle.lane_index[0].startswith("ir")
+
     def reward_terms(self) -> dict[str, float]:
         lat, dx_t, dx_n, _, d_angle = self.features()
         return {
@@ -454,9 +485,10 @@ class _LaneChangeEnv(_StraightRoadEnv):
         self.target = self.road.network.get_lane(self.target_lane).position(s0 + 30.0, 0.0)
         self._add_traffic(ego_lane, s0 + rng.uniform(30.0, 50.0), rng.uniform(4.0, 6.0))
         if rng.random() < 0.5:
-            self._add_traffic(self.target_lane, s0 + rng.uniform(40.0, 70.0), rng.uniform(8.0, 10.0))
+            s, speed = s0 + rng.uniform(40.0, 70.0), rng.uniform(8.0, 10.0)
         else:
-            self._add_traffic(self.target_lane, s0 - rng.uniform(25.0, 40.0), rng.uniform(6.0, 8.0))
+            s, speed = s0 - rng.uniform(25.0, 40.0), rng.uniform(6.0, 8.0)
+        self._add_traffic(self.target_lane, s, speed)
 
     def _target_coordinates(self) -> tuple[float, float]:
         lane = self.road.network.get_lane(cast(LaneIndex, self.target_lane))
@@ -537,10 +569,10 @@ def make_env(name: str, algo: str | None = None,
     env = gym.make(env_id(name), config=config or {})
     if algo is None:
         return env
-    bins = SPECS[name][2]
-    env = RescaleObservation(env, -1.0, 1.0)
+    if algo not in ("dqn", "ddpg"):
+        raise ValueError(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
+    unit = np.ones(env.observation_space.shape or (), dtype=np.float32)
+    env = RescaleObservation(env, -unit, unit)
     if algo == "dqn":
-        return DiscretizeAction(env, bins=bins)
-    if algo == "ddpg":
-        return RescaleAction(env, -1.0, 1.0)
-    raise ValueError(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
+        return DiscretizeAction(env, bins=SPECS[name][2])
+    return RescaleAction(env, -np.ones(2, np.float32), np.ones(2, np.float32))

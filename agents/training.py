@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 from stable_baselines3 import DDPG, DQN
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.monitor import Monitor
@@ -42,7 +43,12 @@ def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None) ->
 
 def train(name: str, algo: str, steps: int, seed: int, out: Path,
           log_dir: Path | None = None, progress_bar: bool = False) -> float:
-    """Train for `steps` env steps, save to `out` (.zip); return wall time [s]."""
+    """Train for `steps` env steps, save to `out` (.zip); return wall time [s].
+
+    Torch runs single-threaded: on these tiny MLPs its intra-op threads only contend
+    (measured 6× slower per step with 2 threads on 2 cores).
+    """
+    torch.set_num_threads(1)
     if steps <= 0:
         raise ValueError(f"steps must be positive, got {steps}")
     if log_dir is not None:
@@ -76,6 +82,7 @@ def evaluate(model: BaseAlgorithm, name: str, algo: str, episodes: int,
     """Run `episodes` deterministic episodes seeded `first_seed`, `first_seed + 1`, …"""
     if episodes <= 0:
         raise ValueError(f"episodes must be positive, got {episodes}")
+    torch.set_num_threads(1)
     env = make_env(name, algo)
     successes = collisions = 0
     returns = []

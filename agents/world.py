@@ -49,7 +49,34 @@ def preserved_idm_constants() -> Iterator[dict[str, float]]:
             setattr(IDMVehicle, name, value)
 
 
-class EgoVehicle(Vehicle):
+def nearby_lane_index(vehicle: Vehicle) -> LaneIndex:
+    """Closest lane among the vehicle's current road segment and its successors.
+
+    Same rule as `RoadNetwork.get_closest_lane_index` (distance plus heading error), but over
+    a handful of lanes instead of the whole network: the whole-network search is most of a
+    step at an intersection, and it can snap a car onto a crossing lane.
+    """
+    graph = vehicle.road.network.graph
+    if vehicle.lane_index is None:
+        return vehicle.road.network.get_closest_lane_index(vehicle.position, vehicle.heading)
+    _from, _to, _ = vehicle.lane_index
+    candidates = [(_from, _to, i) for i in range(len(graph[_from][_to]))]
+    candidates += [(_to, nxt, i) for nxt, lanes in graph.get(_to, {}).items()
+                   for i in range(len(lanes))]
+    return min(candidates, key=lambda index: vehicle.road.network.get_lane(index)
+               .distance_with_heading(vehicle.position, vehicle.heading))
+
+
+class _LocalLaneTracking(Vehicle):
+    """Updates `lane_index` with `nearby_lane_index` after each integration step."""
+
+    def on_state_update(self) -> None:
+        if self.road:
+            self.lane_index = nearby_lane_index(self)
+            self.lane = self.road.network.get_lane(self.lane_index)
+
+
+class EgoVehicle(_LocalLaneTracking):
     """The agent's car: a bicycle model driven by a `Control`, re-evaluated every sim frame.
 
     Speed never goes negative (no reverse gear): braking stops the car, it does not back it up.
@@ -70,7 +97,7 @@ class EgoVehicle(Vehicle):
         self.speed = max(self.speed, 0.0)
 
 
-class Traffic(IDMVehicle):
+class Traffic(_LocalLaneTracking, IDMVehicle):
     """IDM traffic with the library's default constants pinned, immune to global mutation."""
 
     DISTANCE_WANTED = IDM_DEFAULTS["DISTANCE_WANTED"]

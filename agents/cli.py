@@ -1,0 +1,78 @@
+"""`hprl train` / `hprl eval`: train and evaluate the manoeuvre agents.
+
+Heavy imports (torch, stable-baselines3, highway-env) happen inside the commands so that
+importing this module, and `hprl --help`, stays fast.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+app = typer.Typer(help="Train and evaluate the manoeuvre agents.", no_args_is_help=True,
+                  pretty_exceptions_enable=False)
+
+AGENTS = ("drive_straight", "left_turn", "right_turn", "change_left_lane", "change_right_lane")
+ALGOS = ("dqn", "ddpg")
+
+
+def _fail(message: str) -> typer.Exit:
+    typer.echo(f"error: {message}", err=True)
+    return typer.Exit(code=2)
+
+
+def _check(agent: str, algo: str) -> None:
+    if agent not in AGENTS:
+        raise _fail(f"unknown agent {agent!r}; expected one of: {', '.join(AGENTS)}")
+    if algo not in ALGOS:
+        raise _fail(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
+
+
+@app.command()
+def train(
+    agent: Annotated[str, typer.Argument(help="Manoeuvre: " + ", ".join(AGENTS))],
+    algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
+    steps: Annotated[int, typer.Option(min=1, help="Environment steps")] = 20_000,
+    seed: Annotated[int, typer.Option(help="Learner and env seed")] = 0,
+    out: Annotated[Path | None, typer.Option(
+        help="Model .zip (default runs/models/AGENT_ALGO.zip)")] = None,
+) -> None:
+    """Train one agent; TensorBoard logs and the episode monitor go under runs/AGENT_ALGO/."""
+    _check(agent, algo)
+    from hprl.agents.training import train as run_training
+
+    target = out or Path("runs/models") / f"{agent}_{algo}.zip"
+    wall = run_training(agent, algo, steps, seed, target, Path("runs") / f"{agent}_{algo}",
+                        progress_bar=True)
+    typer.echo(f"saved {target} ({steps} steps, seed {seed}, {wall:.0f} s)")
+
+
+@app.command("eval")
+def evaluate(
+    agent: Annotated[str, typer.Argument(help="Manoeuvre: " + ", ".join(AGENTS))],
+    algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
+    episodes: Annotated[int, typer.Option(min=1, help="Seeded episodes")] = 100,
+    first_seed: Annotated[int, typer.Option(help="Seed of the first episode")] = 1000,
+    model: Annotated[Path | None, typer.Option(
+        help="Model .zip (default: the shipped one)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object")] = False,
+) -> None:
+    """Evaluate a trained agent: success rate, collision rate and mean return."""
+    _check(agent, algo)
+    from hprl.agents.models import ModelError, load_model
+    from hprl.agents.training import evaluate as run_eval
+
+    try:
+        loaded = load_model(agent, algo, model)
+    except ModelError as exc:
+        raise _fail(str(exc)) from exc
+    result = run_eval(loaded, agent, algo, episodes, first_seed)
+    if as_json:
+        typer.echo(json.dumps(result.as_dict()))
+    else:
+        typer.echo(f"{agent} {algo}: {episodes} episodes from seed {first_seed}: success "
+                   f"{result.success_rate:.1%}, collisions {result.collision_rate:.1%}, "
+                   f"mean return {result.mean_return:.2f}")
