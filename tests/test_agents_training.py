@@ -1,0 +1,107 @@
+"""Training and evaluation end to end (real SB3, real highway-env), the CLI, and the
+shipped models against their bar."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from hprl import agents
+from hprl.agents import models
+from hprl.agents.cli import AGENTS, app
+from hprl.agents.envs import NAMES
+from hprl.agents.models import (
+    MAX_COLLISIONS,
+    MIN_SUCCESS,
+    ModelError,
+    check_shipped_models,
+    load_model,
+    model_path,
+)
+from hprl.agents.training import evaluate, train
+
+runner = CliRunner()
+
+
+@pytest.mark.parametrize("algo", ["dqn", "ddpg"])
+def test_short_training_runs_end_to_end(algo: str, tmp_path: Path) -> None:
+    out = tmp_path / f"m_{algo}.zip"
+    wall = train("change_right_lane", algo, 700, seed=1, out=out, log_dir=tmp_path / "logs")
+    assert wall > 0 and out.is_file()
+    assert (tmp_path / "logs" / "monitor.monitor.csv").is_file()
+    assert any((tmp_path / "logs" / "tb").rglob("events.out.tfevents.*"))
+    model = load_model("change_right_lane", algo, out)
+    assert model.num_timesteps == 700
+    result = evaluate(model, "change_right_lane", algo, episodes=2, first_seed=5)
+    assert result.episodes == 2 and 0.0 <= result.success_rate <= 1.0
+
+
+def test_cli_train_then_eval_json(tmp_path: Path) -> None:
+    out = tmp_path / "cli.zip"
+    res = runner.invoke(app, ["train", "change_left_lane", "--algo", "dqn", "--steps", "300",
+                              "--seed", "2", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert out.is_file()
+    res = runner.invoke(app, ["eval", "change_left_lane", "--algo", "dqn", "--episodes", "2",
+                              "--first-seed", "3", "--model", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert {"agent", "algo", "episodes", "success_rate", "collision_rate",
+            "mean_return"} <= set(data)
+    assert (data["agent"], data["algo"], data["episodes"]) == ("change_left_lane", "dqn", 2)
+    # The same file for another manoeuvre: its action grid does not fit -> clear error.
+    res = runner.invoke(app, ["eval", "drive_straight", "--algo", "dqn", "--model", str(out)])
+    assert res.exit_code != 0
+    assert "error:" in res.stderr and str(out) in res.stderr and "space" in res.stderr
+    with pytest.raises(ModelError, match="does not match"):
+        load_model("drive_straight", "dqn", out)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["train", "fly", "--steps", "10"], "unknown agent 'fly'"),
+    (["train", "drive_straight", "--algo", "ppo"], "unknown algo 'ppo'"),
+    (["eval", "drive_straight", "--algo", "a2c"], "unknown algo 'a2c'"),
+    (["eval", "left_turn", "--model", "/nonexistent/x.zip"], "model file not found"),
+])
+def test_cli_bad_input_is_one_line_error(args: list[str], message: str) -> None:
+    res = runner.invoke(app, args)
+    assert res.exit_code != 0
+    assert message in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_cli_module_imports_no_heavy_dependency() -> None:
+    code = ("import sys, hprl.agents.cli, hprl.agents\n"
+            "from hprl.agents import Control\n"
+            "print([m for m in ('torch', 'stable_baselines3', 'highway_env') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_cli_agent_list_is_the_env_list() -> None:
+    assert AGENTS == NAMES
+    assert set(agents.__all__) <= set(dir(agents)) | {
+        name for name in agents.__all__ if getattr(agents, name) is not None}
+
+
+@pytest.mark.parametrize("algo", models.ALGO_NAMES)
+@pytest.mark.parametrize("agent", NAMES)
+def test_shipped_model_meets_bar(agent: str, algo: str) -> None:
+    if not model_path(agent, algo).is_file():
+        pytest.skip(f"{model_path(agent, algo).name} has not been trained and shipped yet")
+    result = evaluate(load_model(agent, algo), agent, algo, episodes=10, first_seed=10_000)
+    assert result.success_rate >= MIN_SUCCESS, result
+    assert result.collision_rate <= MAX_COLLISIONS, result
+
+
+def test_check_shipped_models_names_a_missing_file(tmp_path: Path,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(models, "MODEL_DIR", tmp_path)
+    with pytest.raises(ModelError, match=r"model file not found: .*drive_straight_dqn\.zip"):
+        check_shipped_models(episodes=1)
