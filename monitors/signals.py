@@ -76,15 +76,15 @@ def check_value(signal: Signal, value: object) -> str | None:
 
 def check_row(spec: Spec, needed: list[str], row: Mapping[str, object]) -> None:
     """Raise `SignalError` for an unknown name, a missing signal or a mistyped value."""
-    for name in row:
+    for name, value in row.items():
         if name not in spec.signals:
             raise SignalError(f"unknown signal {name!r}")
+        problem = check_value(spec.signals[name], value)
+        if problem:
+            raise SignalError(f"signal {name!r}: {problem}")
     for name in needed:
         if name not in row:
             raise SignalError(f"missing signal {name!r}")
-        problem = check_value(spec.signals[name], row[name])
-        if problem:
-            raise SignalError(f"signal {name!r}: {problem}")
 
 
 class AtomEvaluator:

@@ -201,7 +201,7 @@ def _read_csv(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]
         raise TraceError(f"{name}: unreadable CSV: {first}") from None
     _check_header(spec, needed, table.column_names, name)
     out = {}
-    for sig in needed:
+    for sig in table.column_names:  # unused signals are type-checked too
         text = np.asarray(table.column(sig).to_numpy(zero_copy_only=False), dtype=object)
         out[sig] = _parse_text(spec.signals[sig], text, name, line_offset=2)
     return out
@@ -273,10 +273,11 @@ def _read_jsonl(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarra
             if not isinstance(row, dict):
                 raise TraceError(f"{where}: expected a JSON object per line")
             _check_header(spec, needed, list(row), where)
-            for sig in needed:
-                problem = check_value(spec.signals[sig], row[sig])
+            for sig, value in row.items():
+                problem = check_value(spec.signals[sig], value)
                 if problem:
                     raise TraceError(f"{where}, column {sig!r}: {problem}")
+            for sig in needed:
                 cells[sig].append(row[sig])
     return {sig: _typed(spec.signals[sig], vals) for sig, vals in cells.items()}
 
@@ -295,7 +296,7 @@ def _read_parquet(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndar
         raise TraceError(f"{name}: unreadable Parquet: {str(err).splitlines()[0]}") from None
     _check_header(spec, needed, table.column_names, name)
     out = {}
-    for sig_name in needed:
+    for sig_name in table.column_names:
         sig = spec.signals[sig_name]
         col = table.column(sig_name)
         where = f"{name}: column {sig_name!r}"

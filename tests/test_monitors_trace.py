@@ -1,0 +1,151 @@
+"""Offline trace checking: formats, the CLI contract, and one-line errors on bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+from typer.testing import CliRunner
+
+from hprl.cli import ltl_app
+from hprl.ltl import load_spec
+from hprl.monitors import Verdict
+from hprl.monitors.trace import TraceError, check_trace, read_trace, run_letters
+
+SPEC = "specs/driving.ltl"
+EXAMPLE = "specs/example_trace.csv"
+runner = CliRunner()
+
+
+def rows() -> list[dict[str, str]]:
+    lines = Path(EXAMPLE).read_text().splitlines()
+    header = lines[0].split(",")
+    return [dict(zip(header, ln.split(","), strict=True)) for ln in lines[1:]]
+
+
+def typed(row: dict[str, str]) -> dict[str, object]:
+    spec = load_spec(SPEC)
+    conv = {"bool": lambda s: s == "true", "int": int, "float": float, "enum": str}
+    return {k: conv[spec.signals[k].type.kind](v) for k, v in row.items()}  # type: ignore[operator]
+
+
+def test_example_trace_has_one_violation() -> None:
+    report = check_trace(load_spec(SPEC), EXAMPLE)
+    by_name = {r.property: r for r in report.results}
+    assert by_name["red_light"].verdict is Verdict.VIOLATED
+    assert by_name["red_light"].decided_at == 17
+    assert [r.property for r in report.results if r.verdict is Verdict.VIOLATED] == ["red_light"]
+    # the correct stop at the first red light is no violation
+    assert check_trace(load_spec(SPEC), EXAMPLE).steps == 22
+
+
+def test_formats_agree(tmp_path: Path) -> None:
+    data = [typed(r) for r in rows()]
+    jl = tmp_path / "t.jsonl"
+    jl.write_text("".join(json.dumps(r) + "\n" for r in data))
+    pqf = tmp_path / "t.parquet"
+    pq.write_table(pa.Table.from_pylist(data), pqf)
+    spec = load_spec(SPEC)
+    expected = check_trace(spec, EXAMPLE).results
+    assert check_trace(spec, jl).results == expected
+    assert check_trace(spec, pqf).results == expected
+
+
+def test_cli_human_and_json() -> None:
+    res = runner.invoke(ltl_app, ["monitor", SPEC, EXAMPLE])
+    assert res.exit_code == 1, res.output
+    assert "red_light          violated   decided at step 17" in res.output
+    assert "->      17  red" in res.output
+    res = runner.invoke(ltl_app, ["monitor", SPEC, EXAMPLE, "--json"])
+    objs = [json.loads(line) for line in res.output.splitlines()]
+    assert objs[0] == {"property": "red_light", "verdict": "violated", "decided_at": 17}
+    assert objs[1]["decided_at"] is None and set(objs[1]) == {"property", "verdict", "decided_at"}
+    assert objs[-1]["summary"]["violated"] == 1 and objs[-1]["summary"]["steps"] == 22
+
+
+def test_cli_exit_0_without_violation(tmp_path: Path) -> None:
+    good = tmp_path / "good.csv"
+    good.write_text("\n".join(Path(EXAMPLE).read_text().splitlines()[:17]) + "\n")
+    res = runner.invoke(ltl_app, ["monitor", SPEC, str(good)])
+    assert res.exit_code == 0, res.output
+
+
+def _csv_with(tmp_path: Path, line: int, column: str, value: str) -> Path:
+    lines = Path(EXAMPLE).read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[line - 1].split(",")
+    cells[header.index(column)] = value
+    lines[line - 1] = ",".join(cells)
+    out = tmp_path / "bad.csv"
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
+@pytest.mark.parametrize(
+    "line,column,value,message",
+    [
+        (5, "light", "blue", "line 5, column 'light': 'blue' is not one of {red, yellow, green}"),
+        (7, "speed", "nan", "line 7, column 'speed': NaN is not a value"),
+        (3, "speed", "fast", "line 3, column 'speed': expected float, got 'fast'"),
+        (4, "lane_change", "maybe", "line 4, column 'lane_change': expected bool"),
+        (9, "priority_ego", "1.5", "line 9, column 'priority_ego': expected int"),
+    ],
+)
+def test_bad_csv_cells(tmp_path: Path, line: int, column: str, value: str, message: str) -> None:
+    bad = _csv_with(tmp_path, line, column, value)
+    res = runner.invoke(ltl_app, ["monitor", SPEC, str(bad)])
+    assert res.exit_code == 2
+    assert res.output.strip().count("\n") == 0, res.output  # one line, nothing else printed
+    assert str(bad) in res.output and message in res.output
+
+
+def test_bad_files(tmp_path: Path) -> None:
+    spec = load_spec(SPEC)
+    empty = tmp_path / "e.csv"
+    empty.write_text("")
+    header_only = tmp_path / "h.csv"
+    header_only.write_text(Path(EXAMPLE).read_text().splitlines()[0] + "\n")
+    missing = tmp_path / "m.csv"
+    missing.write_text("\n".join(",".join(ln.split(",")[1:])
+                                 for ln in Path(EXAMPLE).read_text().splitlines()) + "\n")
+    for path, msg in [(empty, "empty"), (header_only, "no rows"),
+                      (missing, "missing column 'light'"),
+                      (tmp_path / "nope.csv", "cannot read"), (tmp_path / "x.txt", "unknown")]:
+        with pytest.raises(TraceError, match=msg) as info:
+            read_trace(spec, path)
+        assert str(path) in str(info.value) and "\n" not in str(info.value)
+    jl = tmp_path / "t.jsonl"
+    good = typed(rows()[0])
+    jl.write_text(json.dumps(good) + "\n" + json.dumps({**good, "speed": None}) + "\n")
+    with pytest.raises(TraceError, match=r"line 2, column 'speed': expected float"):
+        read_trace(spec, jl)
+    pqf = tmp_path / "t.parquet"
+    data = [typed(r) for r in rows()]
+    data[3]["light"] = "purple"
+    pq.write_table(pa.Table.from_pylist(data), pqf)
+    with pytest.raises(TraceError, match=r"row 3, column 'light': 'purple'"):
+        read_trace(spec, pqf)
+
+
+def test_vectorised_run_matches_stepping() -> None:
+    from hprl.monitors import compile_monitor
+
+    rng = np.random.default_rng(3)
+    for text in ["G((!red & X red) -> X(!red Rbar stop))", "F(red & stop)", "G(red -> O stop)",
+                 "G F red", "red U stop"]:
+        auto = compile_monitor(text).automaton
+        for n in [0, 1, 15, 16, 17, 1000, 50_000]:
+            p = rng.uniform(0.5, 1.0)
+            red, stop = (rng.random(n) < p), (rng.random(n) < p)
+            word = red.astype(np.int64) | (stop.astype(np.int64) << 1)
+            word &= (1 << len(auto.atoms)) - 1
+            s, decided = auto.initial, None
+            for i, letter in enumerate(word.tolist()):
+                s = auto.transitions[s][letter]
+                if decided is None and auto.verdicts[s] is not Verdict.PENDING:
+                    decided = i
+            assert run_letters(auto, word) == (s, decided), (text, n)
