@@ -86,8 +86,8 @@ def test_cli_module_imports_no_heavy_dependency() -> None:
 
 def test_cli_agent_list_is_the_env_list() -> None:
     assert AGENTS == NAMES
-    assert set(agents.__all__) <= set(dir(agents)) | {
-        name for name in agents.__all__ if getattr(agents, name) is not None}
+    for name in agents.__all__:  # every advertised name resolves lazily
+        getattr(agents, name)
 
 
 @pytest.mark.parametrize("algo", models.ALGO_NAMES)
