@@ -91,7 +91,8 @@ class PaperObservation(ObservationType):
 
     def observe(self) -> np.ndarray:
         low, high = self.manoeuvre_env.OBS_BOUNDS
-        return np.clip(self.manoeuvre_env.features(), low, high).astype(np.float32)
+        obs: np.ndarray = np.clip(self.manoeuvre_env.features(), low, high).astype(np.float32)
+        return obs
 
 
 class ManoeuvreEnv(AbstractEnv):
@@ -106,6 +107,7 @@ class ManoeuvreEnv(AbstractEnv):
 
     road: Road
     signals: SignalController
+    ego: EgoVehicle
 
     @classmethod
     def default_config(cls) -> dict[str, Any]:
@@ -126,10 +128,6 @@ class ManoeuvreEnv(AbstractEnv):
         self.action_type = ControlAction(self)
         self.observation_space = self.observation_type.space()
         self.action_space = self.action_type.space()
-
-    @property
-    def ego(self) -> EgoVehicle:
-        return cast(EgoVehicle, self.vehicle)
 
     def _reset(self) -> None:
         self.red_light_crossings = 0
@@ -155,7 +153,7 @@ class ManoeuvreEnv(AbstractEnv):
         ego = EgoVehicle(self.road, lane.position(s, lateral),
                          float(lane.heading_at(s)) + heading_error, speed)
         self.road.vehicles.append(ego)
-        self.vehicle = ego
+        self.vehicle = self.ego = ego
         return ego
 
     def _add_traffic(self, lane_index: LaneIndex, s: float, speed: float,
@@ -423,14 +421,14 @@ class _TurnEnv(ManoeuvreEnv):
                     and not self.ego.crashed)
 
     def is_off_road(self) -> bool:
-        return abs(self._route_coordinates()[2]) > LANE_WIDTH
+        return bool(abs(self._route_coordinates()[2]) > LANE_WIDTH)
 
     def on_junction_route(self, vehicle: Vehicle) -> bool:
         _from, _to, _ = vehicle.lane_index
-        return _to.startswith("ir") or _from.startswith("ir")
+        return bool(_to.startswith("ir") or _from.startswith("ir"))
 
     def in_junction_box(self, vehicle: Vehicle) -> bool:
-        return vehicle.lane_index[0].startswith("ir")
+        return bool(vehicle.lane_index[0].startswith("ir"))
 
     def reward_terms(self) -> dict[str, float]:
         lat, dx_t, dx_n, _, d_angle = self.features()

@@ -82,6 +82,8 @@ class EgoVehicle(_LocalLaneTracking):
     Speed never goes negative (no reverse gear): braking stops the car, it does not back it up.
     """
 
+    speed: float
+
     def __init__(self, road: Road, position: Sequence[float], heading: float = 0.0,
                  speed: float = 0.0) -> None:
         super().__init__(road, position, heading, speed)
