@@ -14,6 +14,8 @@ from collections import deque
 from dataclasses import dataclass
 from enum import StrEnum
 
+import numpy as np
+
 from hprl.ltl.formula import Formula, Not
 
 from .tableau import Tableau, build_tableau, core
@@ -219,44 +221,52 @@ def _alive(tab: Tableau) -> set[tuple[int, int]]:
 def _determinise(
     tab: Tableau, alive: set[tuple[int, int]]
 ) -> tuple[list[list[int]], list[Verdict]]:
-    """Subset construction over real letters, keeping only alive tableau states."""
+    """Subset construction over real letters, keeping only alive tableau states.
+
+    Vectorised over the letters: for each monitor state, a (letters × tableau states)
+    boolean matrix of successors per half (φ, ¬φ), one numpy expression per edge; equal
+    rows (with equal past carries) are the same successor."""
     tracker = tab.tracker
-    n_letters = 1 << len(tab.atoms)
+    n_states = len(tab.edges)
+    letters = np.arange(1 << len(tab.atoms), dtype=np.int64)
     phi0, neg0 = tab.initials
     bits0 = tracker.initial
-    start = (
-        bits0,
-        frozenset({phi0} & {q for q, b in alive if b == bits0}),
-        frozenset({neg0} & {q for q, b in alive if b == bits0}),
-    )
+    start = (bits0, frozenset({phi0} & {q for q, b in alive if b == bits0}),
+             frozenset({neg0} & {q for q, b in alive if b == bits0}))
     index = {start: 0}
     keys = [start]
     trans: list[list[int]] = []
     while len(trans) < len(keys):
         bits, phi, neg = keys[len(trans)]
-        row = []
-        for letter in range(n_letters):
-            values, nbits = tracker.step(bits, letter)
-            nxt = []
-            for group in (phi, neg):
-                targets = set()
-                for q in group:
-                    for e in tab.edges[q]:
-                        if (
-                            letter & e.pos == e.pos
-                            and not letter & e.neg
-                            and values & e.ppos == e.ppos
-                            and not values & e.pneg
-                            and (e.target, nbits) in alive
-                        ):
-                            targets.add(e.target)
-                nxt.append(frozenset(targets))
-            key = (nbits, nxt[0], nxt[1])
+        steps = [tracker.step(bits, int(x)) for x in letters] if tracker.outputs else []
+        values = np.array([v for v, _ in steps] or [0], dtype=np.int64)
+        nbits = np.array([b for _, b in steps] or [0], dtype=np.int64)
+        carries, carry_of = np.unique(nbits, return_inverse=True)
+        succ = np.zeros((len(letters), 2 * n_states), dtype=bool)
+        for half, group in enumerate((phi, neg)):
+            for q in group:
+                for e in tab.edges[q]:
+                    ok = ((letters & e.pos) == e.pos) & ((letters & e.neg) == 0)
+                    if e.ppos or e.pneg:
+                        ok &= ((values & e.ppos) == e.ppos) & ((values & e.pneg) == 0)
+                    live = np.array([(e.target, int(c)) in alive for c in carries])
+                    ok &= live[carry_of]
+                    succ[:, half * n_states + e.target] |= ok
+        rows = np.concatenate(
+            [np.broadcast_to(carry_of, len(letters))[:, None].astype(np.uint32).view(np.uint8),
+             np.packbits(succ, axis=1)], axis=1)
+        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        targets = []
+        for letter in first.tolist():
+            row = succ[letter]
+            key = (int(carries[carry_of[letter] if tracker.outputs else 0]),
+                   frozenset(np.flatnonzero(row[:n_states]).tolist()),
+                   frozenset(np.flatnonzero(row[n_states:]).tolist()))
             if key not in index:
                 index[key] = len(keys)
                 keys.append(key)
-            row.append(index[key])
-        trans.append(row)
+            targets.append(index[key])
+        trans.append([targets[i] for i in inverse.ravel().tolist()])
     verdicts = [
         Verdict.VIOLATED if not phi else Verdict.SATISFIED if not neg else Verdict.PENDING
         for _, phi, neg in keys
