@@ -128,14 +128,16 @@ def _property_source(spec: Spec, name: str, auto: Automaton, emit: _Emitter) -> 
     for i, key in enumerate(auto.atoms):
         atom = next(a for a in prop.formula.atoms() if a.atom_key == key)
         src = emit.formula(atom)
-        terms.append(src if i == 0 else f"{src} << {i}")
-    index = " | ".join([f"self.state << {n}", *terms]) if n else "self.state"
-    signature = ", ".join(f"{p}: {_PY_TYPE[spec.signals[p].type.kind]}" for p in params)
+        terms.append(src if i == 0 else f"({src} << {i})")
+    index = " + ".join(["self.state", *terms])
+    signature = "".join(f", {p}: {_PY_TYPE[spec.signals[p].type.kind]}" for p in params)
     row_args = ", ".join(f"row[{p!r}]" for p in params)
     return f'''
 
-_VERDICT_{cls} = {_tuple(verdict_names)}
-_NEXT_{cls} = {_tuple(flat)}
+# `state` holds the current state shifted left by the number of atoms ({n}), so that one
+# addition of the letter bits indexes the flat transition table
+_NEXT_{cls} = tuple(t << {n} for t in {_tuple(flat)})
+_VERDICT_{cls} = tuple(v for v in {_tuple(verdict_names)} for _ in range({1 << n}))
 
 
 class {cls}:
@@ -156,9 +158,10 @@ class {cls}:
     def verdict(self) -> str:
         return _VERDICT_{cls}[self.state]
 
-    def step(self{", " if signature else ""}{signature}) -> str:
-        s = self.state = _NEXT_{cls}[{index}]
-        return _VERDICT_{cls}[s]
+    def step(self{signature}, _next: tuple[int, ...] = _NEXT_{cls},
+             _verdict: tuple[str, ...] = _VERDICT_{cls}) -> str:
+        s = self.state = _next[{index}]
+        return _verdict[s]
 
     def step_row(self, row: dict[str, object]) -> str:
         return self.step({row_args})  # type: ignore[arg-type]

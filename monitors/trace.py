@@ -65,12 +65,13 @@ def check_trace(spec: Spec, path: str | Path) -> TraceReport:
 
 def check_columns(spec: Spec, columns: Mapping[str, np.ndarray]) -> tuple[PropertyResult, ...]:
     """Every property's verdict on validated columns (one array per signal)."""
-    evaluator = AtomEvaluator(spec)
+    autos = {name: automaton_of(p.formula) for name, p in spec.properties.items()}
+    keys = tuple(sorted({a for auto in autos.values() for a in auto.atoms}))
+    values = dict(zip(keys, AtomEvaluator(spec).values(keys, columns), strict=True))
+    n = len(next(iter(columns.values())))
     out = []
-    for name, prop in spec.properties.items():
-        auto = automaton_of(prop.formula)
-        word = letters(evaluator.values(auto.atoms, columns)) if auto.atoms else np.zeros(
-            len(next(iter(columns.values()))), dtype=np.int64)
+    for name, auto in autos.items():
+        word = letters([values[a] for a in auto.atoms]) if auto.atoms else np.zeros(n, np.int64)
         state, decided = run_letters(auto, np.asarray(word, dtype=np.int64))
         out.append(PropertyResult(name, auto.verdicts[state], decided))
     return tuple(out)
