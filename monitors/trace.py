@@ -11,6 +11,7 @@ step where a property became decided is found by re-running only the chunk where
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from collections.abc import Mapping
@@ -199,13 +200,23 @@ def _read_csv(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]
         )
     except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
         first = str(err).splitlines()[0]
-        raise TraceError(f"{name}: unreadable CSV: {first}") from None
+        line = _ragged_line(name)
+        where = f"{name}: line {line}" if line else name
+        raise TraceError(f"{where}: unreadable CSV: {first}") from None
     _check_header(spec, needed, table.column_names, name)
     out = {}
     for sig in table.column_names:  # unused signals are type-checked too
         text = np.asarray(table.column(sig).to_numpy(zero_copy_only=False), dtype=object)
         out[sig] = _parse_text(spec.signals[sig], text, name, line_offset=2)
     return out
+
+
+def _ragged_line(name: str) -> int | None:
+    """The first line whose field count differs from the header's (error path only)."""
+    with open(name, encoding="utf-8", errors="replace", newline="") as fh:
+        rows = csv.reader(fh)
+        width = len(next(rows, []))
+        return next((rows.line_num for row in rows if len(row) != width), None)
 
 
 def _all_strings(name: str) -> dict[str, pa.DataType]:
@@ -231,7 +242,7 @@ def _parse_text(sig: Signal, text: np.ndarray, name: str, line_offset: int) -> n
         wrong = ~(is_true | is_false)
         if wrong.any():
             i = int(np.argmax(wrong))
-            return _raise(bad(i, f"expected bool (true/false/1/0), got {text[i]!r}"))
+            raise bad(i, f"expected bool (true/false/1/0), got {text[i]!r}")
         return is_true
     if kind == "enum":
         stripped = np.char.strip(text.astype(str))
@@ -239,7 +250,7 @@ def _parse_text(sig: Signal, text: np.ndarray, name: str, line_offset: int) -> n
         if wrong.any():
             i = int(np.argmax(wrong))
             members = ", ".join(sig.type.members)
-            return _raise(bad(i, f"{text[i]!r} is not one of {{{members}}}"))
+            raise bad(i, f"{text[i]!r} is not one of {{{members}}}")
         return stripped.astype(object)
     dtype = np.int64 if kind == "int" else np.float64
     try:
@@ -249,15 +260,11 @@ def _parse_text(sig: Signal, text: np.ndarray, name: str, line_offset: int) -> n
             try:
                 int(cell) if kind == "int" else float(cell)
             except (ValueError, OverflowError):
-                return _raise(bad(i, f"expected {kind}, got {cell!r}"))
+                raise bad(i, f"expected {kind}, got {cell!r}") from None
         raise
     if kind == "float" and np.isnan(values).any():
-        return _raise(bad(int(np.argmax(np.isnan(values))), "NaN is not a value"))
+        raise bad(int(np.argmax(np.isnan(values))), "NaN is not a value")
     return values
-
-
-def _raise(err: TraceError) -> np.ndarray:
-    raise err
 
 
 def _read_jsonl(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]:
