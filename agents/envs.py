@@ -8,7 +8,8 @@ time limit is the gymnasium `TimeLimit` added by registration. Scenes are sparse
 actors) so a step costs well under a millisecond of simulation.
 
 Reward constants: the paper names C1, C2, C3, β and r_sub_goal but gives no values; the values
-below are ours. β is the paper's (−1 below the target speed, +1 above, i.e. −|Δv|). The
+below are ours. r_c = −C1 is paid on a collision and also on leaving the road (ours: in CARLA
+the kerb is a collision; without it the turn agents learn to end episodes by driving off). β is the paper's (−1 below the target speed, +1 above, i.e. −|Δv|). The
 paper's unit weights are kept; distances and speed errors are divided by a fixed scale
 (ours) so that no term dwarfs the others and per-step rewards stay within a few units.
 """
@@ -44,7 +45,7 @@ from hprl.agents.world import (
 LANE_WIDTH = AbstractLane.DEFAULT_WIDTH
 CAP = 200.0  # m, "nothing there" for distance signals
 CAP_BEHIND = 5.0  # m past a stop line within which the ego still counts as on its lane
-C1 = 100.0  # collision penalty (ours): larger than any achievable episode return
+C1 = 100.0  # collision / leaving-the-road penalty (ours): outweighs any per-step terms
 C2 = 1.0  # per-step "not yet in the desired lane" penalty (ours)
 C3 = 2.0  # weight of still steering once in the desired lane (ours)
 R_SUB_GOAL = 50.0  # sub-goal bonus (ours)
@@ -114,7 +115,6 @@ class ManoeuvreEnv(AbstractEnv):
         config: dict[str, Any] = super().default_config()
         config.update({
             "observation": {"type": "Paper"},
-            "action": {"type": "Control"},
             "simulation_frequency": 15,
             "policy_frequency": 5,
             "show_trajectories": False,
@@ -228,6 +228,10 @@ class ManoeuvreEnv(AbstractEnv):
     def is_off_road(self) -> bool:
         raise NotImplementedError
 
+    def failed(self) -> bool:
+        """Collision or off the road: both pay r_c (in CARLA, leaving the road hits the kerb)."""
+        return bool(self.ego.crashed or self.is_off_road())
+
     def _reward(self, action: Any) -> float:
         return float(sum(self.reward_terms().values()))
 
@@ -335,7 +339,7 @@ class DriveStraightEnv(_StraightRoadEnv):
         dx_t, lat, v, gap = self.features()
         beta = -1.0 if v <= V_TARGET else 1.0
         return {
-            "r_c": -C1 if self.ego.crashed else 0.0,
+            "r_c": -C1 if self.failed() else 0.0,
             "r_l": -abs(lat),
             "r_v": beta * (V_TARGET - v) / V_TARGET,
             "r_lon": min(gap, D_SAFE) / D_SAFE,
@@ -433,7 +437,7 @@ class _TurnEnv(ManoeuvreEnv):
     def reward_terms(self) -> dict[str, float]:
         lat, dx_t, dx_n, _, d_angle = self.features()
         return {
-            "r_c": -C1 if self.ego.crashed else 0.0,
+            "r_c": -C1 if self.failed() else 0.0,
             "r_l": -abs(lat),
             "r_n": min(dx_n, D_NEAR) / D_NEAR,
             "r_a": -abs(d_angle),
@@ -507,7 +511,7 @@ class _LaneChangeEnv(_StraightRoadEnv):
         _, d_yaw, _, _ = self.features()
         in_lane = abs(self._target_coordinates()[1]) < LANE_WIDTH / 2
         return {
-            "r_c": -C1 if self.ego.crashed else 0.0,
+            "r_c": -C1 if self.failed() else 0.0,
             "r_ch": 0.0 if in_lane else -C2,
             "r_st": -C3 * abs(self.ego.control.steer) if in_lane else 0.0,
             "r_yaw": -abs(d_yaw),

@@ -110,6 +110,7 @@ def test_straight_sub_goal_and_off_road() -> None:
     env.place(env.ego, ("0", "1", 0), 60.0, lat=-2.5, heading_error=-0.3, speed=10.0)
     _, _, terminated, _, info = env.step(Control(throttle=0.5, steer=-0.1))
     assert terminated and info["off_road"] and not info["success"]
+    assert info["rewards"]["r_c"] == -C1
 
 
 @pytest.mark.parametrize("name", ["left_turn", "right_turn"])
@@ -130,7 +131,7 @@ def test_turn_observation_reward_and_success(name: str) -> None:
     env.place(env.ego, env.route[2], 3.0, lat=1.5, speed=7.0)
     assert not env.is_success()  # in the exit lane but not centred
     env.place(env.ego, arc, length / 2, lat=4.5, speed=7.0)
-    assert env.is_off_road()
+    assert env.is_off_road() and env.reward_terms()["r_c"] == -C1
 
 
 @pytest.mark.parametrize(("name", "target"), [("change_left_lane", 0), ("change_right_lane", 1)])
