@@ -72,11 +72,25 @@ def handwritten(red: list[bool], stop: list[bool]) -> int:
     return flagged
 
 
+def first_flag(red: list[bool], stop: list[bool]) -> int | None:
+    """The first step `handwritten` flags (the cross-check, not timed)."""
+    active, prev = False, True
+    for i, (r, s) in enumerate(zip(red, stop, strict=True)):
+        if r and (active or not prev):
+            active = True
+            if not s:
+                return i
+        else:
+            active = False
+        prev = r
+    return None
+
+
 # ---------------------------------------------------------------------------------------
 # competitors (run inside benchmarks/.venv)
 
 
-def tools(trace: Path, steps: int) -> dict[str, float]:
+def tools(trace: Path, steps: int, rtamt_steps: int) -> dict[str, float]:
     import rtamt
     from reelay.discrete_timed_monitor import discrete_timed_monitor
 
@@ -100,7 +114,7 @@ def tools(trace: Path, steps: int) -> dict[str, float]:
         spec.parse()
         return spec
 
-    n_rtamt = min(len(red), 20_000)
+    n_rtamt = min(len(red), rtamt_steps)
     fr = [float(x) for x in red[:n_rtamt]]
     fs = [float(x) for x in stop[:n_rtamt]]
 
@@ -176,12 +190,12 @@ def ours(red_arr: np.ndarray, stop_arr: np.ndarray) -> dict[str, float]:
     one = parse_spec(f"signal red : bool\nsignal stop : bool\nproperty rbar : {RBAR}\n")
     out["offline_check_columns_1_prop"] = rate(lambda: check_columns(one, cols), n)
 
-    # agreement: the first flagged step of the hand-written automaton is where we decide
-    first_flag = next((i for i in range(n) if handwritten(red[: i + 1], stop[: i + 1])), None) \
-        if n <= 200_000 else None
-    decided = run_letters(auto, letters)[1]
-    if first_flag is not None:
-        assert decided == first_flag, (decided, first_flag)
+    # agreement: every monitor is decided (violated) where the hand-written one first flags
+    decided = {run_letters(compile_monitor(t).automaton, letters)[1] for t in (FUTURE, RBAR, PAST)}
+    step = gen.PROPERTIES["rbar"]().step
+    decided.add(next((i for i, (r, s) in enumerate(zip(red, stop, strict=True))
+                      if step(r, s) == "violated"), None))
+    assert decided == {first_flag(red, stop)}, decided
 
     from hprl.ltl import load_spec
 
@@ -207,12 +221,13 @@ def ours(red_arr: np.ndarray, stop_arr: np.ndarray) -> dict[str, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=1_000_000)
-    ap.add_argument("--tool-steps", type=int, default=100_000,
-                    help="steps for reelay (rtamt takes at most 20,000: it is ~50x slower)")
+    ap.add_argument("--tool-steps", type=int, default=100_000, help="steps for reelay")
+    ap.add_argument("--rtamt-steps", type=int, default=20_000,
+                    help="steps for rtamt (about 50 s per million steps)")
     ap.add_argument("--tools", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.tools:
-        print(json.dumps(tools(args.tools, args.tool_steps)))
+        print(json.dumps(tools(args.tools, args.tool_steps, args.rtamt_steps)))
         return
 
     red, stop = make_trace(args.steps)
@@ -220,11 +235,14 @@ def main() -> None:
     np.savez(trace, red=red, stop=stop)
     python = ensure_tools_venv()
     theirs = json.loads(subprocess.run(
-        [str(python), __file__, "--tools", str(trace), "--tool-steps", str(args.tool_steps)],
+        [str(python), __file__, "--tools", str(trace), "--tool-steps", str(args.tool_steps),
+         "--rtamt-steps", str(args.rtamt_steps)],
         check=True, capture_output=True, text=True).stdout)
     mine = ours(red, stop)
 
-    print(f"trace: {args.steps:,} steps ({int(red.sum()):,} red); CPU steps/s, best of 3")
+    print(f"trace: {args.steps:,} steps ({int(red.sum()):,} red); CPU steps/s, best of 3 "
+          f"(reelay: first {min(args.tool_steps, args.steps):,} steps, rtamt: first "
+          f"{min(args.rtamt_steps, args.steps):,}, one run each)")
     print(f"{'measure':34} {'steps/s':>14} {'/ hand-written':>15}")
     for label, table in (("ours", mine), ("tools", theirs)):
         hand = table["handwritten"]
