@@ -16,7 +16,7 @@ from hprl.cli import ltl_app
 from hprl.codegen import CodegenError, generate, write
 from hprl.ltl import load_spec, parse_spec
 
-SPEC = "specs/driving.ltl"
+SPEC = str(Path(__file__).resolve().parent.parent / "specs" / "driving.ltl")
 
 
 def load(path: Path) -> ModuleType:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import random
 import time
+from pathlib import Path
 
 import pytest
 
@@ -11,6 +12,7 @@ from hprl.ltl import load_spec, parse_formula
 from hprl.ltl.formula import G, Implies, Not, Y
 from hprl.monitors import Automaton, Monitor, SignalError, SpecMonitor, Verdict, compile_monitor
 
+DRIVING = Path(__file__).resolve().parent.parent / "specs" / "driving.ltl"
 V, S, P = Verdict.VIOLATED, Verdict.SATISFIED, Verdict.PENDING
 
 
@@ -77,7 +79,7 @@ def test_monitor_api() -> None:
 
 
 def test_compile_times() -> None:
-    spec = load_spec("specs/driving.ltl")
+    spec = load_spec(DRIVING)
     from hprl.monitors import build_automaton
 
     for prop in spec.properties.values():
@@ -98,7 +100,7 @@ ROW = dict(light="green", speed=3.0, dist_lead=30.0, lat_gap=2.0, lane_change=Fa
 
 
 def test_spec_monitor() -> None:
-    m = load_spec("specs/driving.ltl").monitor()
+    m = load_spec(DRIVING).monitor()
     assert isinstance(m, SpecMonitor)
     assert set(m.step(ROW).values()) == {P}
     out = m.step({**ROW, "light": "red", "brake": 1.0, "throttle": 0.0})
@@ -120,7 +122,7 @@ def test_spec_monitor() -> None:
     ],
 )
 def test_spec_monitor_bad_rows(change: dict[str, object], message: str) -> None:
-    m = load_spec("specs/driving.ltl").monitor()
+    m = load_spec(DRIVING).monitor()
     with pytest.raises(SignalError, match=message):
         m.step({**ROW, **change})
     row = dict(ROW)
@@ -134,7 +136,7 @@ def test_offline_matches_online_on_random_traces() -> None:
 
     from hprl.monitors.trace import check_columns
 
-    spec = load_spec("specs/driving.ltl")
+    spec = load_spec(DRIVING)
     rng = random.Random(7)
     for trial in range(30):
         n = rng.choice([1, 5, 40, 300, 2000])

@@ -16,8 +16,8 @@ from hprl.ltl import load_spec
 from hprl.monitors import Verdict
 from hprl.monitors.trace import TraceError, check_trace, read_trace, run_letters
 
-SPEC = "specs/driving.ltl"
-EXAMPLE = "specs/example_trace.csv"
+SPEC = str(Path(__file__).resolve().parent.parent / "specs" / "driving.ltl")
+EXAMPLE = str(Path(SPEC).parent / "example_trace.csv")
 runner = CliRunner()
 
 
