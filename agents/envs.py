@@ -365,6 +365,7 @@ class _TurnEnv(ManoeuvreEnv):
     OBS_BOUNDS = ((-5.0, 0.0, 0.0, 0.0, -np.pi), (5.0, 100.0, 50.0, 25.0, np.pi))
     EXIT: ClassVar[str]  # exit node: "1" = left of o0, "3" = right
     PHASE = Phase(green=15.0, yellow=3.0, red=20.0)
+    START_BEFORE = 3.5  # m from the ego centre to the junction entry at reset
 
     def _build(self) -> None:
         IntersectionEnv._make_road(cast(IntersectionEnv, self))
@@ -380,7 +381,7 @@ class _TurnEnv(ManoeuvreEnv):
         self.route = [("o0", "ir0", 0), ("ir0", "il" + self.EXIT, 0),
                       ("il" + self.EXIT, "o" + self.EXIT, 0)]
         approach = self.road.network.get_lane(self.route[0])
-        self._add_ego(self.route[0], approach.length - 3.5, rng.uniform(5.0, 8.0),
+        self._add_ego(self.route[0], approach.length - self.START_BEFORE, rng.uniform(5.0, 8.0),
                       rng.uniform(-0.3, 0.3), rng.uniform(-0.03, 0.03))
         exit_lane = self.road.network.get_lane(self.route[2])
         self.target = exit_lane.position(5.0, 0.0)
@@ -451,6 +452,9 @@ class LeftTurnEnv(_TurnEnv):
 
     STEER = (-0.5, -0.2)
     EXIT = "1"
+    # Its 13 m arc needs less steer than the 0.2 floor allows from 3.5 m out (the car cuts
+    # inside even at minimum steer), so the program hands over 1.5 m later.
+    START_BEFORE = 2.0
 
 
 class RightTurnEnv(_TurnEnv):
