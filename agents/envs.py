@@ -5,12 +5,13 @@ highway-env's pandas `KinematicObservation`), accepts a `[throttle, steer]` acti
 manoeuvre's Table 1 range (or a full `Control`, for a shield), and pays the paper's reward
 terms (eqs 3–5). Episodes end on the sub-goal (success), a collision or leaving the road; the
 time limit is the gymnasium `TimeLimit` added by registration. Scenes are sparse (3–4 other
-actors) so a step costs well under a millisecond of simulation.
+actors) so a step costs a few milliseconds (see benchmarks/bench_observation.py).
 
 Reward constants: the paper names C1, C2, C3, β and r_sub_goal but gives no values; the values
 below are ours. r_c = −C1 is paid on a collision and also on leaving the road (ours: in CARLA
-the kerb is a collision; without it the turn agents learn to end episodes by driving off). β is the paper's (−1 below the target speed, +1 above, i.e. −|Δv|). The
-paper's unit weights are kept; distances and speed errors are divided by a fixed scale
+the kerb is a collision; without it the turn agents learn to end episodes by driving off).
+β is the paper's (−1 below the target speed, +1 above, i.e. −|Δv|). The paper's unit
+weights are kept; distances and speed errors are divided by a fixed scale
 (ours) so that no term dwarfs the others and per-step rewards stay within a few units.
 """
 
