@@ -13,10 +13,11 @@ from typing import Annotated
 
 import typer
 
+from hprl.agents import cli as agents_cli
 from hprl.ltl import SpecError, classify, load_spec, normal_form
 from hprl.ltl.spec import Spec
 
-from .defaults import default_spec_path
+from .defaults import default_spec_path, default_trace_path
 
 ltl_app = typer.Typer(
     name="hprl-ltl",
@@ -123,11 +124,62 @@ app.add_typer(ltl_app, name="ltl")
 
 
 @app.command("demo")
-def demo() -> None:
-    """The main job on shipped defaults: check and compile the shipped driving spec."""
-    path = default_spec_path()
-    typer.echo(f"== 1. checking the shipped spec {path}")
-    check(path)
+def demo(
+    out: Annotated[Path, typer.Option("-o", "--out", help="Where generated files go.")] = Path(
+        "out/demo"
+    ),
+    episodes: Annotated[int, typer.Option(min=1, help="Episodes per shipped agent.")] = 3,
+) -> None:
+    """The main job on shipped defaults: spec, monitors, example trace, every agent.
+
+    Checks and compiles the shipped driving spec, monitors the shipped example trace, and
+    loads and runs every shipped agent for a few seeded episodes.
+    """
+    from hprl.agents.models import ALGO_NAMES, ModelError, load_model
+    from hprl.agents.training import evaluate
+    from hprl.codegen import CodegenError, write
+    from hprl.monitors.trace import TraceError, check_trace, render_text
+
+    spec_path = default_spec_path()
+    typer.echo(f"== 1. checking the shipped spec {spec_path}")
+    check(spec_path)
+    spec = load_spec_or_exit(spec_path)
+
+    typer.echo(f"== 2. generating standalone monitors into {out}")
+    try:
+        for path in write(spec, out):
+            typer.echo(f"  {path}")
+    except (CodegenError, OSError) as err:
+        raise _fail(f"{out}: error: {err}") from None
+
+    trace = default_trace_path()
+    typer.echo(f"== 3. monitoring the shipped example trace {trace}")
+    try:
+        report = check_trace(spec, trace)
+    except TraceError as err:
+        raise _fail(str(err)) from None
+    for line in render_text(spec, report):
+        typer.echo(f"  {line}")
+
+    typer.echo(f"== 4. loading every shipped agent, {episodes} seeded episodes each")
+    from hprl.agents.envs import NAMES
+
+    for agent in NAMES:
+        for algo in ALGO_NAMES:
+            try:
+                model = load_model(agent, algo)
+            except ModelError as err:
+                raise _fail(f"error: {err}") from None
+            r = evaluate(model, agent, algo, episodes, 10_000)
+            typer.echo(
+                f"  {agent:<18} {algo:<5} success {r.success_rate:6.1%}  "
+                f"collisions {r.collision_rate:6.1%}  mean return {r.mean_return:8.2f}"
+            )
+
+
+# `hprl train` / `hprl eval` live with the agents (hprl.agents.cli imports nothing heavy)
+app.command("train")(agents_cli.train)
+app.command("eval")(agents_cli.evaluate)
 
 
 def main() -> None:
