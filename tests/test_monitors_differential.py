@@ -27,6 +27,8 @@ from hprl.ltl.transform import FormulaClass, classify
 from hprl.monitors import Verdict, automaton_of
 
 FULL = bool(os.environ.get("HPRL_FULL"))
+# the full run takes about 20 minutes per family on a shared 2-core machine
+slow_when_full = pytest.mark.timeout(4 * 3600 if FULL else 300)
 ATOMS = ("a", "b", "c")
 UNARY = sorted(fm.UNARY_OPS, key=lambda o: o.value)
 BINARY = sorted(fm.BINARY_OPS, key=lambda o: o.value)
@@ -82,6 +84,7 @@ def check_sound_and_safety_complete(f: Formula, lasso: Lasso) -> None:
         assert seen[-1] is Verdict.VIOLATED, f"safety {f} false on {lasso} never violated"
 
 
+@slow_when_full
 @pytest.mark.parametrize("family,ops", [("future", FUTURE), ("past", WITH_PAST)])
 def test_random_formulas_against_oracle(family: str, ops: dict[str, list[fm.Op]]) -> None:
     rng = random.Random(f"differential-{family}")
@@ -92,6 +95,7 @@ def test_random_formulas_against_oracle(family: str, ops: dict[str, list[fm.Op]]
             check_sound_and_safety_complete(f, random_lasso(rng))
 
 
+@slow_when_full
 def test_rbar_formulas_against_oracle() -> None:
     """Rbar nested with past and future: the shapes of the shipped properties and worse."""
     rng = random.Random("differential-rbar")
@@ -118,6 +122,7 @@ WORDS = [list(w) for n in range(3) for w in itertools.product(LETTERS, repeat=n)
 LOOPS = [list(w) for n in (1, 2) for w in itertools.product(LETTERS, repeat=n)]
 
 
+@slow_when_full
 def test_exactness_by_enumeration() -> None:
     rng = random.Random("exactness")
     n_formulas = 2000 if FULL else 50
