@@ -256,6 +256,10 @@ def main() -> None:
         raw = gen_rate / theirs[tool]
         print(f"generated (slowest of 3) vs {tool:14} {raw:10.1f}x  "
               f"(normalised by hand-written: {raw / norm:.1f}x)")
+    # like for like: our offline path (propositions + letters + run) against rtamt's
+    raw = mine["offline_check_columns_1_prop"] / theirs["rtamt_offline"]
+    print(f"offline (1 property) vs rtamt_offline  {raw:10.1f}x  "
+          f"(normalised by hand-written: {raw / norm:.1f}x)")
     print()
     for k, v in mine.items():
         if k.startswith("compile"):
