@@ -387,15 +387,3 @@ def _evaluate_const(e: Expr, consts: Mapping[str, Const]) -> float:
     a, b = _evaluate_const(e.left, consts), _evaluate_const(e.right, consts)
     return {"+": a + b, "-": a - b, "*": a * b}[e.op] if e.op != "/" else a / b
 
-
-__all__ = [
-    "Const",
-    "Property",
-    "Proposition",
-    "Signal",
-    "SignalType",
-    "Spec",
-    "SpecError",
-    "load_spec",
-    "parse_spec",
-]

@@ -11,6 +11,8 @@ from hprl.agents.control import Control
 from hprl.agents.envs import C1, C2, C3, NAMES, R_SUB_GOAL, ManoeuvreEnv, make_env
 from hprl.agents.world import Traffic
 
+from agents_scenes import scene
+
 PAPER_OBS = {
     "drive_straight": ("dx_target", "dx_centre", "v_ego", "dx_lead"),
     "left_turn": ("dx_centre", "dx_target", "dx_nearest", "v_ego", "d_angle"),
@@ -25,14 +27,6 @@ TABLE_1 = {  # (throttle range, steer range), right steer positive
     "change_left_lane": ((0.4, 0.5), (-0.3, -0.1)),
     "change_right_lane": ((0.4, 0.5), (0.1, 0.3)),
 }
-
-
-def scene(name: str, seed: int = 0) -> ManoeuvreEnv:
-    env = make_env(name).unwrapped
-    assert isinstance(env, ManoeuvreEnv)
-    env.reset(seed=seed)
-    env.road.vehicles = [env.ego]
-    return env
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -6,17 +6,11 @@ import numpy as np
 import pytest
 
 from hprl.agents.control import Control
-from hprl.agents.envs import CAP, ManoeuvreEnv, make_env
+from hprl.agents.envs import CAP, ManoeuvreEnv
 from hprl.agents.perception import SIGNAL_TYPES, Perception
 from hprl.agents.world import Traffic
 
-
-def scene(name: str, seed: int = 0) -> ManoeuvreEnv:
-    env = make_env(name).unwrapped
-    assert isinstance(env, ManoeuvreEnv)
-    env.reset(seed=seed)
-    env.road.vehicles = [env.ego]
-    return env
+from agents_scenes import scene
 
 
 def spec_signal_names() -> set[str]:
