@@ -160,8 +160,11 @@ class AtomEvaluator:
             return a - b
         if e.op == "*":
             return a * b
-        if np.any(np.asarray(b) == 0):
-            raise SignalError(f"division by zero in {e}")
+        zero = np.flatnonzero(np.asarray(b) == 0)
+        if zero.size:
+            # columns (offline) name the first offending step; a single row has none
+            where = f"step {zero[0]}: " if isinstance(b, np.ndarray) else ""
+            raise SignalError(f"{where}division by zero in {e}")
         return a / b
 
 

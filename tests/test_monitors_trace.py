@@ -149,3 +149,16 @@ def test_vectorised_run_matches_stepping() -> None:
                 if decided is None and auto.verdicts[s] is not Verdict.PENDING:
                     decided = i
             assert run_letters(auto, word) == (s, decided), (text, n)
+
+
+def test_division_by_zero_names_the_step(tmp_path: Path) -> None:
+    spec = tmp_path / "dz.ltl"
+    spec.write_text(
+        "signal a : float\nsignal b : float\ncontrol brake : float\n"
+        "property p : G(a / b < 1.0 -> brake >= 0.5)\n"
+    )
+    trace = tmp_path / "dz.csv"
+    trace.write_text("a,b,brake\n1.0,2.0,1.0\n1.0,4.0,1.0\n1.0,0.0,0.0\n")
+    result = runner.invoke(ltl_app, ["monitor", str(spec), str(trace)])
+    assert result.exit_code == 2
+    assert f"{trace}: error: step 2: division by zero in a / b" in result.output
