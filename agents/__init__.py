@@ -10,8 +10,9 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from hprl.agents.catalog import ALGO_NAMES, NAMES
     from hprl.agents.control import EMERGENCY_STOP, Control
-    from hprl.agents.envs import NAMES, ManoeuvreEnv, make_env
+    from hprl.agents.envs import ManoeuvreEnv, make_env
     from hprl.agents.models import (
         ModelError,
         check_shipped_models,
@@ -23,7 +24,7 @@ if TYPE_CHECKING:
 
 _EXPORTS = {
     "Control": "control", "EMERGENCY_STOP": "control",
-    "NAMES": "envs", "ManoeuvreEnv": "envs", "make_env": "envs",
+    "NAMES": "catalog", "ALGO_NAMES": "catalog", "ManoeuvreEnv": "envs", "make_env": "envs",
     "ModelError": "models", "check_shipped_models": "models", "load_model": "models",
     "shipped_models": "models",
     "Perception": "perception",
@@ -31,6 +32,7 @@ _EXPORTS = {
 }
 
 __all__ = [
+    "ALGO_NAMES",
     "EMERGENCY_STOP",
     "NAMES",
     "Control",

@@ -12,11 +12,11 @@ from typing import Annotated
 
 import typer
 
+from hprl.agents.catalog import ALGO_NAMES, NAMES
+
 app = typer.Typer(help="Train and evaluate the manoeuvre agents.", no_args_is_help=True,
                   pretty_exceptions_enable=False)
 
-AGENTS = ("drive_straight", "left_turn", "right_turn", "change_left_lane", "change_right_lane")
-ALGOS = ("dqn", "ddpg")
 
 
 def _fail(message: str) -> typer.Exit:
@@ -25,15 +25,15 @@ def _fail(message: str) -> typer.Exit:
 
 
 def _check(agent: str, algo: str) -> None:
-    if agent not in AGENTS:
-        raise _fail(f"unknown agent {agent!r}; expected one of: {', '.join(AGENTS)}")
-    if algo not in ALGOS:
+    if agent not in NAMES:
+        raise _fail(f"unknown agent {agent!r}; expected one of: {', '.join(NAMES)}")
+    if algo not in ALGO_NAMES:
         raise _fail(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
 
 
 @app.command()
 def train(
-    agent: Annotated[str, typer.Argument(help="Manoeuvre: " + ", ".join(AGENTS))],
+    agent: Annotated[str, typer.Argument(help="Manoeuvre: " + ", ".join(NAMES))],
     algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
     steps: Annotated[int, typer.Option(min=1, help="Environment steps")] = 20_000,
     seed: Annotated[int, typer.Option(help="Learner and env seed")] = 0,
@@ -52,7 +52,7 @@ def train(
 
 @app.command("eval")
 def evaluate(
-    agent: Annotated[str, typer.Argument(help="Manoeuvre: " + ", ".join(AGENTS))],
+    agent: Annotated[str, typer.Argument(help="Manoeuvre: " + ", ".join(NAMES))],
     algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
     episodes: Annotated[int, typer.Option(min=1, help="Seeded episodes")] = 100,
     first_seed: Annotated[int, typer.Option(help="Seed of the first episode")] = 1000,

@@ -31,6 +31,7 @@ from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, Road, RoadNetwork
 from highway_env.vehicle.kinematics import Vehicle
 
+from hprl.agents.catalog import NAMES
 from hprl.agents.control import Control
 from hprl.agents.world import (
     EgoVehicle,
@@ -54,7 +55,6 @@ V_TARGET = 10.0  # m/s, straight-driving target speed (ours; urban 36 km/h)
 D_SAFE = 20.0  # m, lead gap beyond which r_lon saturates (ours)
 D_NEAR = 20.0  # m, nearest-object distance beyond which r_n saturates (ours)
 
-NAMES = ("drive_straight", "left_turn", "right_turn", "change_left_lane", "change_right_lane")
 
 
 class ControlAction(ActionType):

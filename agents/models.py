@@ -5,7 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from hprl.agents.envs import NAMES, check_name
+from hprl.agents.catalog import ALGO_NAMES, NAMES
+from hprl.agents.envs import check_name
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -13,7 +14,6 @@ if TYPE_CHECKING:
     from hprl.agents.training import EvalResult
 
 MODEL_DIR = Path(__file__).parent / "models"
-ALGO_NAMES = ("dqn", "ddpg")
 #: The acceptance bar each shipped model must meet on its own env.
 MIN_SUCCESS = 0.90
 MAX_COLLISIONS = 0.02

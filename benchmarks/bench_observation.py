@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from hprl.agents.envs import NAMES, make_env
+from hprl.agents.catalog import NAMES
+from hprl.agents.envs import make_env
 
 KINEMATICS: dict[str, Any] = {"observation": {"type": "Kinematics"}}
 

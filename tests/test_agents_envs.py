@@ -7,8 +7,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from hprl.agents.catalog import NAMES
 from hprl.agents.control import Control
-from hprl.agents.envs import C1, C2, C3, NAMES, R_SUB_GOAL, ManoeuvreEnv, make_env
+from hprl.agents.envs import C1, C2, C3, R_SUB_GOAL, ManoeuvreEnv, make_env
 from hprl.agents.world import Traffic
 
 from agents_scenes import scene

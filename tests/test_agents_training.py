@@ -13,8 +13,8 @@ from typer.testing import CliRunner
 
 from hprl import agents
 from hprl.agents import models
-from hprl.agents.cli import AGENTS, app
-from hprl.agents.envs import NAMES
+from hprl.agents.catalog import ALGO_NAMES, NAMES
+from hprl.agents.cli import app
 from hprl.agents.models import (
     MAX_COLLISIONS,
     MIN_SUCCESS,
@@ -84,13 +84,12 @@ def test_cli_module_imports_no_heavy_dependency() -> None:
     assert out.stdout.strip() == "[]"
 
 
-def test_cli_agent_list_is_the_env_list() -> None:
-    assert AGENTS == NAMES
+def test_every_advertised_name_resolves() -> None:
     for name in agents.__all__:  # every advertised name resolves lazily
         getattr(agents, name)
 
 
-@pytest.mark.parametrize("algo", models.ALGO_NAMES)
+@pytest.mark.parametrize("algo", ALGO_NAMES)
 @pytest.mark.parametrize("agent", NAMES)
 def test_shipped_model_meets_bar(agent: str, algo: str) -> None:
     if not model_path(agent, algo).is_file():
