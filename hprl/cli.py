@@ -52,7 +52,10 @@ SpecArg = Annotated[Path, typer.Argument(help="Spec file (.ltl).", show_default=
 @ltl_app.command("check")
 def check(spec: SpecArg) -> None:
     """Check a spec; print each property's normal form and class, or every error."""
-    loaded = load_spec_or_exit(spec)
+    _print_summary(spec, load_spec_or_exit(spec))
+
+
+def _print_summary(spec: Path, loaded: Spec) -> None:
     typer.echo(
         f"{spec}: ok, {len(loaded.signals)} signals, {len(loaded.props)} propositions, "
         f"{len(loaded.properties)} properties"
@@ -135,15 +138,16 @@ def demo(
     Checks and compiles the shipped driving spec, monitors the shipped example trace, and
     loads and runs every shipped agent for a few seeded episodes.
     """
-    from hprl.agents.models import ALGO_NAMES, ModelError, load_model
+    from hprl.agents.catalog import ALGO_NAMES, NAMES
+    from hprl.agents.models import ModelError, load_model
     from hprl.agents.training import evaluate
     from hprl.codegen import CodegenError, write
     from hprl.monitors.trace import TraceError, check_trace, render_text
 
     spec_path = default_spec_path()
     typer.echo(f"== 1. checking the shipped spec {spec_path}")
-    check(spec_path)
     spec = load_spec_or_exit(spec_path)
+    _print_summary(spec_path, spec)
 
     typer.echo(f"== 2. generating standalone monitors into {out}")
     try:
@@ -162,8 +166,6 @@ def demo(
         typer.echo(f"  {line}")
 
     typer.echo(f"== 4. loading every shipped agent, {episodes} seeded episodes each")
-    from hprl.agents.envs import NAMES
-
     for agent in NAMES:
         for algo in ALGO_NAMES:
             try:

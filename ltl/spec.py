@@ -293,7 +293,7 @@ class _Checker:
         if f is not None and not builder.names_used:
             self.error(expr_tree, "property uses no declared signal, control or proposition")
             f = None
-        names = {n: line for n, line in ((p.name, p.line) for p in self.properties.values())}
+        names = {p.name: p.line for p in self.properties.values()}
         if self._declare(name_tok, namespace=names) and f is not None:
             name = str(name_tok)
             self.properties[name] = Property(name, f, name_tok.line or 0, self._doc(st))
