@@ -19,7 +19,14 @@ from pathlib import Path
 
 from hprl.ltl.formula import Abs, BinOp, Cmp, Expr, Formula, Neg, Num, Op, Var
 from hprl.ltl.spec import Spec
-from hprl.monitors import Automaton, automaton_of
+from hprl.monitors import (
+    DEFAULT_MAX_STATES,
+    Automaton,
+    DecisionDiagram,
+    StateLimitError,
+    automaton_of,
+)
+from hprl.monitors.automaton import DENSE_ATOMS
 from hprl.monitors.signals import signals_used
 
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -122,23 +129,41 @@ def _property_source(spec: Spec, name: str, auto: Automaton, emit: _Emitter) -> 
     for p in params:
         identifier(p)
     verdict_names = [v.name for v in auto.verdicts]
-    flat = [str(t) for row in auto.transitions for t in row]
     n = len(auto.atoms)
-    terms = []
-    for i, key in enumerate(auto.atoms):
+    atom_src = []
+    for key in auto.atoms:
         atom = next(a for a in prop.formula.atoms() if a.atom_key == key)
-        src = emit.formula(atom)
-        terms.append(src if i == 0 else f"({src} << {i})")
-    index = " + ".join(["self.state", *terms])
+        atom_src.append(emit.formula(atom))
     signature = "".join(f", {p}: {_PY_TYPE[spec.signals[p].type.kind]}" for p in params)
     row_args = ", ".join(f"row[{p!r}]" for p in params)
-    return f'''
-
+    if n <= DENSE_ATOMS:
+        flat = [str(t) for row in auto.transitions for t in row]
+        terms = [src if i == 0 else f"({src} << {i})" for i, src in enumerate(atom_src)]
+        index = " + ".join(["self.state", *terms])
+        tables = f"""
 # `state` holds the current state shifted left by the number of atoms ({n}), so that one
 # addition of the letter bits indexes the flat transition table
 _NEXT_{cls} = tuple(t << {n} for t in {_tuple(flat)})
 _VERDICT_{cls} = tuple(v for v in {_tuple(verdict_names)} for _ in range({1 << n}))
-
+"""
+        step = f"""    def step(self{signature}, _next: tuple[int, ...] = _NEXT_{cls},
+             _verdict: tuple[str, ...] = _VERDICT_{cls}) -> str:
+        s = self.state = _next[{index}]
+        return _verdict[s]"""
+    else:
+        tables = f"""
+# {n} atoms: each state's successor is found by a decision diagram over the atoms, emitted
+# as nested conditionals (only the atoms that matter in that state are evaluated)
+_VERDICT_{cls} = {_tuple(verdict_names)}
+"""
+        body = _dispatch(auto, atom_src, 0, auto.num_states, "        ")
+        step = f"""    def step(self{signature}, _verdict: tuple[str, ...] = _VERDICT_{cls}) -> str:
+        s = self.state
+{body}
+        self.state = s
+        return _verdict[s]"""
+    return f'''
+{tables}
 
 class {cls}:
     """Monitor of property {name!r}; `FORMULA` is its text, `ATOMS` its letter bits."""
@@ -158,23 +183,43 @@ class {cls}:
     def verdict(self) -> str:
         return _VERDICT_{cls}[self.state]
 
-    def step(self{signature}, _next: tuple[int, ...] = _NEXT_{cls},
-             _verdict: tuple[str, ...] = _VERDICT_{cls}) -> str:
-        s = self.state = _next[{index}]
-        return _verdict[s]
+{step}
 
     def step_row(self, row: dict[str, object]) -> str:
         return self.step({row_args})  # type: ignore[arg-type]
 '''
 
 
-def generate(spec: Spec) -> dict[str, str]:
+def _dispatch(auto: Automaton, atom_src: list[str], lo: int, hi: int, indent: str) -> str:
+    """States lo..hi-1 by bisection on `s`, each state's decision diagram at the leaves."""
+    if hi - lo == 1:
+        return _decide(auto.decisions, auto.decisions.roots[lo], atom_src, indent)
+    mid = (lo + hi) // 2
+    return (f"{indent}if s < {mid}:\n{_dispatch(auto, atom_src, lo, mid, indent + '    ')}\n"
+            f"{indent}else:\n{_dispatch(auto, atom_src, mid, hi, indent + '    ')}")
+
+
+def _decide(dd: DecisionDiagram, ref: int, atom_src: list[str], indent: str) -> str:
+    if ref < 0:
+        return f"{indent}s = {~ref}"
+    deeper = indent + "    "
+    return (f"{indent}if {atom_src[dd.var[ref]]}:\n{_decide(dd, dd.hi[ref], atom_src, deeper)}\n"
+            f"{indent}else:\n{_decide(dd, dd.lo[ref], atom_src, deeper)}")
+
+
+def generate(spec: Spec, max_states: int = DEFAULT_MAX_STATES) -> dict[str, str]:
     """File name -> content: the module and one DOT file per property."""
     mod = module_name(spec)
     emit = _Emitter(spec)
     if not re.fullmatch(r"[0-9a-f]{64}", spec.sha256):
         raise CodegenError("spec has no sha256")
-    automata = {name: automaton_of(p.formula) for name, p in spec.properties.items()}
+    automata = {}
+    for name, p in spec.properties.items():
+        try:
+            automata[name] = automaton_of(p.formula, max_states)
+        except StateLimitError as err:
+            raise CodegenError(f"property {name!r}: {err}; a generated module needs the whole "
+                               "automaton (raise --max-states)") from None
     signals = [identifier(s) for s in spec.signals]
     head = f'''"""Exact LTL3 runtime monitors for the properties of a spec, generated by
 `hprl-ltl compile` from a spec file with sha256 {spec.sha256}.
@@ -209,10 +254,10 @@ def monitors() -> dict[str, object]:
     return files
 
 
-def write(spec: Spec, out_dir: str | Path) -> list[Path]:
+def write(spec: Spec, out_dir: str | Path, max_states: int = DEFAULT_MAX_STATES) -> list[Path]:
     """Generate into a temporary directory next to `out_dir`, then move into place, so a
     failure leaves no partial output. Returns the written paths."""
-    files = generate(spec)  # every error happens before anything touches the disk
+    files = generate(spec, max_states)  # every error happens before anything touches the disk
     out = Path(out_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))

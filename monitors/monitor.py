@@ -1,4 +1,9 @@
-"""Online monitors: one formula (`Monitor`) or every property of a spec (`SpecMonitor`)."""
+"""Online monitors: one formula (`Monitor`) or every property of a spec (`SpecMonitor`).
+
+A monitor steps the formula's minimal automaton when it has at most `max_states` states,
+else an `OnTheFly` machine that builds states as the trace reaches them; the verdicts
+are the same exact LTL3 verdicts either way.
+"""
 
 from __future__ import annotations
 
@@ -9,58 +14,110 @@ from hprl.ltl.formula import Formula
 from hprl.ltl.parser import parse_formula
 from hprl.ltl.spec import Spec
 
-from .automaton import Automaton, Verdict, build_automaton
+from .automaton import DENSE_ATOMS, Automaton, Verdict, check_letter, encode
+from .construction import DEFAULT_MAX_STATES, OnTheFly, StateLimitError, build_automaton
 from .signals import AtomEvaluator, SignalError, check_row, letters, signals_used
+
+Machine = Automaton | OnTheFly
 
 
 @lru_cache(maxsize=256)
-def automaton_of(f: Formula) -> Automaton:
-    """The (cached) minimal monitor automaton of a formula."""
-    return build_automaton(f)
+def _explicit(f: Formula, max_states: int) -> Automaton | StateLimitError:
+    try:
+        return build_automaton(f, max_states)
+    except StateLimitError as err:  # cached too: a big formula is not retried
+        return err
 
 
-def compile_monitor(formula: Formula | str) -> Monitor:
+def automaton_of(f: Formula, max_states: int = DEFAULT_MAX_STATES) -> Automaton:
+    """The (cached) minimal monitor automaton of a formula; `StateLimitError` when it
+    needs more than `max_states` states."""
+    out = _explicit(f, max_states)
+    if isinstance(out, StateLimitError):
+        raise StateLimitError(str(out))
+    return out
+
+
+def machine_of(f: Formula, max_states: int = DEFAULT_MAX_STATES) -> Machine:
+    """The minimal automaton if it fits `max_states`, else a fresh on-the-fly machine."""
+    out = _explicit(f, max_states)
+    return OnTheFly(f) if isinstance(out, StateLimitError) else out
+
+
+def _formula(formula: object) -> Formula:
+    if isinstance(formula, Formula):
+        return formula
+    if isinstance(formula, str):
+        return parse_formula(formula)
+    raise TypeError(f"expected a Formula or its text, got {type(formula).__name__}")
+
+
+def compile_monitor(formula: Formula | str, max_states: int = DEFAULT_MAX_STATES) -> Monitor:
     """A fresh monitor of a formula (or its text; identifiers are boolean atoms)."""
-    f = parse_formula(formula) if isinstance(formula, str) else formula
-    return Monitor(automaton_of(f))
+    return Monitor(machine_of(_formula(formula), max_states))
 
 
 class Monitor:
-    """Steps one automaton; `verdict` is the LTL3 verdict of the prefix read so far."""
+    """Steps one machine; `verdict` is the LTL3 verdict of the prefix read so far."""
 
-    __slots__ = ("_flat", "_keys", "_shift", "_state", "_verdicts", "automaton")
+    __slots__ = ("_flat", "_shift", "_size", "_state", "_successor", "_verdicts", "atoms",
+                 "machine")
 
-    def __init__(self, automaton: Automaton) -> None:
-        self.automaton = automaton
-        self._keys = automaton.atoms
-        self._shift = len(automaton.atoms)
-        # one flat tuple indexed by (state << n) | letter: the fastest lookup in CPython
-        self._flat = tuple(t for row in automaton.transitions for t in row)
-        self._verdicts = automaton.verdicts
-        self._state = automaton.initial
+    def __init__(self, machine: Machine) -> None:
+        self.machine = machine
+        self.atoms = machine.atoms
+        self._shift = len(self.atoms)
+        self._size = 1 << self._shift
+        self._verdicts = machine.verdicts
+        self._successor = machine.successor
+        # small alphabets: one flat tuple indexed by (state << n) | letter, the fastest
+        # lookup in CPython; otherwise the per-state decision diagram or on-the-fly cache
+        self._flat: tuple[int, ...] | None = None
+        if isinstance(machine, Automaton) and self._shift <= DENSE_ATOMS:
+            self._flat = tuple(t for row in machine.transitions for t in row)
+        self._state = machine.initial
+
+    @property
+    def automaton(self) -> Automaton:
+        """The explicit minimal automaton (`StateLimitError` for an on-the-fly monitor)."""
+        if isinstance(self.machine, OnTheFly):
+            raise StateLimitError(f"{self.machine.explorer.formula}: monitored on the fly, "
+                                  "its whole automaton exceeds the state limit")
+        return self.machine
 
     def step(self, valuation: Mapping[str, object]) -> Verdict:
-        """Read one letter: each atom's truth, by atom_key."""
+        """Read one letter: each atom's truth (a bool), by atom_key."""
         letter = 0
         bit = 1
         try:
-            for key in self._keys:
-                if valuation[key]:
+            for key in self.atoms:
+                value = valuation[key]
+                if value is True:
                     letter |= bit
+                elif value is not False:
+                    letter = encode(self.atoms, valuation)  # a numpy bool, or an error
+                    break
                 bit <<= 1
-        except KeyError:
-            missing = [k for k in self._keys if k not in valuation]
-            raise KeyError(f"valuation has no value for atom(s) {missing}") from None
-        self._state = s = self._flat[(self._state << self._shift) | letter]
-        return self._verdicts[s]
+        except (KeyError, TypeError):
+            encode(self.atoms, valuation)  # raises the SignalError that names the problem
+            raise
+        return self._advance(letter)
 
     def step_letter(self, letter: int) -> Verdict:
-        """Read one letter given as a bitmask over `automaton.atoms`."""
-        self._state = s = self._flat[(self._state << self._shift) | letter]
+        """Read one letter given as a bitmask over `atoms`."""
+        if not (type(letter) is int and 0 <= letter < self._size):
+            letter = check_letter(self.atoms, letter)
+        return self._advance(letter)
+
+    def _advance(self, letter: int) -> Verdict:
+        if self._flat is not None:
+            self._state = s = self._flat[(self._state << self._shift) | letter]
+        else:
+            self._state = s = self._successor(self._state, letter)
         return self._verdicts[s]
 
     def reset(self) -> None:
-        self._state = self.automaton.initial
+        self._state = self.machine.initial
 
     @property
     def state(self) -> int:
@@ -72,10 +129,21 @@ class Monitor:
 
     @property
     def num_states(self) -> int:
-        return self.automaton.num_states
+        """States of the automaton (for an on-the-fly monitor: built so far)."""
+        return self.machine.num_states
 
     def to_dot(self, name: str = "monitor") -> str:
         return self.automaton.to_dot(name)
+
+    def __repr__(self) -> str:
+        kind = "on the fly" if isinstance(self.machine, OnTheFly) else "minimal"
+        return (f"<Monitor {self.formula!r}: {kind}, {self.num_states} states, "
+                f"state {self._state} {self.verdict.value}>")
+
+    @property
+    def formula(self) -> str:
+        m = self.machine
+        return str(m.explorer.formula) if isinstance(m, OnTheFly) else m.formula
 
 
 class SpecMonitor:
@@ -85,19 +153,19 @@ class SpecMonitor:
     propositions and comparisons are evaluated from it and the spec's consts.
     """
 
-    def __init__(self, spec: Spec) -> None:
+    def __init__(self, spec: Spec, max_states: int = DEFAULT_MAX_STATES) -> None:
         self.spec = spec
-        self.monitors = {name: Monitor(automaton_of(p.formula))
+        self.monitors = {name: Monitor(machine_of(p.formula, max_states))
                          for name, p in spec.properties.items()}
         self.needed = signals_used(spec, [p.formula for p in spec.properties.values()])
-        self._atoms = tuple(sorted({a for m in self.monitors.values() for a in m.automaton.atoms}))
+        self._atoms = tuple(sorted({a for m in self.monitors.values() for a in m.atoms}))
         self._evaluator = AtomEvaluator(spec)
 
     def step(self, row: Mapping[str, object]) -> dict[str, Verdict]:
         """Check the row (raises `SignalError` naming the bad signal), then step all."""
         check_row(self.spec, self.needed, row)
         values = dict(zip(self._atoms, self._evaluator.values(self._atoms, row), strict=True))
-        return {name: m.step_letter(letters([values[a] for a in m.automaton.atoms]))
+        return {name: m.step_letter(letters([values[a] for a in m.atoms]))
                 for name, m in self.monitors.items()}
 
     def reset(self) -> None:
@@ -107,6 +175,9 @@ class SpecMonitor:
     @property
     def verdicts(self) -> dict[str, Verdict]:
         return {name: m.verdict for name, m in self.monitors.items()}
+
+    def __repr__(self) -> str:
+        return f"<SpecMonitor {self.spec.file}: {len(self.monitors)} properties>"
 
 
 __all__ = ["Monitor", "SignalError", "SpecMonitor", "Verdict", "compile_monitor"]

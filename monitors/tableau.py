@@ -20,15 +20,17 @@ formula, set when the edge does not postpone it.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 from itertools import combinations
+from typing import Protocol, TypeVar
 
 from hprl.ltl.formula import FALSE, TRUE, And, Formula, Op, Or, R, S, T, U, make
 from hprl.ltl.transform import nnf
 
 _PAST_CORE = frozenset({Op.Y, Op.Z, Op.S, Op.T})
+B = TypeVar("B")
 
 
 @lru_cache(maxsize=1 << 14)
@@ -89,44 +91,74 @@ class PastTracker:
         self._memo: dict[tuple[int, int], tuple[int, int]] = {}
 
     def step(self, bits: int, letter: int) -> tuple[int, int]:
+        """The past atoms' values (bit i = `outputs[i]`) and the next carries on `letter`."""
         key = (bits, letter & self.atom_mask)
         hit = self._memo.get(key)
         if hit is None:
-            hit = self._memo[key] = self._compute(bits, letter)
+            outs, nexts = self.evaluate(bits, lambda i: bool(letter >> i & 1), _BOOLS)
+            hit = self._memo[key] = (sum(1 << i for i, v in enumerate(outs) if v),
+                                     sum(1 << i for i, v in enumerate(nexts) if v))
         return hit
 
-    def _compute(self, bits: int, letter: int) -> tuple[int, int]:
-        now: dict[Formula, bool] = {}
-        new_bits = 0
+    def evaluate(
+        self, bits: int, atom: Callable[[int], B], alg: Algebra[B]
+    ) -> tuple[list[B], list[B]]:
+        """The past atoms' values and the next carries as elements of a boolean algebra:
+        plain bools for one letter, or guards (BDDs over the atoms) for all letters at once."""
+        now: dict[Formula, B] = {}
 
-        def val(g: Formula) -> bool:
-            if g.op is Op.TRUE:
-                return True
-            if g.op is Op.FALSE:
-                return False
+        def val(g: Formula) -> B:
+            if g.op is Op.TRUE or g.op is Op.FALSE:
+                return alg.const(g.op is Op.TRUE)
             if g.op is Op.AP:
-                return bool(letter >> self._atom_index[g.atom_key] & 1)
+                return atom(self._atom_index[g.atom_key])
             if g.op is Op.NOT:
-                return not val(g.left)
+                return alg.neg(val(g.left))
             if g.op is Op.AND:
-                return val(g.left) and val(g.right)
+                return alg.conj(val(g.left), val(g.right))
             if g.op is Op.OR:
-                return val(g.left) or val(g.right)
+                return alg.disj(val(g.left), val(g.right))
             return now[g]
 
+        nexts: list[B] = []
         for g in self.nodes:  # post-order: children first
-            i = self._carry[g]
-            carry = bool(bits >> i & 1)
+            carry = bool(bits >> self._carry[g] & 1)
             if g.op in (Op.Y, Op.Z):
-                now[g] = carry
-                nxt = val(g.left)
-            elif g.op is Op.S:
-                now[g] = nxt = val(g.right) or (val(g.left) and carry)
-            else:  # T
-                now[g] = nxt = val(g.right) and (val(g.left) or carry)
-            new_bits |= int(nxt) << i
-        out = sum(1 << i for i, g in enumerate(self.outputs) if now[g])
-        return out, new_bits
+                now[g] = alg.const(carry)
+                nexts.append(val(g.left))
+                continue
+            if g.op is Op.S:  # b | (a & carry)
+                now[g] = alg.disj(val(g.right), val(g.left)) if carry else val(g.right)
+            else:  # T: b & (a | carry)
+                now[g] = val(g.right) if carry else alg.conj(val(g.right), val(g.left))
+            nexts.append(now[g])
+        return [now[g] for g in self.outputs], nexts
+
+
+class Algebra(Protocol[B]):
+    """The boolean operations the past tracker needs."""
+
+    def const(self, value: bool) -> B: ...
+    def neg(self, a: B) -> B: ...
+    def conj(self, a: B, b: B) -> B: ...
+    def disj(self, a: B, b: B) -> B: ...
+
+
+class _Bools:
+    def const(self, value: bool) -> bool:
+        return value
+
+    def neg(self, a: bool) -> bool:
+        return not a
+
+    def conj(self, a: bool, b: bool) -> bool:
+        return a and b
+
+    def disj(self, a: bool, b: bool) -> bool:
+        return a or b
+
+
+_BOOLS = _Bools()
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,30 +186,25 @@ class _Cover:
     postponed: int
 
 
-@dataclass(frozen=True)
+StateKey = tuple[frozenset[Formula], frozenset[Formula], bool]
+
+
 class Tableau:
-    """A Büchi automaton with one initial state per root formula (φ and ¬φ share it)."""
+    """A Büchi automaton with one initial state per root formula (φ and ¬φ share it),
+    built lazily: a state's edges are expanded the first time they are asked for, so an
+    on-the-fly monitor only pays for the states a trace reaches.
 
-    atoms: tuple[str, ...]
-    tracker: PastTracker
-    initials: tuple[int, ...]
-    edges: tuple[tuple[Edge, ...], ...]
-    all_marks: int
+    A state is (obligations, committed set, first step?). `subsumes(p, q)` is a sound
+    language inclusion L(q) ⊆ L(p): more obligations and fewer commitments only restrict.
+    """
 
-
-def build_tableau(roots: Iterable[Formula], atoms: tuple[str, ...]) -> Tableau:
-    """The tableau of each root (already in `core` form) over the given real atoms."""
-    return _Builder(tuple(roots), atoms).build()
-
-
-class _Builder:
-    def __init__(self, roots: tuple[Formula, ...], atoms: tuple[str, ...]) -> None:
-        self.roots = roots
+    def __init__(self, roots: Iterable[Formula], atoms: tuple[str, ...]) -> None:
+        self.roots = tuple(roots)
         self.atoms = atoms
         self.atom_index = {a: i for i, a in enumerate(atoms)}
         closure: list[Formula] = []
         seen: set[Formula] = set()
-        for r in roots:
+        for r in self.roots:
             for g in r.subformulas():
                 if g not in seen:
                     seen.add(g)
@@ -186,6 +213,7 @@ class _Builder:
         self.tracker = PastTracker(past_atoms, self.atom_index)
         self.past_index = {g: i for i, g in enumerate(past_atoms)}
         self.until_bit = {g: 1 << i for i, g in enumerate(g for g in closure if g.op is Op.U)}
+        self.all_marks = sum(self.until_bit.values())
         commit: list[Formula] = []
         for g in closure:
             if g.op in _PAST_CORE and g.has_future():
@@ -197,34 +225,46 @@ class _Builder:
         ]
         self.has_z_commit = any(g.op in (Op.Z, Op.T) and g.has_future() for g in closure)
         self.cover_memo: dict[frozenset[Formula], list[_Cover]] = {}
+        self.keys: list[StateKey] = []
+        self._index: dict[StateKey, int] = {}
+        self._edges: dict[int, tuple[Edge, ...]] = {}
+        self.initials = tuple(
+            self._state((frozenset([r]), frozenset(), self.has_z_commit)) for r in self.roots)
 
-    def build(self) -> Tableau:
-        index: dict[tuple[frozenset[Formula], frozenset[Formula], bool], int] = {}
-        keys: list[tuple[frozenset[Formula], frozenset[Formula], bool]] = []
+    @property
+    def num_states(self) -> int:
+        """States discovered so far (all of them once every state's edges were asked)."""
+        return len(self.keys)
 
-        def state(key: tuple[frozenset[Formula], frozenset[Formula], bool]) -> int:
-            if key not in index:
-                index[key] = len(keys)
-                keys.append(key)
-            return index[key]
+    def _state(self, key: StateKey) -> int:
+        if key not in self._index:
+            self._index[key] = len(self.keys)
+            self.keys.append(key)
+        return self._index[key]
 
-        first = self.has_z_commit
-        initials = tuple(state((frozenset([r]), frozenset(), first)) for r in self.roots)
-        edges: list[tuple[Edge, ...]] = []
-        all_marks = sum(self.until_bit.values())
-        while len(edges) < len(keys):
-            obligations, committed, first = keys[len(edges)]
-            out: list[Edge] = []
-            for k in self.commit_sets:
-                for c in self._covers(obligations | k):
-                    if not c.yreq <= committed or not (first or c.zreq <= committed):
-                        continue
-                    target = state((c.nxt, k, False))
-                    e = Edge(c.pos, c.neg, c.ppos, c.pneg, target, all_marks & ~c.postponed)
-                    if e not in out:
-                        out.append(e)
-            edges.append(tuple(out))
-        return Tableau(self.atoms, self.tracker, initials, tuple(edges), all_marks)
+    def edges(self, q: int) -> tuple[Edge, ...]:
+        """The edges out of state `q` (expanded on first use)."""
+        hit = self._edges.get(q)
+        if hit is not None:
+            return hit
+        obligations, committed, first = self.keys[q]
+        out: list[Edge] = []
+        for k in self.commit_sets:
+            for c in self._covers(obligations | k):
+                if not c.yreq <= committed or not (first or c.zreq <= committed):
+                    continue
+                target = self._state((c.nxt, k, False))
+                e = Edge(c.pos, c.neg, c.ppos, c.pneg, target, self.all_marks & ~c.postponed)
+                if e not in out:
+                    out.append(e)
+        self._edges[q] = edges = tuple(out)
+        return edges
+
+    def subsumes(self, p: int, q: int) -> bool:
+        """True when L(q) ⊆ L(p) by construction, so q adds nothing beside p in a subset."""
+        (op, cp, fp), (oq, cq, fq) = self.keys[p], self.keys[q]
+        return fp == fq and op <= oq and cq <= cp
+
 
     def _covers(self, obligations: frozenset[Formula]) -> list[_Cover]:
         """Every way to satisfy all obligations at this step (the GPVW node expansion)."""
@@ -289,3 +329,8 @@ class _Builder:
                 result.append(_Cover(pos, neg, ppos, pneg, nxt, yreq, zreq, post))
         self.cover_memo[obligations] = result
         return result
+
+
+def build_tableau(roots: Iterable[Formula], atoms: tuple[str, ...]) -> Tableau:
+    """The (lazy) tableau of each root (already in `core` form) over the given real atoms."""
+    return Tableau(roots, atoms)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,8 +26,9 @@ import pyarrow.parquet as pq
 
 from hprl.ltl.spec import Signal, Spec
 
-from .automaton import Automaton, Verdict
-from .monitor import automaton_of
+from .automaton import DENSE_ATOMS, Automaton, Verdict
+from .construction import DEFAULT_MAX_STATES, OnTheFly
+from .monitor import machine_of
 from .signals import AtomEvaluator, SignalError, check_value, letters, signals_used
 
 
@@ -56,63 +57,94 @@ class TraceReport:
         return any(r.verdict is Verdict.VIOLATED for r in self.results)
 
 
-def check_trace(spec: Spec, path: str | Path) -> TraceReport:
+def check_trace(spec: Spec, path: str | Path,
+                max_states: int = DEFAULT_MAX_STATES) -> TraceReport:
     """Read, validate and monitor a trace file; raises `TraceError` on bad input."""
     columns = read_trace(spec, path)
-    results = check_columns(spec, columns)
+    results = check_columns(spec, columns, max_states)
     steps = len(next(iter(columns.values()))) if columns else 0
     return TraceReport(str(path), steps, results, columns)
 
 
-def check_columns(spec: Spec, columns: Mapping[str, np.ndarray]) -> tuple[PropertyResult, ...]:
+def check_columns(spec: Spec, columns: Mapping[str, np.ndarray],
+                  max_states: int = DEFAULT_MAX_STATES) -> tuple[PropertyResult, ...]:
     """Every property's verdict on validated columns (one array per signal)."""
-    autos = {name: automaton_of(p.formula) for name, p in spec.properties.items()}
-    keys = tuple(sorted({a for auto in autos.values() for a in auto.atoms}))
+    machines = {name: machine_of(p.formula, max_states) for name, p in spec.properties.items()}
+    keys = tuple(sorted({a for m in machines.values() for a in m.atoms}))
     values = dict(zip(keys, AtomEvaluator(spec).values(keys, columns), strict=True))
     n = len(next(iter(columns.values())))
     out = []
-    for name, auto in autos.items():
-        word = letters([values[a] for a in auto.atoms]) if auto.atoms else np.zeros(n, np.int64)
-        state, decided = run_letters(auto, np.asarray(word, dtype=np.int64))
-        out.append(PropertyResult(name, auto.verdicts[state], decided))
+    for name, machine in machines.items():
+        word = (letters([values[a] for a in machine.atoms]) if machine.atoms
+                else np.zeros(n, np.int64))
+        state, decided = run_letters(machine, np.asarray(word, dtype=np.int64))
+        out.append(PropertyResult(name, machine.verdicts[state], decided))
     return tuple(out)
 
 
-def run_letters(auto: Automaton, word: np.ndarray) -> tuple[int, int | None]:
+# a letter table of states × distinct letters of the trace is used up to this many cells
+_TABLE_CELLS = 1 << 24
+
+
+def run_letters(machine: Automaton | OnTheFly, word: np.ndarray) -> tuple[int, int | None]:
     """The final state after `word` and the first index after which the verdict is
     decided (None if it never is)."""
     n = len(word)
-    k, width = auto.num_states, 1 << len(auto.atoms)
-    decided = [v is not Verdict.PENDING for v in auto.verdicts]
+    if machine.verdicts[machine.initial] is not Verdict.PENDING:
+        return machine.initial, 0 if n else None
+    if isinstance(machine, OnTheFly):
+        return _first_decided(machine.successor, machine.verdicts, word, machine.initial, 0)
+    if len(machine.atoms) <= DENSE_ATOMS:
+        table = np.asarray(machine.transitions, dtype=np.intp)
+    else:  # the dense table over the letters that actually occur
+        uniq, inverse = np.unique(word, return_inverse=True)
+        k = machine.num_states
+        if k * len(uniq) > _TABLE_CELLS:
+            return _first_decided(machine.successor, machine.verdicts, word, machine.initial, 0)
+        states = np.repeat(np.arange(k, dtype=np.int64), len(uniq))
+        table = machine.decisions.successors(states, np.tile(uniq, k)).reshape(k, len(uniq))
+        word = inverse.ravel()
+    return _run_table(table, list(machine.verdicts), word, machine.initial)
+
+
+def _run_table(
+    table: np.ndarray, verdicts: list[Verdict], word: np.ndarray, state: int
+) -> tuple[int, int | None]:
+    n = len(word)
+    k, width = table.shape
+    decided = [v is not Verdict.PENDING for v in verdicts]
+    rows = table.tolist()
+
+    def step(s: int, letter: int) -> int:
+        return int(rows[s][letter])
+
     # in a minimal automaton all violated (all satisfied) states are equivalent, so a
     # decided state is an absorbing sink: the run can stop there
-    if decided[auto.initial]:
-        return auto.initial, 0 if n else None
     length = max(16, math.isqrt(n // 4))
     chunks = n // length
-    state = auto.initial
     if chunks:
-        flat = np.asarray(auto.transitions, dtype=np.intp).ravel()
+        flat = table.astype(np.intp).ravel()
         cols = word[: chunks * length].reshape(chunks, length).T.copy()
         maps = np.broadcast_to(np.arange(k, dtype=np.intp) * width, (chunks, k)).copy()
         for t in range(length):
             maps = flat[maps + cols[t][:, None]]
             maps *= width
-        table = (maps // width).tolist()
+        ends = (maps // width).tolist()
         for c in range(chunks):
-            end = table[c][state]
+            end = ends[c][state]
             if decided[end]:
-                return _first_decided(auto, word[c * length : (c + 1) * length], state, c * length)
+                return _first_decided(step, verdicts, word[c * length : (c + 1) * length],
+                                      state, c * length)
             state = end
-    return _first_decided(auto, word[chunks * length :], state, chunks * length)
+    return _first_decided(step, verdicts, word[chunks * length :], state, chunks * length)
 
 
 def _first_decided(
-    auto: Automaton, word: np.ndarray, state: int, offset: int
+    step: Callable[[int, int], int], verdicts: Sequence[Verdict], word: np.ndarray,
+    state: int, offset: int,
 ) -> tuple[int, int | None]:
-    trans, verdicts = auto.transitions, auto.verdicts
     for i, letter in enumerate(word.tolist()):
-        state = trans[state][letter]
+        state = step(state, letter)
         if verdicts[state] is not Verdict.PENDING:
             return state, offset + i
     return state, None

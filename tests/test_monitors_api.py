@@ -72,7 +72,7 @@ def test_monitor_api() -> None:
     assert m.step({"red": True, "stop": False}) is V
     m.reset()
     assert m.verdict is P and m.step({"red": True, "stop": False}) is P
-    with pytest.raises(KeyError, match="stop"):
+    with pytest.raises(SignalError, match="stop"):
         m.step({"red": True})
     dot = m.to_dot("red_light")
     assert dot.startswith("digraph red_light {") and "violated" in dot
