@@ -63,6 +63,7 @@ class Explorer:
         self.g = Guards(len(self.atoms))
         self._past: dict[int, tuple[list[int], list[tuple[int, int]]]] = {}
         self._product: dict[Node, list[tuple[int, Node, int]]] = {}
+        self._targets: dict[Node, list[tuple[Node, int]]] = {}
         self.alive: set[Node] = set()
         self.dead: set[Node] = set()
 
@@ -111,8 +112,18 @@ class Explorer:
         self._product[node] = out
         return out
 
-    def _graph_successors(self, node: Node) -> list[Node]:
-        return [t for _, t, _ in self.product_edges(node)]
+    def product_targets(self, node: Node) -> list[tuple[Node, int]]:
+        """(successor node, marks) of the product edges: all emptiness needs. Without
+        past atoms no guard can be empty (the tableau drops contradictory cubes), so no
+        BDD is built — the on-the-fly monitor's hot path."""
+        hit = self._targets.get(node)
+        if hit is None:
+            if self.tab.tracker.nodes:
+                hit = [(t, m) for _, t, m in self.product_edges(node)]
+            else:
+                hit = [((e.target, 0), e.marks) for e in self.tab.edges(node[0])]
+            self._targets[node] = hit
+        return hit
 
     # -- emptiness ---------------------------------------------------------------------
 
@@ -126,14 +137,14 @@ class Explorer:
             if len(seen) > max_nodes:
                 raise StateLimitError(f"the tableau product needs more than {max_nodes} "
                                       "nodes")
-            return self._graph_successors(node)
+            return [t for t, _ in self.product_targets(node)]
 
         all_marks = self.tab.all_marks
         for scc in sccs(roots, successors):
             members = set(scc)
             marks, internal, exits = 0, False, False
             for v in scc:
-                for _, t, m in self.product_edges(v):
+                for t, m in self.product_targets(v):
                     if t in members:
                         internal = True
                         marks |= m
@@ -157,10 +168,10 @@ class Explorer:
         roots: list[list[int]] = [[0, 0]]  # [dfs number, marks merged into this root]
         arcs: list[int] = [0]  # marks on the edge that entered each root
         active: list[Node] = [node]
-        todo = [(node, iter(self.product_edges(node)))]
+        todo = [(node, iter(self.product_targets(node)))]
         while todo:
             v, it = todo[-1]
-            for _, w, m in it:
+            for w, m in it:
                 if w in self.dead:
                     continue
                 if w in self.alive:
@@ -171,7 +182,7 @@ class Explorer:
                     roots.append([number[w], 0])
                     arcs.append(m)
                     active.append(w)
-                    todo.append((w, iter(self.product_edges(w))))
+                    todo.append((w, iter(self.product_targets(w))))
                     break
                 if number[w] >= 0:  # w is in a component still open: merge up to it
                     acc = m
@@ -331,34 +342,61 @@ class OnTheFly:
     """An exact monitor whose states are built as the trace reaches them.
 
     State ids are handed out in order of discovery; each (state, letter) successor is
-    computed once and cached. Nothing bounds the number of states but the trace: a
-    formula like `G(a -> X^30 b)` (about 2^30 states in all) is monitored over a million
-    steps by visiting only the states those steps reach."""
+    computed once and cached. A formula like `G(a -> X^30 b)` (about 2^30 states in all)
+    is monitored over a million steps by visiting only the states those steps reach. The
+    cache is bounded: past `cache_states` states everything is dropped but the initial
+    and the current state (their tableau states carried over by their obligations), so
+    memory stays bounded whatever the trace; verdicts are unchanged."""
 
-    def __init__(self, f: Formula) -> None:
+    def __init__(self, f: Formula, cache_states: int = 1 << 14) -> None:
+        self.formula = f
+        self.cache_states = cache_states
         self.explorer = Explorer(f)
         self.atoms = self.explorer.atoms
-        start = self.explorer.initial_key()
-        self._index: dict[Key, int] = {start: 0}
-        self._keys: list[Key] = [start]
-        self.verdicts: list[Verdict] = [verdict_of(start)]
-        self._next: list[dict[int, int]] = [{}]
         self.initial = 0
+        self.verdicts: list[Verdict] = []
+        self._index: dict[Key, int] = {}
+        self._keys: list[Key] = []
+        self._next: list[dict[int, int]] = []
+        self._id(self.explorer.initial_key())
 
     @property
     def num_states(self) -> int:
-        """Monitor states built so far."""
+        """Monitor states in the cache now."""
         return len(self._keys)
+
+    def _id(self, key: Key) -> int:
+        hit = self._index.get(key)
+        if hit is None:
+            hit = self._index[key] = len(self._keys)
+            self._keys.append(key)
+            self.verdicts.append(verdict_of(key))
+            self._next.append({})
+        return hit
 
     def successor(self, state: int, letter: int) -> int:
         hit = self._next[state].get(letter)
         if hit is None:
             key = self.explorer.step(self._keys[state], letter)
-            hit = self._index.get(key)
-            if hit is None:
-                hit = self._index[key] = len(self._keys)
-                self._keys.append(key)
-                self.verdicts.append(verdict_of(key))
-                self._next.append({})
-            self._next[state][letter] = hit
+            if len(self._keys) >= self.cache_states:
+                return self._flush(key)
+            hit = self._next[state][letter] = self._id(key)
         return hit
+
+    def _flush(self, current: Key) -> int:
+        """Start a fresh explorer; re-enter the initial and the current state."""
+        old = self.explorer.tab
+        start = self._keys[self.initial]
+        self.explorer = ex = Explorer(self.formula)
+
+        def carry(key: Key) -> Key:
+            bits, phi, neg = key
+            return (bits, frozenset(ex.tab.state_of(old.keys[q]) for q in phi),
+                    frozenset(ex.tab.state_of(old.keys[q]) for q in neg))
+
+        self._index.clear()
+        self._keys.clear()
+        self._next.clear()
+        self.verdicts.clear()  # the list object is shared with `Monitor`: clear in place
+        self._id(carry(start))
+        return self._id(carry(current))

@@ -16,9 +16,8 @@ from hprl.ltl.spec import Spec
 
 from .automaton import DENSE_ATOMS, Automaton, Verdict, check_letter, encode
 from .construction import DEFAULT_MAX_STATES, OnTheFly, StateLimitError, build_automaton
+from .product import Machine, Product, components
 from .signals import AtomEvaluator, SignalError, check_row, letters, signals_used
-
-Machine = Automaton | OnTheFly
 
 
 @lru_cache(maxsize=256)
@@ -39,7 +38,12 @@ def automaton_of(f: Formula, max_states: int = DEFAULT_MAX_STATES) -> Automaton:
 
 
 def machine_of(f: Formula, max_states: int = DEFAULT_MAX_STATES) -> Machine:
-    """The minimal automaton if it fits `max_states`, else a fresh on-the-fly machine."""
+    """What a monitor of `f` steps: for a conjunction of parts over disjoint atoms, the
+    product of the parts' machines; else the minimal automaton if it fits `max_states`,
+    else a fresh on-the-fly machine."""
+    parts = components(f)
+    if len(parts) > 1:
+        return Product(f, [machine_of(p, max_states) for p in parts])
     out = _explicit(f, max_states)
     return OnTheFly(f) if isinstance(out, StateLimitError) else out
 
@@ -79,11 +83,14 @@ class Monitor:
 
     @property
     def automaton(self) -> Automaton:
-        """The explicit minimal automaton (`StateLimitError` for an on-the-fly monitor)."""
-        if isinstance(self.machine, OnTheFly):
-            raise StateLimitError(f"{self.machine.explorer.formula}: monitored on the fly, "
-                                  "its whole automaton exceeds the state limit")
-        return self.machine
+        """The explicit minimal automaton (`StateLimitError` when it exceeds the limit)."""
+        m = self.machine
+        if isinstance(m, Automaton):
+            return m
+        if isinstance(m, OnTheFly):
+            raise StateLimitError(f"{m.formula}: monitored on the fly, its whole automaton "
+                                  "exceeds the state limit")
+        return automaton_of(m.formula)
 
     def step(self, valuation: Mapping[str, object]) -> Verdict:
         """Read one letter: each atom's truth (a bool), by atom_key."""
@@ -136,14 +143,14 @@ class Monitor:
         return self.automaton.to_dot(name)
 
     def __repr__(self) -> str:
-        kind = "on the fly" if isinstance(self.machine, OnTheFly) else "minimal"
+        kind = {Automaton: "minimal", OnTheFly: "on the fly", Product: "product"}[
+            type(self.machine)]
         return (f"<Monitor {self.formula!r}: {kind}, {self.num_states} states, "
                 f"state {self._state} {self.verdict.value}>")
 
     @property
     def formula(self) -> str:
-        m = self.machine
-        return str(m.explorer.formula) if isinstance(m, OnTheFly) else m.formula
+        return str(self.machine.formula)
 
 
 class SpecMonitor:

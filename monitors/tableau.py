@@ -209,6 +209,7 @@ class Tableau:
                 if g not in seen:
                     seen.add(g)
                     closure.append(g)
+        self._rank = {g: i for i, g in enumerate(closure)}  # a cheap deterministic order
         past_atoms = [g for g in closure if is_past_atom(g)]
         self.tracker = PastTracker(past_atoms, self.atom_index)
         self.past_index = {g: i for i, g in enumerate(past_atoms)}
@@ -229,14 +230,15 @@ class Tableau:
         self._index: dict[StateKey, int] = {}
         self._edges: dict[int, tuple[Edge, ...]] = {}
         self.initials = tuple(
-            self._state((frozenset([r]), frozenset(), self.has_z_commit)) for r in self.roots)
+            self.state_of((frozenset([r]), frozenset(), self.has_z_commit)) for r in self.roots)
 
     @property
     def num_states(self) -> int:
         """States discovered so far (all of them once every state's edges were asked)."""
         return len(self.keys)
 
-    def _state(self, key: StateKey) -> int:
+    def state_of(self, key: StateKey) -> int:
+        """The state with this key (added if new)."""
         if key not in self._index:
             self._index[key] = len(self.keys)
             self.keys.append(key)
@@ -253,7 +255,7 @@ class Tableau:
             for c in self._covers(obligations | k):
                 if not c.yreq <= committed or not (first or c.zreq <= committed):
                     continue
-                target = self._state((c.nxt, k, False))
+                target = self.state_of((c.nxt, k, False))
                 e = Edge(c.pos, c.neg, c.ppos, c.pneg, target, self.all_marks & ~c.postponed)
                 if e not in out:
                     out.append(e)
@@ -272,9 +274,12 @@ class Tableau:
         if memo is not None:
             return memo
         result: list[_Cover] = []
+        # each state asks once per commit set; only with commit sets can states share
+        remember = len(self.commit_sets) > 1
         empty: frozenset[Formula] = frozenset()
         # (pending, done, pos, neg, ppos, pneg, next, yreq, zreq, postponed)
-        start = (tuple(sorted(obligations)), empty, 0, 0, 0, 0, empty, empty, empty, 0)
+        start = (tuple(sorted(obligations, key=self._rank.__getitem__)), empty, 0, 0, 0, 0,
+                 empty, empty, empty, 0)
         stack = [start]
         while stack:
             pending, done, pos, neg, ppos, pneg, nxt, yreq, zreq, post = stack.pop()
@@ -327,7 +332,8 @@ class Tableau:
                     stack.append((a_pend, done, pos, neg, ppos, pneg, a_nxt, a_y, a_z, a_post))
             if not dead:
                 result.append(_Cover(pos, neg, ppos, pneg, nxt, yreq, zreq, post))
-        self.cover_memo[obligations] = result
+        if remember:
+            self.cover_memo[obligations] = result
         return result
 
 

@@ -26,9 +26,10 @@ import pyarrow.parquet as pq
 
 from hprl.ltl.spec import Signal, Spec
 
-from .automaton import DENSE_ATOMS, Automaton, Verdict
+from .automaton import DENSE_ATOMS, Verdict
 from .construction import DEFAULT_MAX_STATES, OnTheFly
 from .monitor import machine_of
+from .product import Machine, Product
 from .signals import AtomEvaluator, SignalError, check_value, letters, signals_used
 
 
@@ -86,12 +87,25 @@ def check_columns(spec: Spec, columns: Mapping[str, np.ndarray],
 _TABLE_CELLS = 1 << 24
 
 
-def run_letters(machine: Automaton | OnTheFly, word: np.ndarray) -> tuple[int, int | None]:
+def run_letters(machine: Machine, word: np.ndarray) -> tuple[int, int | None]:
     """The final state after `word` and the first index after which the verdict is
     decided (None if it never is)."""
     n = len(word)
     if machine.verdicts[machine.initial] is not Verdict.PENDING:
         return machine.initial, 0 if n else None
+    if isinstance(machine, Product):  # each part on its own letters, then combined
+        runs = [run_letters(p, machine.project_word(j, word))
+                for j, p in enumerate(machine.parts)]
+        final = machine.state_of(tuple(s for s, _ in runs))
+        verdicts = [p.verdicts[s] for p, (s, _) in zip(machine.parts, runs, strict=True)]
+        steps = [d for _, d in runs]
+        if Verdict.VIOLATED in verdicts:
+            decided = min(d for v, d in zip(verdicts, steps, strict=True)
+                          if v is Verdict.VIOLATED and d is not None)
+            return final, decided
+        if all(v is Verdict.SATISFIED for v in verdicts):
+            return final, max(d for d in steps if d is not None)
+        return final, None
     if isinstance(machine, OnTheFly):
         return _first_decided(machine.successor, machine.verdicts, word, machine.initial, 0)
     if len(machine.atoms) <= DENSE_ATOMS:
