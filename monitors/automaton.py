@@ -96,6 +96,8 @@ class Automaton:
             raise AutomatonError(f"{len(self.atoms)} atoms: a letter holds at most {MAX_ATOMS}")
         if len(self.edges) != len(self.verdicts) or not 0 <= self.initial < len(self.edges):
             raise AutomatonError("edges, verdicts and initial state do not agree")
+        for s, out in enumerate(self.edges):
+            _check_partition(s, [c for guard, _ in out for c in guard], len(self.atoms))
         object.__setattr__(self, "decisions", _decision_diagram(self.edges))
 
     @property
@@ -186,35 +188,45 @@ def _dot_str(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+def _check_partition(state: int, cubes: list[tuple[int, int]], n: int) -> None:
+    """Pairwise disjoint cubes whose sizes add up to 2^n: every letter in exactly one."""
+    size = sum(1 << (n - (p | q).bit_count()) for p, q in cubes)
+    pos = np.asarray([p for p, _ in cubes], dtype=np.uint64)
+    neg = np.asarray([q for _, q in cubes], dtype=np.uint64)
+    for lo in range(0, len(cubes), 512):  # a row block at a time: bounded memory
+        p, q = pos[lo:lo + 512, None], neg[lo:lo + 512, None]
+        clash = ((p & neg[None, :]) | (q & pos[None, :])) == 0
+        clash[np.arange(len(p)), np.arange(lo, lo + len(p))] = False
+        if clash.any():
+            raise AutomatonError(f"state {state}: two guards' cubes overlap")
+    if size != 1 << n:
+        raise AutomatonError(f"state {state}: the guards do not cover every letter")
+
+
 def _decision_diagram(edges: tuple[tuple[tuple[Guard, int], ...], ...]) -> DecisionDiagram:
-    """Shared, reduced decision nodes for every state's partition, splitting on the
-    lowest atom any remaining cube tests. Checks the partition on the way: a letter no
-    guard admits, or one that two successors' guards both admit, is an `AutomatonError`."""
+    """Shared, reduced decision nodes for every state's partition (checked before),
+    splitting on the lowest atom any remaining cube tests."""
     var: list[int] = []
     lo: list[int] = []
     hi: list[int] = []
     nodes: dict[tuple[int, int, int], int] = {}
     memo: dict[frozenset[tuple[int, int, int]], int] = {}
 
-    def build(items: frozenset[tuple[int, int, int]], state: int) -> int:
+    def build(items: frozenset[tuple[int, int, int]]) -> int:
         hit = memo.get(items)
         if hit is not None:
             return hit
         targets = {t for _, _, t in items}
-        if not targets:
-            raise AutomatonError(f"state {state}: the guards do not cover every letter")
         if len(targets) == 1:
             ref = ~targets.pop()
         else:
             care = 0
             for pos, neg, _ in items:
                 care |= pos | neg
-            if not care:
-                raise AutomatonError(f"state {state}: the guards of two successors overlap")
             i = (care & -care).bit_length() - 1
             bit = 1 << i
-            low = build(frozenset((p, n & ~bit, t) for p, n, t in items if not p & bit), state)
-            high = build(frozenset((p & ~bit, n, t) for p, n, t in items if not n & bit), state)
+            low = build(frozenset((p, n & ~bit, t) for p, n, t in items if not p & bit))
+            high = build(frozenset((p & ~bit, n, t) for p, n, t in items if not n & bit))
             if low == high:
                 ref = low
             else:
@@ -228,8 +240,8 @@ def _decision_diagram(edges: tuple[tuple[tuple[Guard, int], ...], ...]) -> Decis
         memo[items] = ref
         return ref
 
-    roots = tuple(build(frozenset((p, n, t) for guard, t in out for p, n in guard), s)
-                  for s, out in enumerate(edges))
+    roots = tuple(build(frozenset((p, n, t) for guard, t in out for p, n in guard))
+                  for out in edges)
     return DecisionDiagram(tuple(var), tuple(lo), tuple(hi), roots)
 
 
