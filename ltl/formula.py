@@ -403,6 +403,14 @@ def _level(f: Formula) -> int:
 
 
 def _print(f: Formula) -> str:
+    """Children first over the distinct subformulas, so the stack stays flat."""
+    text: dict[Formula, str] = {}
+    for g in f.subformulas():
+        text[g] = _print_node(g, text)
+    return text[f]
+
+
+def _print_node(f: Formula, text: dict[Formula, str]) -> str:
     if f.op is Op.TRUE:
         return "true"
     if f.op is Op.FALSE:
@@ -412,15 +420,14 @@ def _print(f: Formula) -> str:
     if f.op in UNARY_OPS:
         # a comparison operand gets parentheses for the reader: `!(x < 3)`, not `!x < 3`
         arg = f.left
-        inner = f"({arg.atom})" if isinstance(arg.atom, Cmp) else _wrap(arg, _UNARY_LEVEL)
+        inner = f"({arg.atom})" if isinstance(arg.atom, Cmp) else _wrap(arg, _UNARY_LEVEL, text)
         space = "" if f.op is Op.NOT or inner.startswith("(") else " "
         return f"{f.op.value}{space}{inner}"
     level = _level(f)
-    left = _wrap(f.left, level + 1)
-    right = _wrap(f.right, level)
+    left = _wrap(f.left, level + 1, text)
+    right = _wrap(f.right, level, text)
     return f"{left} {f.op.value} {right}"
 
 
-def _wrap(f: Formula, min_level: int) -> str:
-    text = _print(f)
-    return f"({text})" if _level(f) < min_level else text
+def _wrap(f: Formula, min_level: int, text: dict[Formula, str]) -> str:
+    return f"({text[f]})" if _level(f) < min_level else text[f]

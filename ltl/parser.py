@@ -9,6 +9,7 @@ messages are identical in both places.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
@@ -63,6 +64,11 @@ class Scope(Protocol):
         """The message for a name that does not resolve (with a "did you mean")."""
         ...
 
+    @property
+    def nesting(self) -> Mapping[str, int]:
+        """The operator nesting of each proposition, as if written out where it is used."""
+        ...
+
 
 _UNARY = {
     "!": Op.NOT, "¬": Op.NOT, "X": Op.X, "○": Op.X, "F": Op.F, "◇": Op.F,
@@ -81,6 +87,38 @@ _TERMINAL_NAMES = {
     "TRUE": "'true'", "FALSE": "'false'", "DECL_KIND": "'signal' or 'control'",
     "SCALAR_TYPE": "a type (bool, int, float, enum)", "$END": "end of input",
 }  # fmt: skip
+
+
+#: Deepest operator nesting accepted (`X X ... a`, `a & (b & ...)`, `1 + 2 + ...`), with
+#: the propositions a formula uses counted as if written out. NNF, simplification and the
+#: formula printer are iterative; the passes that still recurse (this builder, expression
+#: printing, the monitor tableau, atom evaluation, code generation) take at most about
+#: 3 frames per level, so at this limit they need about 320 of Python's 1000 frames, and
+#: generated modules stay below Python's 200 nested parentheses. See docs/syntax.md.
+MAX_NESTING = 100
+_NESTING_NODES = frozenset({"unary", "binary", "neg", "abs", "arith", "compare"})
+
+
+def nesting(tree: Node, inner: Mapping[str, int]) -> tuple[int, Node | None]:
+    """The operator nesting depth of `tree` (a name in `inner` adds its own depth) and the
+    first node, leftmost, nested deeper than `MAX_NESTING` (None when within the limit).
+
+    Iterative, so it copes with any tree lark returns (lark's LALR parser does not recurse).
+    """
+    deepest = 0
+    stack: list[tuple[Node, int]] = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, Token):
+            continue
+        depth += node.data in _NESTING_NODES
+        if node.data == "name":
+            depth += inner.get(str(node.children[0]), 0)
+        if depth > MAX_NESTING:
+            return depth, node
+        deepest = max(deepest, depth)
+        stack.extend((c, depth) for c in reversed(node.children))
+    return deepest, None
 
 
 _RESERVED = re.compile(
@@ -180,6 +218,7 @@ class Builder:
         self.scope = scope
         self.errors: list[Diagnostic] = []
         self.names_used: set[str] = set()
+        self.depth = 0
 
     # -- diagnostics -------------------------------------------------------------------
 
@@ -218,11 +257,26 @@ class Builder:
 
     def formula(self, tree: Node) -> Formula | None:
         """Build `tree` as a formula (type bool)."""
-        try:
-            return self.as_formula(tree, self.build(tree), "a formula")
-        except RecursionError:
-            self.error(tree, "formula is nested too deeply")
+        if not self.shallow(tree):
             return None
+        return self.as_formula(tree, self.build(tree), "a formula")
+
+    def number(self, tree: Node) -> Expr | None:
+        """Build `tree` as an arithmetic expression (type num)."""
+        if not self.shallow(tree):
+            return None
+        return self.as_number(tree, self.build(tree))
+
+    def shallow(self, tree: Node) -> bool:
+        """The nesting limit, checked before anything recurses over the tree; sets
+        `self.depth` (propositions used count with their own depth)."""
+        inner = self.scope.nesting if self.scope is not None else {}
+        self.depth, deep = nesting(tree, inner)
+        if deep is not None:
+            props = ", counting the propositions used as written out" if inner else ""
+            self.error(deep, f"nested too deeply: more than {MAX_NESTING} operators{props} "
+                             "(the limit, see docs/syntax.md)")
+        return deep is None
 
     def build(self, node: Node) -> Typed:
         if isinstance(node, Token):  # pragma: no cover - every token sits under a rule
@@ -355,6 +409,8 @@ def parse_tree(text: str, start: str, file: str) -> ParseTree:
 def parse_formula(text: str, *, file: str = "<formula>") -> Formula:
     """Parse a bare formula. Identifiers are boolean atoms, or numeric variables where
     they sit inside a comparison (`dist < 10.0`)."""
+    if not isinstance(text, str):
+        raise TypeError(f"parse_formula takes the formula's text (str), not {type(text).__name__}")
     tree = parse_tree(text, "formula", file)
     builder = Builder(file, text)
     f = builder.formula(tree)

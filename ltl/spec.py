@@ -152,6 +152,7 @@ class _Checker:
     members: dict[str, int] = field(default_factory=dict)  # enum member -> first line
     declared_at: dict[str, int] = field(default_factory=dict)  # every declared name -> line
     all_declared: dict[str, int] = field(default_factory=dict)  # including those below
+    prop_depth: dict[str, int] = field(default_factory=dict)  # nesting, written out
 
     # -- syntax: one statement at a time -------------------------------------------------
 
@@ -254,7 +255,7 @@ class _Checker:
     def _check_const_decl(self, st: Tree[Token]) -> None:
         name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
         builder = self._builder()
-        expr = builder.as_number(expr_tree, builder.build(expr_tree))
+        expr = builder.number(expr_tree)
         self.errors.extend(builder.errors)
         if expr is None:
             return
@@ -273,7 +274,9 @@ class _Checker:
 
     def _check_prop_decl(self, st: Tree[Token]) -> None:
         name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
-        f = self._formula(expr_tree)
+        builder = self._builder()
+        f = builder.formula(expr_tree)
+        self.errors.extend(builder.errors)
         if f is not None and f.is_temporal():
             self.error(
                 expr_tree,
@@ -284,6 +287,7 @@ class _Checker:
         if self._declare(name_tok) and f is not None:
             name = str(name_tok)
             self.props[name] = Proposition(name, f, name_tok.line or 0, self._doc(st))
+            self.prop_depth[name] = builder.depth
 
     def _check_property_decl(self, st: Tree[Token]) -> None:
         name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
@@ -297,12 +301,6 @@ class _Checker:
         if self._declare(name_tok, namespace=names) and f is not None:
             name = str(name_tok)
             self.properties[name] = Property(name, f, name_tok.line or 0, self._doc(st))
-
-    def _formula(self, tree: Tree[Token]) -> Formula | None:
-        builder = self._builder()
-        f = builder.formula(tree)
-        self.errors.extend(builder.errors)
-        return f
 
     def _builder(self) -> Builder:
         return Builder(self.file, self.text, _Scope(self))
@@ -340,6 +338,10 @@ class _Scope:
         if name in c.members:
             return Typed("member", expr=Var(name), name=name)
         return None
+
+    @property
+    def nesting(self) -> Mapping[str, int]:
+        return self.checker.prop_depth
 
     def unknown(self, name: str) -> str:
         c = self.checker

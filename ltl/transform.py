@@ -38,12 +38,37 @@ def nnf(f: Formula) -> Formula:
 
     `Rbar` is kept as written; under a negation it becomes `M` with swapped operands.
     (Infinite-word semantics: `X` is its own dual. `Y` and `Z` are each other's dual.)
+    Iterative (children first, each (subformula, polarity) once), so its stack does not
+    grow with the formula's depth.
     """
-    return _nnf(f, False)
+    done: dict[tuple[Formula, bool], Formula] = {}
+    stack = [(f, False, False)]
+    while stack:
+        g, neg, expanded = stack.pop()
+        if (g, neg) in done:
+            continue
+        needs = _nnf_needs(g, neg)
+        if not expanded:
+            stack.append((g, neg, True))
+            stack.extend((c, n, False) for c, n in needs if (c, n) not in done)
+            continue
+        done[(g, neg)] = _nnf_node(g, neg, [done[k] for k in needs])
+    return done[(f, False)]
 
 
-@lru_cache(maxsize=1 << 16)
-def _nnf(f: Formula, neg: bool) -> Formula:
+def _nnf_needs(f: Formula, neg: bool) -> list[tuple[Formula, bool]]:
+    """The (subformula, negated?) pairs whose NNF builds the NNF of `f` (negated if `neg`)."""
+    op = f.op
+    if op is Op.NOT:
+        return [(f.left, not neg)]
+    if op is Op.IMPLIES:  # a -> b == !a | b
+        return [(f.left, not neg), (f.right, neg)]
+    if op is Op.EQUIV:  # a <-> b == (a & b) | (!a & !b)
+        return [(f.left, False), (f.right, False), (f.left, True), (f.right, True)]
+    return [(c, neg) for c in f.children]
+
+
+def _nnf_node(f: Formula, neg: bool, kids: list[Formula]) -> Formula:
     op = f.op
     if op is Op.TRUE:
         return FALSE if neg else TRUE
@@ -52,29 +77,26 @@ def _nnf(f: Formula, neg: bool) -> Formula:
     if op is Op.AP:
         return Not(f) if neg else f
     if op is Op.NOT:
-        return _nnf(f.left, not neg)
+        return kids[0]
     if op is Op.IMPLIES:
-        return _nnf(Or(Not(f.left), f.right), neg)
+        return And(*kids) if neg else Or(*kids)
     if op is Op.EQUIV:
-        a, b = f.left, f.right
-        return _nnf(Or(And(a, b), And(Not(a), Not(b))), neg)
+        a, b, not_a, not_b = kids
+        return And(Or(not_a, not_b), Or(a, b)) if neg else Or(And(a, b), And(not_a, not_b))
     if op is Op.RBAR:
-        if neg:
-            return make(Op.M, _nnf(f.right, True), _nnf(f.left, True))
-        return make(Op.RBAR, _nnf(f.left, False), _nnf(f.right, False))
-    new_op = _DUAL[op] if neg else op
-    return make(new_op, *(_nnf(c, neg) for c in f.children))
+        return make(Op.M, kids[1], kids[0]) if neg else make(Op.RBAR, *kids)
+    return make(_DUAL[op] if neg else op, *kids)
 
 
 @lru_cache(maxsize=1 << 16)
 def simplify(f: Formula) -> Formula:
     """Bottom-up rewriting with rules that hold on every infinite word (and at every
     position, so they are safe under past operators too). Not a decision procedure:
-    it removes constants, double negations and idempotent nestings."""
-    if not f.children:
-        return f
-    kids = tuple(simplify(c) for c in f.children)
-    return _rule(f.op, kids)
+    it removes constants, double negations and idempotent nestings. Iterative."""
+    out: dict[Formula, Formula] = {}
+    for g in f.subformulas():  # children first
+        out[g] = _rule(g.op, tuple(out[c] for c in g.children)) if g.children else g
+    return out[f]
 
 
 def _rule(op: Op, kids: tuple[Formula, ...]) -> Formula:
@@ -234,11 +256,13 @@ def classify(f: Formula) -> FormulaClass:
 def _future_skeleton(f: Formula) -> list[Formula]:
     """Future-operator nodes of an NNF formula, not descending into past-only parts."""
     out: list[Formula] = []
+    seen: set[Formula] = set()
     stack = [f]
     while stack:
         g = stack.pop()
-        if not g.has_future():
+        if g in seen or not g.has_future():
             continue
+        seen.add(g)
         if g.op in FUTURE_OPS:
             out.append(g)
         stack.extend(g.children)

@@ -3,14 +3,27 @@ test that the checker raises nothing but `SpecError`."""
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hprl.ltl import SpecError, load_spec, parse_formula, parse_spec
+from hprl.ltl import (
+    Lasso,
+    SpecError,
+    classify,
+    holds,
+    load_spec,
+    normal_form,
+    parse_formula,
+    parse_spec,
+)
+from hprl.ltl.parser import MAX_NESTING
 from hprl.ltl.spec import SignalType
+from hprl.monitors.tableau import core
 
 ROOT = Path(__file__).resolve().parents[1]
 DRIVING = ROOT / "specs" / "driving.ltl"
@@ -176,6 +189,82 @@ def test_fuzz_mutated_driving_spec(data: st.DataObject) -> None:
     _check_only_spec_errors(text)
 
 
-def test_deep_nesting_is_a_spec_error() -> None:
+# formulas exactly `n` operators deep, over HEADER's `flag` (bool) and `speed` (float)
+DEEP = {
+    "X": lambda n: "X " * n + "flag",
+    "!( )": lambda n: "!(" * n + "flag" + ")" * n,
+    "&": lambda n: " & ".join(["flag"] * (n + 1)),
+    "U": lambda n: " U ".join(["flag"] * (n + 1)),
+    "S": lambda n: " S ".join(["flag"] * (n + 1)),
+    "Rbar": lambda n: " Rbar ".join(["flag"] * (n + 1)),
+    "->": lambda n: " -> ".join(["flag"] * (n + 1)),
+    "+": lambda n: " + ".join(["speed"] * n) + " > 1",
+    "/": lambda n: " / ".join(["speed"] * n) + " > 1",
+    "-": lambda n: "speed > " + "-" * (n - 1) + "1",
+    "abs": lambda n: "abs(" * (n - 1) + "speed" + ")" * (n - 1) + " > 1",
+}
+
+
+def _with_headroom(frames: int, run: Callable[[], object]) -> None:
+    """Run with only `frames` stack frames to spare: every pass copes at the limit with
+    most of Python's recursion limit left to its caller."""
+    depth, frame = 0, sys._getframe()
+    while frame.f_back is not None:
+        depth, frame = depth + 1, frame.f_back
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(depth + frames)
+    try:
+        run()
+    finally:
+        sys.setrecursionlimit(old)
+
+
+@pytest.mark.parametrize("kind", DEEP)
+def test_nesting_limit_in_formulas(kind: str) -> None:
+    text = DEEP[kind](MAX_NESTING)
+    f = parse_formula(text)
+
+    def every_pass() -> None:
+        assert parse_formula(str(f)) is f
+        normal_form(f)
+        classify(f)
+        core(f)
+        holds(f, Lasso([], [{"flag": True, "speed > 1": True, str(f.atoms()[0]): True}]))
+
+    _with_headroom(500, every_pass)
+    with pytest.raises(SpecError) as info:
+        parse_formula(DEEP[kind](MAX_NESTING + 1), file="f")
+    assert "nested too deeply: more than 100 operators" in info.value.first.message
+    assert (info.value.file, info.value.line) == ("f", 1)
+
+
+@pytest.mark.parametrize("kind", DEEP)
+def test_nesting_limit_in_spec_files(kind: str) -> None:
+    offset = HEADER.count("\n")
+    spec = parse_spec(HEADER + f"property p : {DEEP[kind](MAX_NESTING)}\n")
+    f = spec.properties["p"].formula
+    _with_headroom(500, lambda: (str(f), normal_form(f), classify(f), core(f)))
+    with pytest.raises(SpecError) as info:
+        parse_spec(HEADER + f"property p :\n  {DEEP[kind](MAX_NESTING + 1)}\n", file="s.ltl")
+    assert [d.line for d in info.value.diagnostics] == [offset + 2]
+    assert "nested too deeply" in info.value.first.message
+
+
+def test_nesting_counts_propositions_as_written_out() -> None:
+    half = MAX_NESTING // 2
+    props = f"prop p := {DEEP['&'](half)}\nprop q := {DEEP['&'](half - 1)} & p\n"
+    spec = parse_spec(HEADER + props + "property ok : q\n")  # 49 + 1 + 50 = 100
+    assert spec.properties["ok"].formula is parse_formula("q")
+    with pytest.raises(SpecError) as info:
+        parse_spec(HEADER + props + "property bad : X q\n", file="s.ltl")
+    diag = info.value.first
+    assert (diag.line, diag.column) == (HEADER.count("\n") + 3, 18)
+    assert "counting the propositions used" in diag.message
     with pytest.raises(SpecError, match="nested too deeply"):
-        parse_formula("X(" * 5000 + "a" + ")" * 5000)
+        parse_spec(HEADER + f"const C = {' + '.join(['1'] * (MAX_NESTING + 2))}\n")
+
+
+def test_huge_nesting_is_one_located_error() -> None:
+    with pytest.raises(SpecError) as info:
+        parse_formula("X(" * 100_000 + "a" + ")" * 100_000)
+    assert (info.value.line, info.value.column) == (1, 2 * MAX_NESTING + 1)
