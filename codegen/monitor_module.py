@@ -10,22 +10,19 @@ The output depends only on the spec (no time stamps), so it is byte-for-byte rep
 
 from __future__ import annotations
 
-import keyword
 import os
 import re
 import shutil
 import tempfile
 from pathlib import Path
 
+from hprl.ltl.errors import quoted
 from hprl.ltl.formula import Abs, BinOp, Cmp, Expr, Formula, Neg, Num, Op, Var
+from hprl.ltl.names import name_problem
 from hprl.ltl.spec import Spec
 from hprl.monitors import Automaton, automaton_of
 from hprl.monitors.signals import signals_used
 
-_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-# module-level names a property class must not shadow, and the `step` receiver
-_RESERVED = frozenset({"VIOLATED", "SATISFIED", "PENDING", "SOURCE_SHA256", "SIGNALS",
-                       "PROPERTIES", "monitors", "self", "abs"})
 _PY_TYPE = {"bool": "bool", "int": "int", "float": "float", "enum": "str"}
 
 
@@ -34,10 +31,12 @@ class CodegenError(ValueError):
 
 
 def identifier(name: str) -> str:
-    """`name` if it is safe to emit as a Python identifier here; else CodegenError."""
-    if (not _IDENT.match(name) or keyword.iskeyword(name) or keyword.issoftkeyword(name)
-            or name.startswith("_") or name in _RESERVED):
-        raise CodegenError(f"{name!r} cannot be used as a name in generated Python")
+    """`name` if it is safe to emit as a Python identifier here; else CodegenError.
+    The rule is the spec checker's (`hprl.ltl.names`), so a checked spec always passes."""
+    problem = name_problem(name)
+    if problem:
+        raise CodegenError(f"{quoted(name)} cannot be used as a name in generated Python: "
+                           f"it {problem}")
     return name
 
 

@@ -4,6 +4,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+_SNIPPET = 100  # characters of the offending line shown under a headline
+
+
+def quoted(text: str, width: int = 60) -> str:
+    """`repr(text)`, cut in the middle beyond `width` characters: a 1 MB name must not
+    turn one error line into megabytes."""
+    if len(text) > width:
+        half = (width - 3) // 2
+        text = f"{text[:half]}...{text[-half:]}"
+    return repr(text)
+
 
 @dataclass(frozen=True)
 class Diagnostic:
@@ -25,9 +36,15 @@ class Diagnostic:
         """Headline, the offending line and a caret under the offending span."""
         if not self.source_line:
             return self.headline()
-        text = self.source_line.expandtabs(1)
-        caret = " " * (self.column - 1) + "^" * max(1, min(self.width, len(text) - self.column + 1))
-        return f"{self.headline()}\n    {text}\n    {caret}"
+        text, column = self.source_line.expandtabs(1), self.column
+        if len(text) > _SNIPPET:  # a window around the column, so a huge line stays short
+            start = max(0, column - 1 - _SNIPPET // 2)
+            head = "..." if start else ""
+            tail = "..." if start + _SNIPPET < len(text) else ""
+            text = head + text[start : start + _SNIPPET] + tail
+            column += len(head) - start
+        span = max(1, min(self.width, len(text) - column + 1))
+        return f"{self.headline()}\n    {text}\n    {' ' * (column - 1)}{'^' * span}"
 
 
 class SpecError(Exception):

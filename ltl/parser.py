@@ -18,7 +18,7 @@ from typing import Literal, Protocol
 import lark
 from lark import Token, Tree
 
-from .errors import Diagnostic, SpecError
+from .errors import Diagnostic, SpecError, quoted
 from .formula import (
     FALSE,
     TRUE,
@@ -96,6 +96,9 @@ _TERMINAL_NAMES = {
 #: 3 frames per level, so at this limit they need about 320 of Python's 1000 frames, and
 #: generated modules stay below Python's 200 nested parentheses. See docs/syntax.md.
 MAX_NESTING = 100
+#: Integers are kept as floats (as numpy does for mixed columns): beyond 2**53 they would
+#: silently round, so larger integer literals and consts are refused.
+MAX_EXACT_INT = 2**53
 _NESTING_NODES = frozenset({"unary", "binary", "neg", "abs", "arith", "compare"})
 
 
@@ -173,7 +176,8 @@ def syntax_error(
     if isinstance(err, lark.exceptions.UnexpectedToken):
         tok = err.token
         return Diagnostic(
-            f"unexpected {tok.value!r}; expected {_describe_expected(parser, set(err.expected))}",
+            f"unexpected {quoted(str(tok.value))}; "
+            f"expected {_describe_expected(parser, set(err.expected))}",
             file,
             err.line,
             err.column,
@@ -298,10 +302,13 @@ class Builder:
         tok = node.children[0]
         text = str(tok)
         is_int = not any(c in text for c in ".eE")
+        if is_int and (len(text.lstrip("0")) > 16 or int(text) > MAX_EXACT_INT):
+            return self.error(tok, f"integer {quoted(text)} is beyond 2**53 and would not be "
+                                   "exact; write it as a float (with a '.') to round it")
         try:
             return Typed("num", expr=Num(float(int(text)) if is_int else float(text), is_int))
         except (ValueError, OverflowError):
-            return self.error(tok, f"number {text} is out of range")
+            return self.error(tok, f"number {quoted(text)} is out of range")
 
     def _on_name(self, node: ParseTree) -> Typed:
         tok = node.children[0]
@@ -372,7 +379,8 @@ class Builder:
                 if other.name not in this.members:
                     allowed = ", ".join(this.members)
                     return self.error(
-                        node, f"{other.name!r} is not a value of this enum (expected {allowed})"
+                        node,
+                        f"{quoted(other.name)} is not a value of this enum (expected {allowed})",
                     )
                 break
             if this.kind == "enum" and other.kind == "enum":

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import difflib
 import hashlib
-import keyword
+import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -21,9 +21,10 @@ from typing import TYPE_CHECKING, Literal
 import lark
 from lark import Token, Tree
 
-from .errors import Diagnostic, SpecError
+from .errors import Diagnostic, SpecError, quoted
 from .formula import Abs, Ap, BinOp, Expr, Formula, Neg, Num, Var, expr_names
-from .parser import Builder, Typed, _parser, syntax_error
+from .names import name_problem
+from .parser import MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
 
 if TYPE_CHECKING:
     from hprl.monitors import SpecMonitor
@@ -206,15 +207,20 @@ class _Checker:
     def _declare(self, tok: Token, *, namespace: dict[str, int] | None = None) -> bool:
         name = str(tok)
         table = self.declared_at if namespace is None else namespace
-        if keyword.iskeyword(name) or keyword.issoftkeyword(name) or name.startswith("__"):
-            self.error(tok, f"{name!r} cannot be used as a name (reserved in generated Python)")
+        if not self._nameable(tok):
             return False
         clash = table.get(name, self.members.get(name) if namespace is None else None)
         if clash is not None:
-            self.error(tok, f"duplicate name {name!r} (first declared on line {clash})")
+            self.error(tok, f"duplicate name {quoted(name)} (first declared on line {clash})")
             return False
         table[name] = tok.line or 0
         return True
+
+    def _nameable(self, tok: Token) -> bool:
+        problem = name_problem(str(tok))
+        if problem:
+            self.error(tok, f"{quoted(str(tok))} cannot be used as a name: it {problem}")
+        return problem is None
 
     def _check_decl(self, st: Tree[Token]) -> None:
         kind_tok, name_tok, type_tree = (
@@ -237,13 +243,15 @@ class _Checker:
         ok = True
         for tok in map(_tok, tree.children):
             name = str(tok)
-            if name in seen:
-                self.error(tok, f"duplicate enum value {name!r}")
+            if not self._nameable(tok):
+                ok = False
+            elif name in seen:
+                self.error(tok, f"duplicate enum value {quoted(name)}")
                 ok = False
             elif name in self.declared_at:
                 self.error(
                     tok,
-                    f"enum value {name!r} clashes with the name declared on line "
+                    f"enum value {quoted(name)} clashes with the name declared on line "
                     f"{self.declared_at[name]}",
                 )
                 ok = False
@@ -267,9 +275,15 @@ class _Checker:
         except ZeroDivisionError:
             self.error(expr_tree, "division by zero in const")
             return
+        is_int = all(self.consts[n].is_int for n in expr_names(expr)) and _all_int(expr)
+        if not math.isfinite(value):
+            self.error(expr_tree, "const overflows: its value is beyond the float range")
+            return
+        if is_int and abs(value) > MAX_EXACT_INT:
+            self.error(expr_tree, "integer const beyond 2**53: not exact as a float")
+            return
         if not self._declare(name_tok):
             return
-        is_int = all(self.consts[n].is_int for n in expr_names(expr)) and _all_int(expr)
         self.consts[str(name_tok)] = Const(str(name_tok), value, is_int, name_tok.line or 0)
 
     def _check_prop_decl(self, st: Tree[Token]) -> None:
@@ -346,11 +360,11 @@ class _Scope:
     def unknown(self, name: str) -> str:
         c = self.checker
         if name in c.all_declared:
-            return f"{name!r} is used before its declaration on line {c.all_declared[name]}"
+            return f"{quoted(name)} is used before its declaration on line {c.all_declared[name]}"
         known = [*c.signals, *c.consts, *c.props, *c.members]
         close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        return f"unknown name {name!r}{hint}"
+        hint = f"; did you mean {quoted(close[0])}?" if close else ""
+        return f"unknown name {quoted(name)}{hint}"
 
 
 def _tok(node: Tree[Token] | Token) -> Token:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import random
 import subprocess
@@ -14,6 +15,7 @@ from typer.testing import CliRunner
 
 from hprl.cli import ltl_app
 from hprl.codegen import CodegenError, generate, write
+from hprl.codegen.monitor_module import identifier
 from hprl.ltl import load_spec, parse_spec
 
 SPEC = str(Path(__file__).resolve().parent.parent / "specs" / "driving.ltl")
@@ -71,17 +73,19 @@ def test_module_runs_without_hprl_and_agrees(tmp_path: Path) -> None:
 BASE = "signal a : bool\nsignal x : float\nprop p := x > 1.0\n"
 
 
-@pytest.mark.parametrize("decl", [
-    "property self : G(a -> p)",
-    "property PROPERTIES : G(a -> p)",
-    "property monitors : G(a -> p)",
-])
-def test_unsafe_names_are_refused(tmp_path: Path, decl: str) -> None:
-    spec = parse_spec(BASE + decl + "\n", file=str(tmp_path / "s.ltl"))
+@pytest.mark.parametrize("name", ["self", "PROPERTIES", "monitors", "tuple", "print", "_x",
+                                  "match", "None"])
+def test_unsafe_names_are_refused(tmp_path: Path, name: str) -> None:
     with pytest.raises(CodegenError, match="cannot be used as a name"):
-        generate(spec)
+        identifier(name)
+    # the checker refuses them first (tests/test_ltl_spec.py); a Spec built around it
+    # still gets no module, and no partial output
+    spec = parse_spec(BASE + "property ok : G(a -> p)\n", file=str(tmp_path / "s.ltl"))
+    bad = dataclasses.replace(spec, properties={name: spec.properties["ok"]})
+    with pytest.raises(CodegenError, match="cannot be used as a name"):
+        generate(bad)
     with pytest.raises(CodegenError):
-        write(spec, tmp_path / "out")
+        write(bad, tmp_path / "out")
     assert not (tmp_path / "out").exists()
     assert not list(tmp_path.glob(".out.tmp-*"))
 
