@@ -24,7 +24,7 @@ from lark import Token, Tree
 from .errors import Diagnostic, SpecError, quoted
 from .formula import Abs, Ap, BinOp, Expr, Formula, Neg, Num, Var, expr_names
 from .names import name_problem
-from .parser import MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
+from .parser import ERROR, MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
 
 if TYPE_CHECKING:
     from hprl.monitors import SpecMonitor
@@ -105,6 +105,7 @@ class Spec:
         return SpecMonitor(self)
 
 
+_NAMED_START = re.compile(r"^[ \t]*(?:signal|control|const|prop)[ \t]+([A-Za-z_][A-Za-z0-9_]*)")
 _STATEMENT_START = re.compile(r"^[ \t]*(signal|control|const|prop|property)(?![A-Za-z0-9_])")
 
 
@@ -154,6 +155,7 @@ class _Checker:
     declared_at: dict[str, int] = field(default_factory=dict)  # every declared name -> line
     all_declared: dict[str, int] = field(default_factory=dict)  # including those below
     prop_depth: dict[str, int] = field(default_factory=dict)  # nesting, written out
+    broken: set[str] = field(default_factory=set)  # declared, but with an error
 
     # -- syntax: one statement at a time -------------------------------------------------
 
@@ -178,6 +180,9 @@ class _Checker:
         except lark.exceptions.LarkError as err:
             diag = syntax_error(parser, err, self.file, chunk)
             self.errors.append(diag)
+            named = _NAMED_START.match(lines[begin]) if begin < len(lines) else None
+            if named:  # declared, if unreadably: its uses below add no errors
+                self.broken.add(named.group(1))
             # keep the part of the statement before the bad line, if it stands on its own
             if begin < diag.line - 1 < end:
                 head = "\n" * begin + "".join(lines[begin : diag.line - 1])
@@ -197,12 +202,14 @@ class _Checker:
 
     def check(self, statements: list[Tree[Token]]) -> None:
         self.all_declared = {
-            str(st.children[1] if st.data == "decl" else st.children[0]): _line(st)
-            for st in reversed(statements)
+            _declared_name(st): _line(st) for st in reversed(statements)
             if st.data != "property_decl"
         }
         for st in statements:
             getattr(self, f"_check_{st.data}")(st)
+            name = _declared_name(st)
+            if st.data != "property_decl" and _Scope(self).resolve(name) is None:
+                self.broken.add(name)  # its error is reported; uses of it say no more
 
     def _declare(self, tok: Token, *, namespace: dict[str, int] | None = None) -> bool:
         name = str(tok)
@@ -351,6 +358,8 @@ class _Scope:
             return Typed("bool", Ap(name))
         if name in c.members:
             return Typed("member", expr=Var(name), name=name)
+        if name in c.broken:
+            return ERROR
         return None
 
     @property
@@ -375,6 +384,10 @@ def _tok(node: Tree[Token] | Token) -> Token:
 def _tree(node: Tree[Token] | Token) -> Tree[Token]:
     assert isinstance(node, Tree), node
     return node
+
+
+def _declared_name(st: Tree[Token]) -> str:
+    return str(st.children[1] if st.data == "decl" else st.children[0])
 
 
 def _line(st: Tree[Token]) -> int:

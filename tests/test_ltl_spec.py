@@ -118,6 +118,28 @@ def test_error_kinds(body: str, message: str, line: int, column: int) -> None:
     assert (diag.file, diag.line, diag.column) == ("s.ltl", line + offset, column)
 
 
+# one mistake, reported once: uses of a declaration that has an error add no errors
+CAUSE_ONCE = [
+    ("prop T_red := light == blue\nprop stop := T_red & flag\nproperty p : G(T_red -> X stop)",
+     [(1, "unknown name 'blue'")]),
+    ("const C = 1 / 0\nprop q := speed < C\nproperty p : G q", [(1, "division by zero")]),
+    ("signal e : enum {a, a}\nprop q := e == a\nproperty p : G q", [(1, "duplicate enum value")]),
+    ("prop q := flag &\nproperty p : G q", [(1, "unexpected end of input")]),
+    ("prop q := X flag\nproperty p : G q", [(1, "cannot use temporal operators")]),
+]
+
+
+@pytest.mark.parametrize(("body", "expected"), CAUSE_ONCE)
+def test_one_cause_one_error(body: str, expected: list[tuple[int, str]]) -> None:
+    offset = HEADER.count("\n")
+    with pytest.raises(SpecError) as info:
+        parse_spec(HEADER + body)
+    got = [(d.line - offset, d.message) for d in info.value.diagnostics]
+    assert len(got) == len(expected), got
+    for (line, message), (want_line, want) in zip(got, expected, strict=True):
+        assert line == want_line and want in message, got
+
+
 def test_every_error_is_reported_with_carets() -> None:
     text = (
         "signal speed : float\n"
