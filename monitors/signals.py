@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from hprl.ltl.errors import quoted
 from hprl.ltl.formula import Abs, BinOp, Cmp, Expr, Formula, Neg, Num, Op, Var, expr_names
 from hprl.ltl.spec import Signal, Spec
 
@@ -55,23 +56,42 @@ def signals_used(spec: Spec, formulas: list[Formula]) -> list[str]:
     return [name for name in spec.signals if name in used]
 
 
+_INT64 = (-(2**63), 2**63 - 1)
+
+
 def check_value(signal: Signal, value: object) -> str | None:
-    """Why `value` is not a valid value of `signal`, or None."""
+    """Why `value` is not a valid value of `signal`, or None. Ints are int64 (the offline
+    columns' type), floats finite or infinite but not NaN (docs/traces.md)."""
     kind = signal.type.kind
     if kind == "bool":
         ok = isinstance(value, bool | np.bool_)
     elif kind == "int":
         ok = isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
+        if ok and not _INT64[0] <= int(value) <= _INT64[1]:  # type: ignore[call-overload]
+            return f"integer {_shown(value)} is out of the int64 range"
     elif kind == "float":
         ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(
             value, bool | np.bool_)
-        if ok and math.isnan(float(value)):  # type: ignore[arg-type]
-            return "NaN is not a value"
+        if ok:
+            try:
+                number = float(value)  # type: ignore[arg-type]
+            except OverflowError:
+                return f"{_shown(value)} is out of the float range"
+            if math.isnan(number):
+                return "NaN is not a value"
     else:
         if isinstance(value, str) and value in signal.type.members:
             return None
-        return f"{value!r} is not one of {{{', '.join(signal.type.members)}}}"
-    return None if ok else f"expected {kind}, got {type(value).__name__} {value!r}"
+        return f"{_shown(value)} is not one of {{{', '.join(signal.type.members)}}}"
+    return None if ok else f"expected {kind}, got {type(value).__name__} {_shown(value)}"
+
+
+def _shown(value: object) -> str:
+    """A short printable form: long strings and ints are cut in the middle (`str` of an
+    int beyond 4300 digits even raises)."""
+    if isinstance(value, int) and value.bit_length() > 14_000:
+        return f"an integer of about {int(value.bit_length() * math.log10(2))} digits"
+    return quoted(value) if isinstance(value, str) else quoted(str(value))[1:-1]
 
 
 def check_row(spec: Spec, needed: list[str], row: Mapping[str, object]) -> None:

@@ -14,16 +14,18 @@ from __future__ import annotations
 import csv
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
+from hprl.ltl.errors import quoted
 from hprl.ltl.spec import Signal, Spec
 
 from .automaton import Automaton, Verdict
@@ -180,43 +182,101 @@ def read_trace(spec: Spec, path: str | Path) -> dict[str, np.ndarray]:
 
 
 def _check_header(spec: Spec, needed: list[str], header: list[str], where: str) -> None:
+    seen: set[str] = set()
     for col in header:
+        if col in seen:
+            raise TraceError(f"{where}: duplicate column {quoted(col)}")
+        seen.add(col)
         if col not in spec.signals:
-            raise TraceError(f"{where}: unknown column {col!r} (not a signal of the spec)")
+            raise TraceError(f"{where}: unknown column {quoted(col)} (not a signal of the spec)")
     for sig in needed:
-        if sig not in header:
+        if sig not in seen:
             raise TraceError(f"{where}: missing column {sig!r}")
 
 
 def _read_csv(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]:
-    if not Path(name).stat().st_size:
+    size = Path(name).stat().st_size
+    if not size:
         raise TraceError(f"{name}: trace is empty")
     try:  # every cell as text, so the typing below reports exact rows
-        table = pacsv.read_csv(
+        table = _arrow_csv(name, size)
+        header = table.column_names
+    except (pa.ArrowInvalid, pa.ArrowTypeError, UnicodeDecodeError) as err:
+        raise _unreadable_csv(name, err) from None
+    _check_header(spec, needed, header, name)
+    out = {}
+    for sig in header:  # unused signals are type-checked too
+        out[sig] = _parse_text(spec.signals[sig], table.column(sig), name)
+    return out
+
+
+def _arrow_csv(name: str, size: int) -> pa.Table:
+    def read(block_size: int | None) -> pa.Table:
+        return pacsv.read_csv(
             name,
-            read_options=pacsv.ReadOptions(autogenerate_column_names=False),
+            read_options=pacsv.ReadOptions(autogenerate_column_names=False,
+                                           **({"block_size": block_size} if block_size else {})),
             convert_options=pacsv.ConvertOptions(
                 column_types=_all_strings(name), strings_can_be_null=False),
         )
-    except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
-        first = str(err).splitlines()[0]
-        line = _ragged_line(name)
-        where = f"{name}: line {line}" if line else name
-        raise TraceError(f"{where}: unreadable CSV: {first}") from None
-    _check_header(spec, needed, table.column_names, name)
-    out = {}
-    for sig in table.column_names:  # unused signals are type-checked too
-        text = np.asarray(table.column(sig).to_numpy(zero_copy_only=False), dtype=object)
-        out[sig] = _parse_text(spec.signals[sig], text, name, line_offset=2)
-    return out
+
+    try:
+        return read(None)
+    except pa.ArrowInvalid as err:
+        if "straddling" not in str(err):
+            raise
+    # a line longer than arrow's block (1 MiB): read the file as one block
+    return read(min(size + 1, 2**31 - 1))
+
+
+def _unreadable_csv(name: str, err: Exception) -> TraceError:
+    """The one-line report for a CSV arrow cannot read (error path only)."""
+    with open(name, "rb") as fh:
+        for lineno, raw in enumerate(fh, start=1):
+            try:
+                raw.decode("utf-8")
+            except UnicodeDecodeError as bad:
+                return TraceError(f"{name}: line {lineno}: not UTF-8 text "
+                                  f"(byte {raw[bad.start]:#04x} at column {bad.start + 1})")
+    first = str(err).splitlines()[0] if str(err) else type(err).__name__
+    line = _ragged_line(name)
+    where = f"{name}: line {line}" if line else name
+    return TraceError(f"{where}: unreadable CSV: {quoted(first, 200)[1:-1]}")
+
+
+def _lines(name: str) -> Iterator[tuple[int, str]]:
+    """(file line, text) of the header and of every record, as arrow reads them: one
+    record per line (no newlines inside quotes), empty lines skipped."""
+    with open(name, encoding="utf-8", errors="replace", newline="") as fh:
+        for lineno, line in enumerate(fh, start=1):
+            if line.rstrip("\r\n"):
+                yield lineno, line
 
 
 def _ragged_line(name: str) -> int | None:
     """The first line whose field count differs from the header's (error path only)."""
-    with open(name, encoding="utf-8", errors="replace", newline="") as fh:
-        rows = csv.reader(fh)
-        width = len(next(rows, []))
-        return next((rows.line_num for row in rows if len(row) != width), None)
+    old = csv.field_size_limit(2**31 - 1)
+    try:
+        width = None
+        for lineno, line in _lines(name):
+            fields = len(next(csv.reader([line]), []))
+            if width is None:
+                width = fields
+            elif fields != width:
+                return lineno
+        return None
+    finally:
+        csv.field_size_limit(old)
+
+
+def _record_line(name: str, step: int) -> int:
+    """The file line of data row `step` (0-based; error path only)."""
+    lines = _lines(name)
+    next(lines, None)  # the header
+    for i, (lineno, _) in enumerate(lines):
+        if i == step:
+            return lineno
+    raise AssertionError(f"{name} has no row {step}")  # pragma: no cover
 
 
 def _all_strings(name: str) -> dict[str, pa.DataType]:
@@ -227,66 +287,130 @@ def _all_strings(name: str) -> dict[str, pa.DataType]:
 
 _TRUE = frozenset({"true", "1"})
 _FALSE = frozenset({"false", "0"})
+# what a number cell may hold (docs/traces.md): decimal digits, for floats also a point,
+# an exponent and inf; not Python's `1_000`, not hex, not other scripts' digits
+_NUMBER = {
+    "int": r"^\s*[+-]?[0-9]+\s*$",
+    "float": r"^\s*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\s*$"
+             r"|^\s*[+-]?(?i:inf|infinity|nan)\s*$",
+}
+_INFINITY = frozenset({"inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"})
+_INT64 = (-(2**63), 2**63 - 1)
 
 
-def _parse_text(sig: Signal, text: np.ndarray, name: str, line_offset: int) -> np.ndarray:
+def _parse_text(sig: Signal, column: pa.ChunkedArray, name: str) -> np.ndarray:
     """Typed column from CSV cells; the first bad cell is reported by its file line."""
     kind = sig.type.kind
+    text = np.asarray(column.to_numpy(zero_copy_only=False), dtype=object)
 
     def bad(i: int, why: str) -> TraceError:
-        return TraceError(f"{name}: line {i + line_offset}, column {sig.name!r}: {why}")
+        line = _record_line(name, i)
+        return TraceError(f"{name}: line {line} (step {i}), column {sig.name!r}: {why}")
+
+    def first(wrong: np.ndarray) -> int:
+        return int(np.argmax(wrong))
 
     if kind == "bool":
         low = np.char.lower(np.char.strip(text.astype(str)))
         is_true, is_false = np.isin(low, list(_TRUE)), np.isin(low, list(_FALSE))
         wrong = ~(is_true | is_false)
         if wrong.any():
-            i = int(np.argmax(wrong))
-            raise bad(i, f"expected bool (true/false/1/0), got {text[i]!r}")
+            i = first(wrong)
+            raise bad(i, f"expected bool (true/false/1/0), got {quoted(str(text[i]))}")
         return is_true
     if kind == "enum":
         stripped = np.char.strip(text.astype(str))
         wrong = ~np.isin(stripped, list(sig.type.members))
         if wrong.any():
-            i = int(np.argmax(wrong))
+            i = first(wrong)
             members = ", ".join(sig.type.members)
-            raise bad(i, f"{text[i]!r} is not one of {{{members}}}")
+            raise bad(i, f"{quoted(str(text[i]))} is not one of {{{members}}}")
         return stripped.astype(object)
-    dtype = np.int64 if kind == "int" else np.float64
-    try:
-        values = text.astype(str).astype(dtype)
-    except (ValueError, OverflowError):
-        for i, cell in enumerate(text):
-            try:
-                int(cell) if kind == "int" else float(cell)
-            except (ValueError, OverflowError):
-                raise bad(i, f"expected {kind}, got {cell!r}") from None
-        raise
-    if kind == "float" and np.isnan(values).any():
-        raise bad(int(np.argmax(np.isnan(values))), "NaN is not a value")
+    wellformed = pc.match_substring_regex(column, _NUMBER[kind]).to_numpy(zero_copy_only=False)
+    if not wellformed.all():
+        i = first(~wellformed)
+        raise bad(i, f"expected {kind}, got {quoted(str(text[i]))}")
+    if kind == "int":
+        try:
+            return text.astype(str).astype(np.int64)
+        except OverflowError:
+            i = next(i for i, c in enumerate(text) if not _INT64[0] <= int(c) <= _INT64[1])
+            raise bad(i, f"integer {quoted(str(text[i]).strip())} is out of the int64 "
+                         "range") from None
+    values = text.astype(str).astype(np.float64)
+    if np.isnan(values).any():
+        raise bad(first(np.isnan(values)), "NaN is not a value")
+    overflow = np.isinf(values) & ~np.isin(np.char.lower(np.char.strip(text.astype(str))),
+                                           list(_INFINITY))
+    if overflow.any():
+        i = first(overflow)
+        raise bad(i, f"{quoted(str(text[i]).strip())} is out of the float range "
+                     "(write inf for an infinite value)")
     return values
+
+
+# flat rows of scalars nest one level ({...}); more brackets are refused before json
+# recurses into them (Python's decoder recurses once per level)
+_MAX_BRACKETS = 64
+
+
+class _OutOfRange(ValueError):
+    """A JSON number beyond the float range (json's decoder would read it as inf), or an
+    integer too long for Python's int() (4300 digits)."""
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if math.isinf(value):
+        raise _OutOfRange(text)
+    return value
+
+
+def _integer(text: str) -> int:
+    if len(text) > 400:
+        raise _OutOfRange(text)
+    return int(text)
+
+
+class _Row(list[tuple[str, Any]]):
+    """A JSON object as its key-value pairs, so duplicate keys stay visible."""
 
 
 def _read_jsonl(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]:
     cells: dict[str, list[Any]] = {sig: [] for sig in needed}
-    with open(name, encoding="utf-8") as fh:
-        for lineno, line in enumerate(fh, start=1):
+    step = 0
+    with open(name, "rb") as fh:
+        for lineno, raw in enumerate(fh, start=1):
+            where = f"{name}: line {lineno} (step {step})"
+            try:
+                line = raw.decode("utf-8")
+            except UnicodeDecodeError as err:
+                raise TraceError(f"{where}: not UTF-8 text (byte {raw[err.start]:#04x} at "
+                                 f"column {err.start + 1})") from None
             if not line.strip():
                 continue
-            where = f"{name}: line {lineno}"
+            if line.count("[") + line.count("{") > _MAX_BRACKETS:
+                raise TraceError(f"{where}: expected a flat JSON object per line "
+                                 f"(more than {_MAX_BRACKETS} brackets)")
             try:
-                row = json.loads(line)
+                row = json.loads(line, parse_float=_finite, parse_int=_integer,
+                                 object_pairs_hook=_Row)
             except json.JSONDecodeError as err:
                 raise TraceError(f"{where}: not JSON ({err.msg})") from None
-            if not isinstance(row, dict):
+            except _OutOfRange as err:
+                raise TraceError(f"{where}: number {quoted(str(err))} is out of "
+                                 "range") from None
+            if not isinstance(row, _Row):
                 raise TraceError(f"{where}: expected a JSON object per line")
-            _check_header(spec, needed, list(row), where)
-            for sig, value in row.items():
+            _check_header(spec, needed, [k for k, _ in row], where)
+            for sig, value in row:
                 problem = check_value(spec.signals[sig], value)
                 if problem:
                     raise TraceError(f"{where}, column {sig!r}: {problem}")
+            values = dict(row)
             for sig in needed:
-                cells[sig].append(row[sig])
+                cells[sig].append(values[sig])
+            step += 1
     return {sig: _typed(spec.signals[sig], vals) for sig, vals in cells.items()}
 
 

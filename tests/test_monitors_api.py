@@ -119,6 +119,12 @@ def test_spec_monitor() -> None:
         ({"speed": float("nan")}, "NaN"),
         ({"lane_change": 1}, "expected bool"),
         ({"priority_ego": 1.5}, "expected int"),
+        ({"speed": 10**400}, r"speed': 1000000000.*\.\.\.0+ is out of the float range"),
+        ({"speed": 10**5000}, "an integer of about 5000 digits is out of the float range"),
+        ({"priority_ego": 2**63}, "integer 9223372036854775808 is out of the int64 range"),
+        ({"priority_ego": -(2**63) - 1}, "is out of the int64 range"),
+        ({"light": "x" * 10**6}, r"'x{28}\.\.\.x{28}' is not one of"),
+        ({"speed": "x" * 10**6}, r"expected float, got str 'x{28}\.\.\.x{28}'$"),
     ],
 )
 def test_spec_monitor_bad_rows(change: dict[str, object], message: str) -> None:

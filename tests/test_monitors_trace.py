@@ -88,11 +88,18 @@ def _csv_with(tmp_path: Path, line: int, column: str, value: str) -> Path:
 @pytest.mark.parametrize(
     "line,column,value,message",
     [
-        (5, "light", "blue", "line 5, column 'light': 'blue' is not one of {red, yellow, green}"),
-        (7, "speed", "nan", "line 7, column 'speed': NaN is not a value"),
-        (3, "speed", "fast", "line 3, column 'speed': expected float, got 'fast'"),
-        (4, "lane_change", "maybe", "line 4, column 'lane_change': expected bool"),
-        (9, "priority_ego", "1.5", "line 9, column 'priority_ego': expected int"),
+        (5, "light", "blue", "line 5 (step 3), column 'light': 'blue' is not one of {red, "),
+        (7, "speed", "nan", "line 7 (step 5), column 'speed': NaN is not a value"),
+        (3, "speed", "fast", "line 3 (step 1), column 'speed': expected float, got 'fast'"),
+        (4, "lane_change", "maybe", "line 4 (step 2), column 'lane_change': expected bool"),
+        (9, "priority_ego", "1.5", "line 9 (step 7), column 'priority_ego': expected int"),
+        (3, "priority_ego", "99999999999999999999", "'99999999999999999999' is out of the int64"),
+        (3, "priority_ego", "1_000", "column 'priority_ego': expected int, got '1_000'"),
+        (3, "speed", "1_000", "column 'speed': expected float, got '1_000'"),
+        (3, "speed", "0x10", "column 'speed': expected float, got '0x10'"),
+        (3, "speed", "1e309", "'1e309' is out of the float range (write inf"),
+        (3, "light", "r" * 10_000_000, "line 3 (step 1), column 'light': 'rrrrrrr"),
+        (3, "speed", "1" * 2_000_000, "line 3 (step 1), column 'speed': '1111"),
     ],
 )
 def test_bad_csv_cells(tmp_path: Path, line: int, column: str, value: str, message: str) -> None:
@@ -101,6 +108,60 @@ def test_bad_csv_cells(tmp_path: Path, line: int, column: str, value: str, messa
     assert res.exit_code == 2
     assert res.output.strip().count("\n") == 0, res.output  # one line, nothing else printed
     assert str(bad) in res.output and message in res.output
+    assert len(res.output) < 400
+
+
+# whole files with something wrong, as bytes: (name, content, message)
+HEADER = Path(EXAMPLE).read_bytes().split(b"\n")[0]
+ROW = Path(EXAMPLE).read_bytes().split(b"\n")[1]
+JSON_ROW = json.dumps(typed(rows()[0])).encode()
+BAD_FILES = [
+    ("dup.csv", HEADER + b",speed\n" + ROW + b",1.0\n", "duplicate column 'speed'"),
+    ("hdr.csv", HEADER.replace(b"speed", b"sp\xffeed", 1) + b"\n" + ROW + b"\n",
+     "line 1: not UTF-8 text (byte 0xff at column 9)"),
+    ("cell.csv", HEADER + b"\n" + ROW + b"\n" + ROW.replace(b"green", b"gr\xffen") + b"\n",
+     "line 3: not UTF-8 text (byte 0xff at column 3)"),
+    ("blank.csv", HEADER + b"\n" + ROW + b"\n\n\n" + ROW.replace(b"green", b"blue") + b"\n",
+     "line 5 (step 1), column 'light': 'blue'"),
+    ("ragged.csv", HEADER + b"\n" + ROW + b"\n\n" + ROW + b",1\n", "line 4: unreadable CSV"),
+    ("u.jsonl", JSON_ROW + b"\n" + JSON_ROW.replace(b"green", b"gr\xffen") + b"\n",
+     "line 2 (step 1): not UTF-8 text (byte 0xff at column 14)"),
+    ("big.jsonl", JSON_ROW + b"\n" + JSON_ROW.replace(b'"priority_ego": 0', b'"priority_ego": '
+                                                      + b"1" + b"0" * 30) + b"\n",
+     "line 2 (step 1), column 'priority_ego': integer 1000000000000000000000000000000 is out"),
+    ("huge.jsonl", JSON_ROW.replace(b'"priority_ego": 0', b'"priority_ego": ' + b"9" * 5000),
+     "line 1 (step 0): number '99999"),
+    ("e309.jsonl", JSON_ROW.replace(b'"speed": 12.0', b'"speed": 1e309'),
+     "line 1 (step 0): number '1e309' is out of range"),
+    ("nan.jsonl", JSON_ROW.replace(b'"speed": 12.0', b'"speed": NaN'), "NaN is not a value"),
+    ("nest.jsonl", JSON_ROW + b"\n" + b"[" * 100_000 + b"\n",
+     "line 2 (step 1): expected a flat JSON object per line (more than 64 brackets)"),
+    ("list.jsonl", b"[1, 2]\n", "line 1 (step 0): expected a JSON object per line"),
+    ("dupkey.jsonl", JSON_ROW[:-1] + b', "speed": 3.0}\n', "duplicate column 'speed'"),
+    ("nested.jsonl", JSON_ROW.replace(b'"speed": 12.0', b'"speed": {"a": 1}'),
+     "column 'speed': expected float"),
+]
+
+
+@pytest.mark.parametrize(("fname", "content", "message"), BAD_FILES)
+def test_bad_trace_files(tmp_path: Path, fname: str, content: bytes, message: str) -> None:
+    path = tmp_path / fname
+    path.write_bytes(content)
+    res = runner.invoke(ltl_app, ["monitor", SPEC, str(path)])
+    assert res.exit_code == 2, res.output
+    assert res.output.count("\n") == 1 and res.output.startswith(f"{path}: "), res.output
+    assert message in res.output
+
+
+# the values a trace may hold beyond the obvious (docs/traces.md)
+ACCEPTED = [("inf", float("inf")), ("-Infinity", float("-inf")), (" 12.5 ", 12.5),
+            ("1e3", 1000.0), (".5", 0.5), ("7", 7.0)]
+
+
+@pytest.mark.parametrize(("cell", "value"), ACCEPTED)
+def test_accepted_float_cells(tmp_path: Path, cell: str, value: float) -> None:
+    columns = read_trace(load_spec(SPEC), _csv_with(tmp_path, 3, "dist_lead", cell))
+    assert columns["dist_lead"][1] == value
 
 
 def test_bad_files(tmp_path: Path) -> None:
@@ -121,7 +182,7 @@ def test_bad_files(tmp_path: Path) -> None:
     jl = tmp_path / "t.jsonl"
     good = typed(rows()[0])
     jl.write_text(json.dumps(good) + "\n" + json.dumps({**good, "speed": None}) + "\n")
-    with pytest.raises(TraceError, match=r"line 2, column 'speed': expected float"):
+    with pytest.raises(TraceError, match=r"line 2 \(step 1\), column 'speed': expected float"):
         read_trace(spec, jl)
     pqf = tmp_path / "t.parquet"
     data = [typed(r) for r in rows()]
