@@ -94,6 +94,11 @@ class Spec:
     properties: Mapping[str, Property]
     sha256: str = field(default="")
 
+    def __repr__(self) -> str:  # the source and the tables are long; this names the spec
+        return (f"<Spec {self.file!r}: {len(self.signals)} signals, {len(self.consts)} consts, "
+                f"{len(self.props)} propositions, {len(self.properties)} properties, "
+                f"sha256 {self.sha256[:12]}>")
+
     @property
     def enum_members(self) -> frozenset[str]:
         return frozenset(m for s in self.signals.values() for m in s.type.members)
@@ -126,6 +131,8 @@ def load_spec(path: str | Path) -> Spec:
 
 def parse_spec(text: str, *, file: str = "<spec>") -> Spec:
     """Check spec text; raises `SpecError` with every problem found."""
+    if not isinstance(text, str):
+        raise TypeError(f"parse_spec takes the spec's text (str), not {type(text).__name__}")
     checker = _Checker(file, text)
     statements = checker.parse_statements()
     checker.check(statements)

@@ -36,3 +36,33 @@ def test_typed_marker_is_shipped() -> None:
     import hprl
 
     assert (Path(hprl.__file__).parent / "py.typed").is_file()
+
+
+def test_import_from_the_folder_holding_a_checkout(tmp_path: Path) -> None:
+    """Not the namespace-package trap: the checkout's root __init__.py is the package."""
+    (tmp_path / "hprl").symlink_to(Path(__file__).resolve().parents[1])
+    out = _python("import hprl, hprl.cli; print(hprl.parse_formula('a U b'), hprl.__version__)",
+                  tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["a", "U", "b", "0.1.0"]
+
+
+# library misuse: the wrong type is a TypeError, a bad value the tool's own error
+def test_wrong_types_and_values() -> None:
+    import pytest
+
+    import hprl
+
+    for bad in (123, None, b"a", ["a"]):
+        with pytest.raises(TypeError, match="takes the formula's text"):
+            hprl.parse_formula(bad)  # type: ignore[arg-type]
+        with pytest.raises(TypeError, match="takes the spec's text"):
+            hprl.parse_spec(bad)  # type: ignore[arg-type]
+
+
+def test_spec_repr_is_short() -> None:
+    import hprl
+
+    spec = hprl.load_spec(Path(__file__).resolve().parents[1] / "specs" / "driving.ltl")
+    text = repr(spec)
+    assert len(text) < 200 and "5 properties" in text and "driving.ltl" in text, text
