@@ -7,3 +7,13 @@ One list serves the envs, the shipped models and the command line.
 NAMES = ("drive_straight", "left_turn", "right_turn", "change_left_lane", "change_right_lane")
 #: The two learners of Table 1.
 ALGO_NAMES = ("dqn", "ddpg")
+#: Seeds are 0 .. MAX_SEED: SB3's `set_random_seed` seeds numpy's legacy 32-bit generator.
+MAX_SEED = 2**32 - 1
+
+
+def seed_problem(first: int, count: int = 1) -> str | None:
+    """Why seeds `first .. first + count - 1` cannot be used, or None."""
+    if first < 0 or first + count - 1 > MAX_SEED:
+        more = f" (with the {count - 1} after it)" if count > 1 and first >= 0 else ""
+        return f"seed {first}{more} is out of range: seeds are 0 .. {MAX_SEED}"
+    return None

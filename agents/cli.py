@@ -7,17 +7,17 @@ importing this module, and `hprl --help`, stays fast.
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from hprl.agents.catalog import ALGO_NAMES, NAMES
+from hprl.agents.catalog import ALGO_NAMES, NAMES, seed_problem
 
 app = typer.Typer(help="Train and evaluate the manoeuvre agents.", no_args_is_help=True,
-                  pretty_exceptions_enable=False)
-
-
+                  pretty_exceptions_enable=False,
+                  context_settings={"help_option_names": ["-h", "--help"]})
 
 def _fail(message: str) -> typer.Exit:
     typer.echo(f"error: {message}", err=True)
@@ -31,6 +31,33 @@ def _check(agent: str, algo: str) -> None:
         raise _fail(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
 
 
+def _check_seeds(option: str, first: int, count: int = 1) -> None:
+    problem = seed_problem(first, count)
+    if problem:
+        raise _fail(f"{option}: {problem}")
+
+
+def _target(agent: str, algo: str, out: Path | None, force: bool) -> Path:
+    """Where `train` saves: `--out` as given, `.zip` added as SB3 does, `DIR/AGENT_ALGO.zip`
+    for an existing directory. An existing model is overwritten only with `--force`."""
+    target = out or Path("runs/models") / f"{agent}_{algo}.zip"
+    if target.is_dir():
+        target = target / f"{agent}_{algo}.zip"
+    elif target.suffix != ".zip":
+        target = target.with_name(target.name + ".zip")
+    if target.exists() and not force:
+        raise _fail(f"{target} exists; pass --force to overwrite it")
+    if target.is_dir():
+        raise _fail(f"{target} is a directory, not a model file")
+    try:  # before training, not after: a file in the target's folder must be creatable
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=target.parent):
+            pass
+    except OSError as err:
+        raise _fail(f"cannot write {target}: {err.strerror or err}") from None
+    return target
+
+
 @app.command()
 def train(
     agent: Annotated[str, typer.Argument(help="Manoeuvre: " + ", ".join(NAMES))],
@@ -38,16 +65,23 @@ def train(
     steps: Annotated[int, typer.Option(min=1, help="Environment steps")] = 20_000,
     seed: Annotated[int, typer.Option(help="Learner and env seed")] = 0,
     out: Annotated[Path | None, typer.Option(
-        help="Model .zip (default runs/models/AGENT_ALGO.zip)")] = None,
+        help="Model .zip, or a directory for AGENT_ALGO.zip "
+             "(default runs/models/AGENT_ALGO.zip)")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing model")] = False,
 ) -> None:
     """Train one agent; TensorBoard logs and the episode monitor go under runs/AGENT_ALGO/."""
     _check(agent, algo)
+    _check_seeds("--seed", seed)
+    target = _target(agent, algo, out, force)
     from hprl.agents.training import train as run_training
 
-    target = out or Path("runs/models") / f"{agent}_{algo}.zip"
-    wall = run_training(agent, algo, steps, seed, target, Path("runs") / f"{agent}_{algo}",
-                        progress_bar=True)
-    typer.echo(f"saved {target} ({steps} steps, seed {seed}, {wall:.0f} s)")
+    try:
+        wall = run_training(agent, algo, steps, seed, target, Path("runs") / f"{agent}_{algo}",
+                            progress_bar=True)
+    except OSError as err:
+        raise _fail(f"cannot write {err.filename or target}: {err.strerror or err}") from None
+    typer.echo(f"saved {target} ({steps} steps, seed {seed}, {wall:.0f} s); evaluate it with\n"
+               f"  hprl eval {agent} --algo {algo} --model {target}")
 
 
 @app.command("eval")
@@ -62,6 +96,9 @@ def evaluate(
 ) -> None:
     """Evaluate a trained agent: success rate, collision rate and mean return."""
     _check(agent, algo)
+    _check_seeds("--first-seed", first_seed, episodes)
+    if model is not None and model.is_dir():
+        raise _fail(f"--model {model}: is a directory, not a model file")
     from hprl.agents.models import ModelError, load_model
     from hprl.agents.training import evaluate as run_eval
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -15,6 +16,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.noise import NormalActionNoise
 
 from hprl.agents import ddpg_config, dqn_config
+from hprl.agents.catalog import seed_problem
 from hprl.agents.envs import check_name, make_env
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ddpg": DDPG}
@@ -51,6 +53,8 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
     torch.set_num_threads(1)
     if steps <= 0:
         raise ValueError(f"steps must be positive, got {steps}")
+    if problem := seed_problem(seed):
+        raise ValueError(problem)
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
     model = build_model(name, algo, seed, log_dir)
@@ -59,7 +63,13 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
                 tb_log_name=f"{name}_{algo}")
     wall = time.perf_counter() - start
     out.parent.mkdir(parents=True, exist_ok=True)
-    model.save(out)
+    # saved next to `out`, then moved: a failed save leaves no half-written model behind
+    tmp = out.with_name(f".{out.stem}.tmp.zip")
+    try:
+        model.save(tmp)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
     return wall
 
 
@@ -82,6 +92,8 @@ def evaluate(model: BaseAlgorithm, name: str, algo: str, episodes: int,
     """Run `episodes` deterministic episodes seeded `first_seed`, `first_seed + 1`, …"""
     if episodes <= 0:
         raise ValueError(f"episodes must be positive, got {episodes}")
+    if problem := seed_problem(first_seed, episodes):
+        raise ValueError(problem)
     torch.set_num_threads(1)
     env = make_env(name, algo)
     successes = collisions = 0

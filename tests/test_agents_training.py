@@ -67,12 +67,43 @@ def test_cli_train_then_eval_json(tmp_path: Path) -> None:
     (["train", "drive_straight", "--algo", "ppo"], "unknown algo 'ppo'"),
     (["eval", "drive_straight", "--algo", "a2c"], "unknown algo 'a2c'"),
     (["eval", "left_turn", "--model", "/nonexistent/x.zip"], "model file not found"),
+    (["eval", "left_turn", "--model", "/tmp"], "--model /tmp: is a directory, not a model file"),
+    (["eval", "left_turn", "--first-seed", "-1"], "--first-seed: seed -1 is out of range"),
+    (["eval", "left_turn", "--first-seed", str(2**32 - 5), "--episodes", "10"],
+     "seed 4294967291 (with the 9 after it) is out of range: seeds are 0 .. 4294967295"),
+    (["train", "left_turn", "--seed", "-1"], "--seed: seed -1 is out of range"),
+    (["train", "left_turn", "--seed", "99999999999999999999"], "is out of range"),
+    (["train", "left_turn", "--out", "/proc/version"], "cannot write /proc/version.zip: "),
+    (["train", "left_turn", "--out", "/proc/x/y.zip"], "cannot write /proc/x/y.zip"),
+    (["train", "left_turn", "--out", "/dev/null/m.zip"], "cannot write /dev/null/m.zip"),
 ])
 def test_cli_bad_input_is_one_line_error(args: list[str], message: str) -> None:
     res = runner.invoke(app, args)
-    assert res.exit_code != 0
+    assert res.exit_code == 2
     assert message in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_cli_train_out_directory_and_overwrite(tmp_path: Path) -> None:
+    args = ["train", "change_left_lane", "--steps", "50", "--out", str(tmp_path)]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    saved = tmp_path / "change_left_lane_dqn.zip"
+    said = res.stdout.splitlines()[-2:]  # after the progress bar
+    assert said[0].startswith(f"saved {saved} (50 steps, seed 0, ")
+    assert said[1] == f"  hprl eval change_left_lane --algo dqn --model {saved}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["change_left_lane_dqn.zip"]
+    before = saved.read_bytes()
+    res = runner.invoke(app, args)  # no silent overwrite
+    assert res.exit_code == 2 and res.stderr == f"error: {saved} exists; pass --force to " \
+        "overwrite it\n"
+    assert saved.read_bytes() == before
+    res = runner.invoke(app, [*args, "--force", "--seed", "3"])
+    assert res.exit_code == 0, res.output
+    assert saved.read_bytes() != before
+    res = runner.invoke(app, ["train", "change_left_lane", "--steps", "50", "--out",
+                              str(tmp_path / "bare")])  # SB3's habit, said aloud
+    assert res.exit_code == 0 and f"saved {tmp_path / 'bare.zip'} " in res.stdout
 
 
 def test_cli_module_imports_no_heavy_dependency() -> None:
