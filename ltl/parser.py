@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from importlib import resources
 from typing import Literal, Protocol
 
@@ -135,9 +135,19 @@ def _parser(start: str) -> lark.Lark:
     return lark.Lark(grammar, start=start, parser="lalr", propagate_positions=True)
 
 
+@lru_cache(maxsize=8)
+def _line_starts(text: str) -> list[int]:
+    return [0, *(m.end() for m in re.finditer("\n", text))]
+
+
 def _line_of(text: str, line: int) -> str:
-    lines = text.splitlines()
-    return lines[line - 1] if 0 < line <= len(lines) else ""
+    """Line `line` (1-based, lines end at "\n" as lark counts them); cached per text, so
+    reporting many errors in a large spec stays linear."""
+    starts = _line_starts(text)
+    if not 0 < line <= len(starts):
+        return ""
+    end = starts[line] - 1 if line < len(starts) else len(text)
+    return text[starts[line - 1] : end].rstrip("\r")
 
 
 def _describe_expected(parser: lark.Lark, expected: set[str]) -> str:

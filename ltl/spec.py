@@ -8,6 +8,7 @@ what lets one bad statement be reported without hiding the next.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import hashlib
 import math
@@ -163,11 +164,19 @@ class _Checker:
     all_declared: dict[str, int] = field(default_factory=dict)  # including those below
     prop_depth: dict[str, int] = field(default_factory=dict)  # nesting, written out
     broken: set[str] = field(default_factory=set)  # declared, but with an error
+    property_lines: dict[str, int] = field(default_factory=dict)
+    lines: list[str] = field(default_factory=list)  # the text's lines, with their ends
+
+    def __post_init__(self) -> None:
+        # lines end at "\n" only, as lark counts them (str.splitlines also splits at \f ...)
+        self.lines = self.text.split("\n")
+        self.lines = [ln + "\n" for ln in self.lines[:-1]] + ([self.lines[-1]] * bool(
+            self.lines[-1]))
 
     # -- syntax: one statement at a time -------------------------------------------------
 
     def parse_statements(self) -> list[Tree[Token]]:
-        lines = self.text.splitlines(keepends=True)
+        lines = self.lines
         starts = [i for i, ln in enumerate(lines) if _STATEMENT_START.match(ln)]
         preamble = lines[: starts[0]] if starts else lines
         if not starts or any(ln.strip() and not ln.lstrip().startswith("#") for ln in preamble):
@@ -179,25 +188,29 @@ class _Checker:
         return trees
 
     def _parse_chunk(self, lines: list[str], begin: int, end: int) -> list[Tree[Token]]:
+        """Parse lines `begin .. end` alone (linear in the file, not quadratic), then move
+        the positions to those of the whole file."""
         parser = _parser("spec")
-        # padding with newlines keeps lark's line numbers those of the whole file
-        chunk = "\n" * begin + "".join(lines[begin:end])
+        chunk = "".join(lines[begin:end])
         try:
             tree = parser.parse(chunk)
         except lark.exceptions.LarkError as err:
             diag = syntax_error(parser, err, self.file, chunk)
+            diag = dataclasses.replace(diag, line=diag.line + begin)
             self.errors.append(diag)
             named = _NAMED_START.match(lines[begin]) if begin < len(lines) else None
             if named:  # declared, if unreadably: its uses below add no errors
                 self.broken.add(named.group(1))
             # keep the part of the statement before the bad line, if it stands on its own
             if begin < diag.line - 1 < end:
-                head = "\n" * begin + "".join(lines[begin : diag.line - 1])
+                head = "".join(lines[begin : diag.line - 1])
                 try:
-                    return [c for c in parser.parse(head).children if isinstance(c, Tree)]
+                    tree = parser.parse(head)
                 except lark.exceptions.LarkError:
                     return []
-            return []
+            else:
+                return []
+        _move_lines(tree, begin)
         return [c for c in tree.children if isinstance(c, Tree)]
 
     # -- meaning -------------------------------------------------------------------------
@@ -325,8 +338,7 @@ class _Checker:
         if f is not None and not builder.names_used:
             self.error(expr_tree, "property uses no declared signal, control or proposition")
             f = None
-        names = {p.name: p.line for p in self.properties.values()}
-        if self._declare(name_tok, namespace=names) and f is not None:
+        if self._declare(name_tok, namespace=self.property_lines) and f is not None:
             name = str(name_tok)
             self.properties[name] = Property(name, f, name_tok.line or 0, self._doc(st))
 
@@ -335,7 +347,7 @@ class _Checker:
 
     def _doc(self, st: Tree[Token]) -> str:
         """The comment block right above a statement: what the property means."""
-        lines = self.text.splitlines()
+        lines = self.lines
         i = _line(st) - 2
         doc: list[str] = []
         while i >= 0 and lines[i].lstrip().startswith("#"):
@@ -391,6 +403,21 @@ def _tok(node: Tree[Token] | Token) -> Token:
 def _tree(node: Tree[Token] | Token) -> Tree[Token]:
     assert isinstance(node, Tree), node
     return node
+
+
+def _move_lines(tree: Tree[Token], offset: int) -> None:
+    """Shift every line number in `tree` by `offset` (iterative: trees may be deep)."""
+    if not offset:
+        return
+    for sub in tree.iter_subtrees():
+        if not getattr(sub.meta, "empty", True):
+            sub.meta.line += offset
+            sub.meta.end_line += offset
+        for tok in sub.children:
+            if isinstance(tok, Token) and tok.line is not None:
+                tok.line += offset
+                if tok.end_line is not None:
+                    tok.end_line += offset
 
 
 def _declared_name(st: Tree[Token]) -> str:

@@ -4,6 +4,7 @@ test that the checker raises nothing but `SpecError`."""
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -308,3 +309,20 @@ def test_huge_nesting_is_one_located_error() -> None:
     with pytest.raises(SpecError) as info:
         parse_formula("X(" * 100_000 + "a" + ")" * 100_000)
     assert (info.value.line, info.value.column) == (1, 2 * MAX_NESTING + 1)
+
+
+def test_checking_is_linear_in_the_number_of_properties() -> None:
+    """20,000 properties check in seconds: 10 times the properties, about 10 times the time
+    (it was quadratic: the file was re-split and re-lexed for every statement)."""
+
+    def seconds(n: int) -> float:
+        text = HEADER + "".join(f"# doc {i}\nproperty p{i} : G(flag -> X speed > {i}.5)\n"
+                                for i in range(n))
+        start = time.perf_counter()
+        spec = parse_spec(text)
+        elapsed = time.perf_counter() - start
+        assert len(spec.properties) == n and spec.properties[f"p{n - 1}"].doc == f"doc {n - 1}"
+        return elapsed
+
+    small, big = seconds(2_000), seconds(20_000)
+    assert big < 20 * small and big < 60, (small, big)
