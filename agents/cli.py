@@ -60,7 +60,7 @@ def _target(agent: str, algo: str, out: Path | None, force: bool) -> Path:
 
 @app.command()
 def train(
-    agent: Annotated[str, typer.Argument(help="Manoeuvre: " + ", ".join(NAMES))],
+    agent: Annotated[str, typer.Argument(metavar="AGENT", help="Manoeuvre: " + ", ".join(NAMES))],
     algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
     steps: Annotated[int, typer.Option(min=1, help="Environment steps")] = 20_000,
     seed: Annotated[int, typer.Option(help="Learner and env seed")] = 0,
@@ -86,7 +86,7 @@ def train(
 
 @app.command("eval")
 def evaluate(
-    agent: Annotated[str, typer.Argument(help="Manoeuvre: " + ", ".join(NAMES))],
+    agent: Annotated[str, typer.Argument(metavar="AGENT", help="Manoeuvre: " + ", ".join(NAMES))],
     algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
     episodes: Annotated[int, typer.Option(min=1, help="Seeded episodes")] = 100,
     first_seed: Annotated[int, typer.Option(help="Seed of the first episode")] = 1000,

@@ -8,16 +8,21 @@ them so `--help` stays fast.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from hprl import __version__
 from hprl.agents import cli as agents_cli
 from hprl.ltl import SpecError, classify, load_spec, normal_form
+from hprl.ltl.errors import quoted
 from hprl.ltl.spec import Spec
 
 from .defaults import default_spec_path, default_trace_path
+
+_HELP = {"help_option_names": ["-h", "--help"]}
 
 ltl_app = typer.Typer(
     name="hprl-ltl",
@@ -25,11 +30,22 @@ ltl_app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    context_settings=_HELP,
 )
 
 
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"hprl {__version__}")
+        raise typer.Exit()
+
+
+VersionOpt = Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")]
+
+
 @ltl_app.callback()
-def _ltl_group() -> None:
+def _ltl_group(version: VersionOpt = False) -> None:
     """Check LTL spec files, monitor traces, generate monitor code."""
 
 
@@ -46,7 +62,8 @@ def load_spec_or_exit(path: Path) -> Spec:
         raise _fail(err.render()) from None
 
 
-SpecArg = Annotated[Path, typer.Argument(help="Spec file (.ltl).", show_default=False)]
+SpecArg = Annotated[Path, typer.Argument(metavar="SPEC", help="Spec file (.ltl).",
+                                         show_default=False)]
 
 
 @ltl_app.command("check")
@@ -60,14 +77,32 @@ def _print_summary(spec: Path, loaded: Spec) -> None:
         f"{spec}: ok, {len(loaded.signals)} signals, {len(loaded.props)} propositions, "
         f"{len(loaded.properties)} properties"
     )
-    width = max((len(p) for p in loaded.properties), default=0)
+    if not loaded.properties:
+        typer.echo(f"{spec}: warning: no property: nothing to monitor or compile", err=True)
+    names = {name: quoted(name, _NAME_WIDTH)[1:-1] for name in loaded.properties}
+    width = max((len(n) for n in names.values()), default=0)
     for prop in loaded.properties.values():
         cls = classify(prop.formula).value
-        typer.echo(f"  {prop.name:<{width}}  {cls:<9}  {normal_form(prop.formula)}")
+        text = normal_form(prop.formula).text(_FORMULA_WIDTH)
+        typer.echo(f"  {names[prop.name]:<{width}}  {cls:<9}  "
+                   f"{text or f'(normal form longer than {_FORMULA_WIDTH} characters)'}")
 
 
-TraceArg = Annotated[Path, typer.Argument(help="Trace: .csv, .jsonl or .parquet, one row "
-                                           "per step, columns named after signals.")]
+_NAME_WIDTH = 40  # a property name in the summary, cut in the middle beyond this
+_FORMULA_WIDTH = 2_000  # normal forms can be exponentially longer than what was written
+
+
+def _with_properties(spec: Path, loaded: Spec, doing: str) -> Spec:
+    """The spec, or exit 2: with no property, `monitor` or `compile` would do nothing and
+    seem to succeed."""
+    if not loaded.properties:
+        raise _fail(f"{spec}: error: no property to {doing} (the spec declares none)")
+    return loaded
+
+
+TraceArg = Annotated[Path, typer.Argument(
+    metavar="TRACE", help="Trace: .csv, .jsonl or .parquet, one row per step, columns named "
+    "after signals (docs/traces.md).")]
 
 
 @ltl_app.command("monitor")
@@ -81,7 +116,7 @@ def monitor(
     from hprl.monitors.signals import SignalError
     from hprl.monitors.trace import TraceError, check_trace, render_json, render_text
 
-    loaded = load_spec_or_exit(spec)
+    loaded = _with_properties(spec, load_spec_or_exit(spec), "monitor")
     try:
         report = check_trace(loaded, trace)
     except (TraceError, SignalError) as err:
@@ -98,15 +133,29 @@ def compile(
     out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path("."),
 ) -> None:
     """Generate a standalone Python monitor module (and a DOT file per property)."""
-    from hprl.codegen import CodegenError, write
-
-    loaded = load_spec_or_exit(spec)
-    try:
-        paths = write(loaded, out)
-    except (CodegenError, OSError) as err:
-        raise _fail(f"{spec}: error: {err}") from None
-    for path in paths:
+    loaded = _with_properties(spec, load_spec_or_exit(spec), "compile")
+    for path in _write_module(loaded, out):
         typer.echo(str(path))
+
+
+def _write_module(spec: Spec, out: Path) -> list[Path]:
+    """`hprl.codegen.write`, with output errors naming the output, and the `.dot` files an
+    earlier run wrote for properties the spec no longer has removed."""
+    from hprl.codegen import CodegenError, write
+    from hprl.codegen.monitor_module import module_name
+
+    if out.exists() and not out.is_dir():
+        raise _fail(f"{out}: error: output directory is an existing file")
+    try:
+        paths = write(spec, out)
+    except CodegenError as err:
+        raise _fail(f"{spec.file}: error: {err}") from None
+    except OSError as err:
+        raise _fail(f"{out}: error: cannot write: {err.strerror or err}") from None
+    stale = set(out.glob(f"{module_name(spec)}.*.dot")) - set(paths)
+    for path in sorted(stale):
+        path.unlink()
+    return paths
 
 
 def ltl_main() -> None:
@@ -122,8 +171,14 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    context_settings=_HELP,
 )
-app.add_typer(ltl_app, name="ltl")
+app.add_typer(ltl_app, name="ltl", help="The hprl-ltl commands: check, monitor, compile.")
+
+
+@app.callback()
+def _hprl_group(version: VersionOpt = False) -> None:
+    """Hierarchical program-triggered RL with LTL safety shields."""
 
 
 @app.command("demo")
@@ -141,7 +196,6 @@ def demo(
     from hprl.agents.catalog import ALGO_NAMES, NAMES
     from hprl.agents.models import ModelError, load_model
     from hprl.agents.training import evaluate
-    from hprl.codegen import CodegenError, write
     from hprl.monitors.trace import TraceError, check_trace, render_text
 
     spec_path = default_spec_path()
@@ -150,11 +204,8 @@ def demo(
     _print_summary(spec_path, spec)
 
     typer.echo(f"== 2. generating standalone monitors into {out}")
-    try:
-        for path in write(spec, out):
-            typer.echo(f"  {path}")
-    except (CodegenError, OSError) as err:
-        raise _fail(f"{out}: error: {err}") from None
+    for path in _write_module(spec, out):
+        typer.echo(f"  {path}")
 
     trace = default_trace_path()
     typer.echo(f"== 3. monitoring the shipped example trace {trace}")
@@ -189,7 +240,15 @@ def main() -> None:
     app()
 
 
-def verify_main() -> None:
+def verify_main(argv: list[str] | None = None) -> None:
     """Entry point of `hprl-verify` (Nagini over proofs/): not implemented yet."""
+    args = sys.argv[1:] if argv is None else argv
+    if args[:1] in (["-h"], ["--help"]):
+        typer.echo("Usage: hprl-verify [PROOFS_DIR]\n\nRun Nagini over the shield's proofs "
+                   "(not implemented yet: exits 2).")
+        raise SystemExit(0)
+    if args[:1] == ["--version"]:
+        typer.echo(f"hprl {__version__}")
+        raise SystemExit(0)
     typer.echo("hprl-verify: not implemented yet (see the verification issue)", err=True)
     raise SystemExit(2)

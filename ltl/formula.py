@@ -225,7 +225,14 @@ class Formula:
         return f"Formula({str(self)!r})"
 
     def __str__(self) -> str:
-        return _print(self)
+        text = _print(self)
+        assert text is not None
+        return text
+
+    def text(self, limit: int) -> str | None:
+        """`str(self)` when it is at most `limit` characters long, else None (cheaply:
+        `nnf` of nested `<->` shares subformulas, and its text grows exponentially)."""
+        return _print(self, limit)
 
     # -- structure ------------------------------------------------------------------
 
@@ -402,11 +409,15 @@ def _level(f: Formula) -> int:
     return _UNARY_LEVEL + 1  # atoms and constants
 
 
-def _print(f: Formula) -> str:
-    """Children first over the distinct subformulas, so the stack stays flat."""
+def _print(f: Formula, limit: int | None = None) -> str | None:
+    """Children first over the distinct subformulas, so the stack stays flat. With a
+    `limit`, None as soon as a subformula's text is longer (the whole text is at least as
+    long), so a formula that shares subformulas never prints exponentially long text."""
     text: dict[Formula, str] = {}
     for g in f.subformulas():
         text[g] = _print_node(g, text)
+        if limit is not None and len(text[g]) > limit:
+            return None
     return text[f]
 
 

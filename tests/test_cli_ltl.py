@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 
@@ -51,3 +53,76 @@ def test_check_missing_file() -> None:
     assert out.stderr.strip() == (
         "/nonexistent/x.ltl: error: cannot read spec: No such file or directory"
     )
+
+
+def run_bin(name: str, *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(BIN / name), *args], capture_output=True, text=True,
+                          timeout=120, check=False)
+
+
+@pytest.mark.parametrize("name", ["hprl-ltl", "hprl", "hprl-verify"])
+def test_help_and_version(name: str) -> None:
+    for flag in ("-h", "--help"):
+        out = run_bin(name, flag)
+        assert out.returncode == 0 and "Usage: " in out.stdout, out.stderr
+    out = run_bin(name, "--version")
+    assert (out.returncode, out.stdout) == (0, "hprl 0.1.0\n"), out.stderr
+
+
+# specs without a property: `check` says so (exit 0), `monitor` and `compile` refuse (exit 2)
+EMPTY = ["", "  \n\n", "# only a comment\n", "signal a : bool\nprop p := a\n"]
+
+
+@pytest.mark.parametrize("text", EMPTY)
+def test_spec_without_property(tmp_path: Path, text: str) -> None:
+    spec = tmp_path / "empty.ltl"
+    spec.write_text(text)
+    out = run("check", str(spec))
+    assert out.returncode == 0 and out.stdout.endswith("0 properties\n")
+    assert out.stderr == f"{spec}: warning: no property: nothing to monitor or compile\n"
+    trace = ROOT / "specs" / "example_trace.csv"
+    for args, doing in ((["monitor", str(spec), str(trace)], "monitor"),
+                        (["compile", str(spec), "-o", str(tmp_path / "out")], "compile")):
+        out = run(*args)
+        assert out.returncode == 2 and out.stdout == ""
+        assert out.stderr == f"{spec}: error: no property to {doing} (the spec declares none)\n"
+    assert not (tmp_path / "out").exists()
+
+
+def test_compile_replaces_its_own_stale_dot_files(tmp_path: Path) -> None:
+    spec = tmp_path / "s.ltl"
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.dot").write_text("mine\n")
+    spec.write_text("signal a : bool\nproperty one : G a\nproperty two : F a\n")
+    assert run("compile", str(spec), "-o", str(out)).returncode == 0
+    spec.write_text("signal a : bool\nproperty two : F a\n")
+    res = run("compile", str(spec), "-o", str(out))
+    assert res.returncode == 0, res.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["notes.dot", "s_monitor.py",
+                                                     "s_monitor.two.dot"]
+
+
+def test_compile_into_an_existing_file(tmp_path: Path) -> None:
+    target = tmp_path / "taken"
+    target.write_text("x")
+    out = run("compile", str(ROOT / "specs" / "driving.ltl"), "-o", str(target))
+    assert out.returncode == 2
+    assert out.stderr == f"{target}: error: output directory is an existing file\n"
+    assert target.read_text() == "x" and sorted(tmp_path.iterdir()) == [target]
+
+
+def test_long_names_and_long_normal_forms_are_cut(tmp_path: Path) -> None:
+    name = "p" * 1_000_000
+    spec = tmp_path / "long.ltl"
+    chain = " <-> ".join(["a", "b"] * 12)  # its NNF prints 2**24 characters and more
+    spec.write_text(f"signal a : bool\nsignal b : bool\nproperty {name} : G a\n"
+                    f"property q : G({chain})\n")
+    out = run("check", str(spec))
+    assert out.returncode == 0, out.stderr
+    assert len(out.stdout) < 1000 and "pppp...pppp" in out.stdout
+    assert "(normal form longer than 2000 characters)" in out.stdout
+    spec.write_text(f"signal a : bool\nproperty q : G {name}\n")
+    out = run("check", str(spec))
+    assert out.returncode == 2 and len(out.stderr) < 1000, len(out.stderr)
+    assert "unknown name 'pppp" in out.stderr
