@@ -36,7 +36,9 @@ class Diagnostic:
         """Headline, the offending line and a caret under the offending span."""
         if not self.source_line:
             return self.headline()
-        text, column = self.source_line.expandtabs(1), self.column
+        # one column per character, nothing that would break or restyle the output line
+        text = "".join(c if c.isprintable() else "?" for c in self.source_line.expandtabs(1))
+        column = self.column
         if len(text) > _SNIPPET:  # a window around the column, so a huge line stays short
             start = max(0, column - 1 - _SNIPPET // 2)
             head = "..." if start else ""

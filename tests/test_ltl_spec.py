@@ -326,3 +326,14 @@ def test_checking_is_linear_in_the_number_of_properties() -> None:
 
     small, big = seconds(2_000), seconds(20_000)
     assert big < 20 * small and big < 60, (small, big)
+
+
+def test_snippets_stay_one_line_and_short() -> None:
+    text = "signal a : bool\nproperty p :\x0c G(a & \x1b[31m" + "x" * 10_000 + ")\n"
+    with pytest.raises(SpecError) as info:
+        parse_spec(text, file="s.ltl")
+    rendered = info.value.render()
+    assert len(rendered.splitlines()) == 3
+    headline, snippet, caret = rendered.split("\n")
+    assert headline.isprintable() and snippet.isprintable()
+    assert len(snippet) < 120 and len(caret) < 120
