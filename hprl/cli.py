@@ -113,8 +113,15 @@ def monitor(
 ) -> None:
     """Monitor a trace offline: each property's final verdict and when it was decided.
     Exit 0 when nothing is violated, 1 when something is, 2 on bad input."""
+    from hprl.monitors import Verdict
     from hprl.monitors.signals import SignalError
-    from hprl.monitors.trace import TraceError, check_trace, render_json, render_text
+    from hprl.monitors.trace import (
+        TraceError,
+        check_trace,
+        render_json,
+        render_text,
+        trace_line,
+    )
 
     loaded = _with_properties(spec, load_spec_or_exit(spec), "monitor")
     try:
@@ -124,6 +131,11 @@ def monitor(
         raise _fail(message) from None
     for line in render_json(report) if as_json else render_text(loaded, report):
         typer.echo(line)
+    if not as_json:  # steps count rows from 0, files lines from 1: say both
+        for r in report.results:
+            line_no = None if r.decided_at is None else trace_line(trace, r.decided_at)
+            if r.verdict is Verdict.VIOLATED and line_no is not None:
+                typer.echo(f"  {r.property}: step {r.decided_at} is line {line_no} of {trace}")
     raise typer.Exit(1 if report.violated else 0)
 
 

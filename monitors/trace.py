@@ -269,14 +269,24 @@ def _ragged_line(name: str) -> int | None:
         csv.field_size_limit(old)
 
 
-def _record_line(name: str, step: int) -> int:
+def _record_line(name: str, step: int, header: bool = True) -> int:
     """The file line of data row `step` (0-based; error path only)."""
     lines = _lines(name)
-    next(lines, None)  # the header
+    if header:
+        next(lines, None)
     for i, (lineno, _) in enumerate(lines):
         if i == step:
             return lineno
-    raise AssertionError(f"{name} has no row {step}")  # pragma: no cover
+    raise ValueError(f"{name} has no row {step}")
+
+
+def trace_line(path: str | Path, step: int) -> int | None:
+    """The file line (1-based) holding step `step` (0-based) of a CSV or JSON Lines trace
+    (blank lines are no step); None for Parquet, which has rows but no lines."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".csv", ".jsonl", ".ndjson"):
+        return None
+    return _record_line(str(path), step, header=suffix == ".csv")
 
 
 def _all_strings(name: str) -> dict[str, pa.DataType]:
@@ -474,4 +484,5 @@ __all__ = [
     "render_json",
     "render_text",
     "run_letters",
+    "trace_line",
 ]

@@ -67,6 +67,23 @@ def test_cli_human_and_json() -> None:
     assert objs[-1]["summary"]["violated"] == 1 and objs[-1]["summary"]["steps"] == 22
 
 
+@pytest.mark.parametrize(("blank_after", "line"), [(None, 19), (3, 20), (18, 20), (19, 19)])
+def test_cli_names_step_and_line(tmp_path: Path, blank_after: int | None, line: int) -> None:
+    lines = Path(EXAMPLE).read_text().splitlines()
+    if blank_after is not None:
+        lines.insert(blank_after, "")  # a blank line is no step, but it is a line
+    trace = tmp_path / "t.csv"
+    trace.write_text("\n".join(lines) + "\n")
+    res = runner.invoke(ltl_app, ["monitor", SPEC, str(trace)])
+    assert res.output.splitlines()[-1] == f"  red_light: step 17 is line {line} of {trace}"
+    assert lines[line - 1].startswith("red,")
+    rows_ = [json.dumps(typed(r)) for r in rows()]
+    jl = tmp_path / "t.jsonl"
+    jl.write_text("\n\n".join(rows_) + "\n")  # JSON Lines: no header, blank lines between
+    res = runner.invoke(ltl_app, ["monitor", SPEC, str(jl)])
+    assert res.output.splitlines()[-1] == f"  red_light: step 17 is line 35 of {jl}"
+
+
 def test_cli_exit_0_without_violation(tmp_path: Path) -> None:
     good = tmp_path / "good.csv"
     good.write_text("\n".join(Path(EXAMPLE).read_text().splitlines()[:17]) + "\n")

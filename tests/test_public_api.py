@@ -58,6 +58,8 @@ def test_wrong_types_and_values() -> None:
             hprl.parse_formula(bad)  # type: ignore[arg-type]
         with pytest.raises(TypeError, match="takes the spec's text"):
             hprl.parse_spec(bad)  # type: ignore[arg-type]
+    with pytest.raises(hprl.SpecError, match="nested too deeply"):
+        hprl.compile_monitor("X " * 450 + "a")
 
 
 def test_spec_repr_is_short() -> None:
