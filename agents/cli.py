@@ -67,7 +67,8 @@ def train(
     out: Annotated[Path | None, typer.Option(
         help="Model .zip, or a directory for AGENT_ALGO.zip "
              "(default runs/models/AGENT_ALGO.zip)")] = None,
-    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing model")] = False,
+    force: Annotated[bool, typer.Option(
+        "--force", metavar="", help="Overwrite an existing model")] = False,
 ) -> None:
     """Train one agent; TensorBoard logs and the episode monitor go under runs/AGENT_ALGO/."""
     _check(agent, algo)
@@ -92,7 +93,8 @@ def evaluate(
     first_seed: Annotated[int, typer.Option(help="Seed of the first episode")] = 1000,
     model: Annotated[Path | None, typer.Option(
         help="Model .zip (default: the shipped one)")] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object")] = False,
+    as_json: Annotated[bool, typer.Option(
+        "--json", metavar="", help="Print one JSON object")] = False,
 ) -> None:
     """Evaluate a trained agent: success rate, collision rate and mean return."""
     _check(agent, algo)

@@ -40,7 +40,7 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
-VersionOpt = Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+VersionOpt = Annotated[bool, typer.Option("--version", callback=_version, is_eager=True, metavar="",
                                           help="Print the version and exit.")]
 
 
@@ -109,7 +109,8 @@ TraceArg = Annotated[Path, typer.Argument(
 def monitor(
     spec: SpecArg,
     trace: TraceArg,
-    as_json: Annotated[bool, typer.Option("--json", help="One JSON object per line.")] = False,
+    as_json: Annotated[bool, typer.Option(
+        "--json", metavar="", help="One JSON object per line.")] = False,
 ) -> None:
     """Monitor a trace offline: each property's final verdict and when it was decided.
     Exit 0 when nothing is violated, 1 when something is, 2 on bad input."""
