@@ -164,7 +164,8 @@ def _write_module(spec: Spec, out: Path) -> list[Path]:
     except CodegenError as err:
         raise _fail(f"{spec.file}: error: {err}") from None
     except OSError as err:
-        raise _fail(f"{out}: error: cannot write: {err.strerror or err}") from None
+        where = f" ({err.filename})" if err.filename and str(err.filename) != str(out) else ""
+        raise _fail(f"{out}: error: cannot write: {err.strerror or err}{where}") from None
     stale = set(out.glob(f"{module_name(spec)}.*.dot")) - set(paths)
     for path in sorted(stale):
         path.unlink()

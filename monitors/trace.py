@@ -164,6 +164,8 @@ def read_trace(spec: Spec, path: str | Path) -> dict[str, np.ndarray]:
     name = str(path)
     needed = signals_used(spec, [p.formula for p in spec.properties.values()])
     suffix = Path(path).suffix.lower()
+    if Path(path).is_dir():  # arrow would read a folder as an (empty) Parquet dataset
+        raise TraceError(f"{name}: cannot read trace: Is a directory")
     try:
         if suffix == ".csv":
             columns = _read_csv(spec, needed, name)
@@ -463,7 +465,7 @@ def _read_parquet(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndar
                 i = int(np.argmax(wrong))
                 members = ", ".join(sig.type.members)
                 raise TraceError(f"{name}: row {i}, column {sig_name!r}: "
-                                 f"{values[i]!r} is not one of {{{members}}}")
+                                 f"{quoted(str(values[i]))} is not one of {{{members}}}")
         elif sig.type.kind == "float":
             values = values.astype(np.float64)
             if np.isnan(values).any():

@@ -240,3 +240,20 @@ def test_division_by_zero_names_the_step(tmp_path: Path) -> None:
     result = runner.invoke(ltl_app, ["monitor", str(spec), str(trace)])
     assert result.exit_code == 2
     assert f"{trace}: error: step 2: division by zero in a / b" in result.output
+
+
+@pytest.mark.parametrize("name", ["d.csv", "d.jsonl", "d.parquet"])
+def test_a_directory_is_not_a_trace(tmp_path: Path, name: str) -> None:
+    (tmp_path / name).mkdir()
+    with pytest.raises(TraceError, match=f"{name}: cannot read trace: Is a directory"):
+        read_trace(load_spec(SPEC), tmp_path / name)
+
+
+def test_parquet_long_enum_value_is_cut(tmp_path: Path) -> None:
+    data = [typed(r) for r in rows()]
+    data[2]["light"] = "x" * 1_000_000
+    pqf = tmp_path / "t.parquet"
+    pq.write_table(pa.Table.from_pylist(data), pqf)
+    with pytest.raises(TraceError, match=r"row 2, column 'light': 'x+\.\.\.x+' is not") as info:
+        read_trace(load_spec(SPEC), pqf)
+    assert len(str(info.value)) < 300
