@@ -23,7 +23,7 @@ import lark
 from lark import Token, Tree
 
 from .errors import Diagnostic, SpecError, quoted
-from .formula import Abs, Ap, BinOp, Expr, Formula, Neg, Num, Var, expr_names
+from .formula import Abs, Ap, Expr, Formula, Neg, Num, Var, expr_names
 from .names import name_problem
 from .parser import ERROR, MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
 
@@ -302,16 +302,19 @@ class _Checker:
         except ZeroDivisionError:
             self.error(expr_tree, "division by zero in const")
             return
-        is_int = all(self.consts[n].is_int for n in expr_names(expr)) and _all_int(expr)
-        if not math.isfinite(value):
-            self.error(expr_tree, "const overflows: its value is beyond the float range")
-            return
+        except OverflowError:
+            value = math.inf
+        is_int = isinstance(value, int)
         if is_int and abs(value) > MAX_EXACT_INT:
             self.error(expr_tree, "integer const beyond 2**53: not exact as a float")
             return
+        if not math.isfinite(value):
+            self.error(expr_tree, "const overflows: its value is beyond the float range")
+            return
         if not self._declare(name_tok):
             return
-        self.consts[str(name_tok)] = Const(str(name_tok), value, is_int, name_tok.line or 0)
+        self.consts[str(name_tok)] = Const(str(name_tok), float(value), is_int,
+                                           name_tok.line or 0)
 
     def _check_prop_decl(self, st: Tree[Token]) -> None:
         name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
@@ -428,21 +431,13 @@ def _line(st: Tree[Token]) -> int:
     return int(getattr(st.meta, "line", 1))
 
 
-def _all_int(e: Expr) -> bool:
-    if isinstance(e, Num):
-        return e.is_int
-    if isinstance(e, BinOp):
-        return e.op != "/" and _all_int(e.left) and _all_int(e.right)
-    if isinstance(e, Neg | Abs):
-        return _all_int(e.arg)
-    return True
-
-
-def _evaluate_const(e: Expr, consts: Mapping[str, Const]) -> float:
-    if isinstance(e, Num):
-        return e.value
-    if isinstance(e, Var):
-        return consts[e.name].value
+def _evaluate_const(e: Expr, consts: Mapping[str, Const]) -> int | float:
+    """Integers exactly (Python ints), so that rounding beyond 2**53 shows; `/` and any
+    float operand make a float."""
+    if isinstance(e, Num | Var):
+        value, is_int = (e.value, e.is_int) if isinstance(e, Num) else (
+            consts[e.name].value, consts[e.name].is_int)
+        return int(value) if is_int else value
     if isinstance(e, Neg):
         return -_evaluate_const(e.arg, consts)
     if isinstance(e, Abs):

@@ -96,6 +96,8 @@ ERRORS = [
     ("const C = 1e309", "number '1e309' is out of range", 1, 11),
     ("const C = 9007199254740993", "integer '9007199254740993' is beyond 2**53", 1, 11),
     ("const C = 4503599627370496 * 4", "integer const beyond 2**53", 1, 11),
+    ("const C = 9007199254740992 + 1", "integer const beyond 2**53", 1, 11),
+    ("const C = 1.5 * " + " * ".join(["9007199254740992"] * 20), "const overflows", 1, 11),
     ("prop p := n > 9007199254740993", "is beyond 2**53", 1, 15),
     ("prop p := n > " + "9" * 5000, "is beyond 2**53", 1, 15),
     ("signal s : enum {a, a}", "duplicate enum value 'a'", 1, 21),
@@ -158,6 +160,14 @@ def test_every_error_is_reported_with_carets() -> None:
         "    prop p := spede > 3",
         "              ^^^^^",
     ]
+
+
+def test_integer_consts_are_exact() -> None:
+    spec = parse_spec(HEADER + "const A = 9007199254740992\nconst B = A - 1 + 1\n"
+                      "const D = A / 2\nconst E = -A * 1\n")
+    assert spec.consts["A"].value == spec.consts["B"].value == 2**53 == -spec.consts["E"].value
+    assert spec.consts["A"].is_int and spec.consts["B"].is_int and not spec.consts["D"].is_int
+    assert spec.consts["D"].value == 2**52
 
 
 def test_unreadable_and_non_utf8_files(tmp_path: Path) -> None:
