@@ -17,6 +17,7 @@ from hprl.cli import ltl_app
 from hprl.codegen import CodegenError, generate, write
 from hprl.codegen.monitor_module import identifier
 from hprl.ltl import load_spec, parse_spec
+from hprl.ltl.parser import MAX_NESTING
 
 SPEC = str(Path(__file__).resolve().parent.parent / "specs" / "driving.ltl")
 
@@ -97,3 +98,18 @@ def test_no_spec_text_is_pasted(tmp_path: Path) -> None:
     src = files["we_ird_name__monitor.py"]
     assert "pwned" not in src and "os.system" not in src
     compile(src, "gen.py", "exec")
+
+
+def test_deepest_accepted_spec_compiles_and_imports(tmp_path: Path) -> None:
+    """At the parser's nesting limit, propositions written out, the generated module stays
+    within what Python's own parser takes (200 nested parentheses)."""
+    half = MAX_NESTING // 2  # p: 30 '&', the comparison, 19 '+'; q: 50 '!' over p
+    text = ("signal a : bool\nsignal x : float\n"
+            f"prop p := {' & '.join(['a'] * 30)} & {' + '.join(['x'] * 20)} > 1\n"
+            f"prop q := {'!(' * half}p{')' * half}\n"
+            "property deep : q\n")
+    spec = parse_spec(text, file=str(tmp_path / "deep.ltl"))
+    write(spec, tmp_path)
+    mod = load(tmp_path / "deep_monitor.py")
+    expected = spec.monitor().step({"a": True, "x": 3.0})["deep"].value
+    assert mod.deep().step(True, 3.0) == expected
