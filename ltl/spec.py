@@ -123,7 +123,7 @@ def load_spec(path: str | Path) -> Spec:
     except OSError as err:
         raise SpecError([Diagnostic(f"cannot read spec: {err.strerror}", name, 0, 0)]) from None
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")  # a byte order mark (some editors write one) is no text
     except UnicodeDecodeError as err:
         line = data[: err.start].count(b"\n") + 1
         raise SpecError([Diagnostic("spec is not UTF-8 text", name, line, 1)]) from None

@@ -170,6 +170,12 @@ def test_integer_consts_are_exact() -> None:
     assert spec.consts["D"].value == 2**52
 
 
+def test_byte_order_mark_is_not_text(tmp_path: Path) -> None:
+    path = tmp_path / "bom.ltl"
+    path.write_bytes(b"\xef\xbb\xbf" + DRIVING.read_bytes())
+    assert list(load_spec(path).properties) == list(PAPER)
+
+
 def test_unreadable_and_non_utf8_files(tmp_path: Path) -> None:
     with pytest.raises(SpecError, match="cannot read spec"):
         load_spec(tmp_path / "missing.ltl")
