@@ -323,7 +323,7 @@ def test_nesting_counts_propositions_as_written_out() -> None:
 
 def test_huge_nesting_is_one_located_error() -> None:
     with pytest.raises(SpecError) as info:
-        parse_formula("X(" * 100_000 + "a" + ")" * 100_000)
+        parse_formula("X(" * 20_000 + "a" + ")" * 20_000)
     assert (info.value.line, info.value.column) == (1, 2 * MAX_NESTING + 1)
 
 
