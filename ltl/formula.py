@@ -225,7 +225,14 @@ class Formula:
         return f"Formula({str(self)!r})"
 
     def __str__(self) -> str:
-        return _print(self)
+        text = _print(self)
+        assert text is not None
+        return text
+
+    def text(self, limit: int) -> str | None:
+        """`str(self)` when it is at most `limit` characters long, else None (cheaply:
+        `nnf` of nested `<->` shares subformulas, and its text grows exponentially)."""
+        return _print(self, limit)
 
     # -- structure ------------------------------------------------------------------
 
@@ -402,7 +409,19 @@ def _level(f: Formula) -> int:
     return _UNARY_LEVEL + 1  # atoms and constants
 
 
-def _print(f: Formula) -> str:
+def _print(f: Formula, limit: int | None = None) -> str | None:
+    """Children first over the distinct subformulas, so the stack stays flat. With a
+    `limit`, None as soon as a subformula's text is longer (the whole text is at least as
+    long), so a formula that shares subformulas never prints exponentially long text."""
+    text: dict[Formula, str] = {}
+    for g in f.subformulas():
+        text[g] = _print_node(g, text)
+        if limit is not None and len(text[g]) > limit:
+            return None
+    return text[f]
+
+
+def _print_node(f: Formula, text: dict[Formula, str]) -> str:
     if f.op is Op.TRUE:
         return "true"
     if f.op is Op.FALSE:
@@ -412,15 +431,14 @@ def _print(f: Formula) -> str:
     if f.op in UNARY_OPS:
         # a comparison operand gets parentheses for the reader: `!(x < 3)`, not `!x < 3`
         arg = f.left
-        inner = f"({arg.atom})" if isinstance(arg.atom, Cmp) else _wrap(arg, _UNARY_LEVEL)
+        inner = f"({arg.atom})" if isinstance(arg.atom, Cmp) else _wrap(arg, _UNARY_LEVEL, text)
         space = "" if f.op is Op.NOT or inner.startswith("(") else " "
         return f"{f.op.value}{space}{inner}"
     level = _level(f)
-    left = _wrap(f.left, level + 1)
-    right = _wrap(f.right, level)
+    left = _wrap(f.left, level + 1, text)
+    right = _wrap(f.right, level, text)
     return f"{left} {f.op.value} {right}"
 
 
-def _wrap(f: Formula, min_level: int) -> str:
-    text = _print(f)
-    return f"({text})" if _level(f) < min_level else text
+def _wrap(f: Formula, min_level: int, text: dict[Formula, str]) -> str:
+    return f"({text[f]})" if _level(f) < min_level else text[f]

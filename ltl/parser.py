@@ -9,15 +9,16 @@ messages are identical in both places.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from importlib import resources
 from typing import Literal, Protocol
 
 import lark
 from lark import Token, Tree
 
-from .errors import Diagnostic, SpecError
+from .errors import Diagnostic, SpecError, quoted
 from .formula import (
     FALSE,
     TRUE,
@@ -63,6 +64,11 @@ class Scope(Protocol):
         """The message for a name that does not resolve (with a "did you mean")."""
         ...
 
+    @property
+    def nesting(self) -> Mapping[str, int]:
+        """The operator nesting of each proposition, as if written out where it is used."""
+        ...
+
 
 _UNARY = {
     "!": Op.NOT, "¬": Op.NOT, "X": Op.X, "○": Op.X, "F": Op.F, "◇": Op.F,
@@ -83,6 +89,41 @@ _TERMINAL_NAMES = {
 }  # fmt: skip
 
 
+#: Deepest operator nesting accepted (`X X ... a`, `a & (b & ...)`, `1 + 2 + ...`), with
+#: the propositions a formula uses counted as if written out. NNF, simplification and the
+#: formula printer are iterative; the passes that still recurse (this builder, expression
+#: printing, the monitor tableau, atom evaluation, code generation) take at most about
+#: 3 frames per level, so at this limit they need about 320 of Python's 1000 frames, and
+#: generated modules stay below Python's 200 nested parentheses. See docs/syntax.md.
+MAX_NESTING = 100
+#: Integers are kept as floats (as numpy does for mixed columns): beyond 2**53 they would
+#: silently round, so larger integer literals and consts are refused.
+MAX_EXACT_INT = 2**53
+_NESTING_NODES = frozenset({"unary", "binary", "neg", "abs", "arith", "compare"})
+
+
+def nesting(tree: Node, inner: Mapping[str, int]) -> tuple[int, Node | None]:
+    """The operator nesting depth of `tree` (a name in `inner` adds its own depth) and the
+    first node, leftmost, nested deeper than `MAX_NESTING` (None when within the limit).
+
+    Iterative, so it copes with any tree lark returns (lark's LALR parser does not recurse).
+    """
+    deepest = 0
+    stack: list[tuple[Node, int]] = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, Token):
+            continue
+        depth += node.data in _NESTING_NODES
+        if node.data == "name":
+            depth += inner.get(str(node.children[0]), 0)
+        if depth > MAX_NESTING:
+            return depth, node
+        deepest = max(deepest, depth)
+        stack.extend((c, depth) for c in reversed(node.children))
+    return deepest, None
+
+
 _RESERVED = re.compile(
     r"(Rbar|true|false|abs|signal|control|const|prop|property|enum|bool|int|float)(?![A-Za-z0-9_])"
 )
@@ -94,9 +135,19 @@ def _parser(start: str) -> lark.Lark:
     return lark.Lark(grammar, start=start, parser="lalr", propagate_positions=True)
 
 
+@lru_cache(maxsize=8)
+def _line_starts(text: str) -> list[int]:
+    return [0, *(m.end() for m in re.finditer("\n", text))]
+
+
 def _line_of(text: str, line: int) -> str:
-    lines = text.splitlines()
-    return lines[line - 1] if 0 < line <= len(lines) else ""
+    """Line `line` (1-based, lines end at "\n" as lark counts them); cached per text, so
+    reporting many errors in a large spec stays linear."""
+    starts = _line_starts(text)
+    if not 0 < line <= len(starts):
+        return ""
+    end = starts[line] - 1 if line < len(starts) else len(text)
+    return text[starts[line - 1] : end].rstrip("\r")
 
 
 def _describe_expected(parser: lark.Lark, expected: set[str]) -> str:
@@ -135,7 +186,8 @@ def syntax_error(
     if isinstance(err, lark.exceptions.UnexpectedToken):
         tok = err.token
         return Diagnostic(
-            f"unexpected {tok.value!r}; expected {_describe_expected(parser, set(err.expected))}",
+            f"unexpected {quoted(str(tok.value))}; "
+            f"expected {_describe_expected(parser, set(err.expected))}",
             file,
             err.line,
             err.column,
@@ -180,6 +232,7 @@ class Builder:
         self.scope = scope
         self.errors: list[Diagnostic] = []
         self.names_used: set[str] = set()
+        self.depth = 0
 
     # -- diagnostics -------------------------------------------------------------------
 
@@ -218,11 +271,26 @@ class Builder:
 
     def formula(self, tree: Node) -> Formula | None:
         """Build `tree` as a formula (type bool)."""
-        try:
-            return self.as_formula(tree, self.build(tree), "a formula")
-        except RecursionError:
-            self.error(tree, "formula is nested too deeply")
+        if not self.shallow(tree):
             return None
+        return self.as_formula(tree, self.build(tree), "a formula")
+
+    def number(self, tree: Node) -> Expr | None:
+        """Build `tree` as an arithmetic expression (type num)."""
+        if not self.shallow(tree):
+            return None
+        return self.as_number(tree, self.build(tree))
+
+    def shallow(self, tree: Node) -> bool:
+        """The nesting limit, checked before anything recurses over the tree; sets
+        `self.depth` (propositions used count with their own depth)."""
+        inner = self.scope.nesting if self.scope is not None else {}
+        self.depth, deep = nesting(tree, inner)
+        if deep is not None:
+            props = ", counting the propositions used as written out" if inner else ""
+            self.error(deep, f"nested too deeply: more than {MAX_NESTING} operators{props} "
+                             "(the limit, see docs/syntax.md)")
+        return deep is None
 
     def build(self, node: Node) -> Typed:
         if isinstance(node, Token):  # pragma: no cover - every token sits under a rule
@@ -244,10 +312,13 @@ class Builder:
         tok = node.children[0]
         text = str(tok)
         is_int = not any(c in text for c in ".eE")
+        if is_int and (len(text.lstrip("0")) > 16 or int(text) > MAX_EXACT_INT):
+            return self.error(tok, f"integer {quoted(text)} is beyond 2**53 and would not be "
+                                   "exact; write it as a float (with a '.') to round it")
         try:
             return Typed("num", expr=Num(float(int(text)) if is_int else float(text), is_int))
         except (ValueError, OverflowError):
-            return self.error(tok, f"number {text} is out of range")
+            return self.error(tok, f"number {quoted(text)} is out of range")
 
     def _on_name(self, node: ParseTree) -> Typed:
         tok = node.children[0]
@@ -318,7 +389,8 @@ class Builder:
                 if other.name not in this.members:
                     allowed = ", ".join(this.members)
                     return self.error(
-                        node, f"{other.name!r} is not a value of this enum (expected {allowed})"
+                        node,
+                        f"{quoted(other.name)} is not a value of this enum (expected {allowed})",
                     )
                 break
             if this.kind == "enum" and other.kind == "enum":
@@ -355,6 +427,8 @@ def parse_tree(text: str, start: str, file: str) -> ParseTree:
 def parse_formula(text: str, *, file: str = "<formula>") -> Formula:
     """Parse a bare formula. Identifiers are boolean atoms, or numeric variables where
     they sit inside a comparison (`dist < 10.0`)."""
+    if not isinstance(text, str):
+        raise TypeError(f"parse_formula takes the formula's text (str), not {type(text).__name__}")
     tree = parse_tree(text, "formula", file)
     builder = Builder(file, text)
     f = builder.formula(tree)

@@ -8,9 +8,10 @@ what lets one bad statement be reported without hiding the next.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import hashlib
-import keyword
+import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -21,9 +22,10 @@ from typing import TYPE_CHECKING, Literal
 import lark
 from lark import Token, Tree
 
-from .errors import Diagnostic, SpecError
-from .formula import Abs, Ap, BinOp, Expr, Formula, Neg, Num, Var, expr_names
-from .parser import Builder, Typed, _parser, syntax_error
+from .errors import Diagnostic, SpecError, quoted
+from .formula import Abs, Ap, Expr, Formula, Neg, Num, Var, expr_names
+from .names import name_problem
+from .parser import ERROR, MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
 
 if TYPE_CHECKING:
     from hprl.monitors import SpecMonitor
@@ -93,6 +95,11 @@ class Spec:
     properties: Mapping[str, Property]
     sha256: str = field(default="")
 
+    def __repr__(self) -> str:  # the source and the tables are long; this names the spec
+        return (f"<Spec {self.file!r}: {len(self.signals)} signals, {len(self.consts)} consts, "
+                f"{len(self.props)} propositions, {len(self.properties)} properties, "
+                f"sha256 {self.sha256[:12]}>")
+
     @property
     def enum_members(self) -> frozenset[str]:
         return frozenset(m for s in self.signals.values() for m in s.type.members)
@@ -104,6 +111,7 @@ class Spec:
         return SpecMonitor(self)
 
 
+_NAMED_START = re.compile(r"^[ \t]*(?:signal|control|const|prop)[ \t]+([A-Za-z_][A-Za-z0-9_]*)")
 _STATEMENT_START = re.compile(r"^[ \t]*(signal|control|const|prop|property)(?![A-Za-z0-9_])")
 
 
@@ -115,7 +123,7 @@ def load_spec(path: str | Path) -> Spec:
     except OSError as err:
         raise SpecError([Diagnostic(f"cannot read spec: {err.strerror}", name, 0, 0)]) from None
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")  # a byte order mark (some editors write one) is no text
     except UnicodeDecodeError as err:
         line = data[: err.start].count(b"\n") + 1
         raise SpecError([Diagnostic("spec is not UTF-8 text", name, line, 1)]) from None
@@ -124,6 +132,8 @@ def load_spec(path: str | Path) -> Spec:
 
 def parse_spec(text: str, *, file: str = "<spec>") -> Spec:
     """Check spec text; raises `SpecError` with every problem found."""
+    if not isinstance(text, str):
+        raise TypeError(f"parse_spec takes the spec's text (str), not {type(text).__name__}")
     checker = _Checker(file, text)
     statements = checker.parse_statements()
     checker.check(statements)
@@ -152,11 +162,21 @@ class _Checker:
     members: dict[str, int] = field(default_factory=dict)  # enum member -> first line
     declared_at: dict[str, int] = field(default_factory=dict)  # every declared name -> line
     all_declared: dict[str, int] = field(default_factory=dict)  # including those below
+    prop_depth: dict[str, int] = field(default_factory=dict)  # nesting, written out
+    broken: set[str] = field(default_factory=set)  # declared, but with an error
+    property_lines: dict[str, int] = field(default_factory=dict)
+    lines: list[str] = field(default_factory=list)  # the text's lines, with their ends
+
+    def __post_init__(self) -> None:
+        # lines end at "\n" only, as lark counts them (str.splitlines also splits at \f ...)
+        self.lines = self.text.split("\n")
+        self.lines = [ln + "\n" for ln in self.lines[:-1]] + ([self.lines[-1]] * bool(
+            self.lines[-1]))
 
     # -- syntax: one statement at a time -------------------------------------------------
 
     def parse_statements(self) -> list[Tree[Token]]:
-        lines = self.text.splitlines(keepends=True)
+        lines = self.lines
         starts = [i for i, ln in enumerate(lines) if _STATEMENT_START.match(ln)]
         preamble = lines[: starts[0]] if starts else lines
         if not starts or any(ln.strip() and not ln.lstrip().startswith("#") for ln in preamble):
@@ -168,22 +188,29 @@ class _Checker:
         return trees
 
     def _parse_chunk(self, lines: list[str], begin: int, end: int) -> list[Tree[Token]]:
+        """Parse lines `begin .. end` alone (linear in the file, not quadratic), then move
+        the positions to those of the whole file."""
         parser = _parser("spec")
-        # padding with newlines keeps lark's line numbers those of the whole file
-        chunk = "\n" * begin + "".join(lines[begin:end])
+        chunk = "".join(lines[begin:end])
         try:
             tree = parser.parse(chunk)
         except lark.exceptions.LarkError as err:
             diag = syntax_error(parser, err, self.file, chunk)
+            diag = dataclasses.replace(diag, line=diag.line + begin)
             self.errors.append(diag)
+            named = _NAMED_START.match(lines[begin]) if begin < len(lines) else None
+            if named:  # declared, if unreadably: its uses below add no errors
+                self.broken.add(named.group(1))
             # keep the part of the statement before the bad line, if it stands on its own
             if begin < diag.line - 1 < end:
-                head = "\n" * begin + "".join(lines[begin : diag.line - 1])
+                head = "".join(lines[begin : diag.line - 1])
                 try:
-                    return [c for c in parser.parse(head).children if isinstance(c, Tree)]
+                    tree = parser.parse(head)
                 except lark.exceptions.LarkError:
                     return []
-            return []
+            else:
+                return []
+        _move_lines(tree, begin)
         return [c for c in tree.children if isinstance(c, Tree)]
 
     # -- meaning -------------------------------------------------------------------------
@@ -195,25 +222,32 @@ class _Checker:
 
     def check(self, statements: list[Tree[Token]]) -> None:
         self.all_declared = {
-            str(st.children[1] if st.data == "decl" else st.children[0]): _line(st)
-            for st in reversed(statements)
+            _declared_name(st): _line(st) for st in reversed(statements)
             if st.data != "property_decl"
         }
         for st in statements:
             getattr(self, f"_check_{st.data}")(st)
+            name = _declared_name(st)
+            if st.data != "property_decl" and _Scope(self).resolve(name) is None:
+                self.broken.add(name)  # its error is reported; uses of it say no more
 
     def _declare(self, tok: Token, *, namespace: dict[str, int] | None = None) -> bool:
         name = str(tok)
         table = self.declared_at if namespace is None else namespace
-        if keyword.iskeyword(name) or keyword.issoftkeyword(name) or name.startswith("__"):
-            self.error(tok, f"{name!r} cannot be used as a name (reserved in generated Python)")
+        if not self._nameable(tok):
             return False
         clash = table.get(name, self.members.get(name) if namespace is None else None)
         if clash is not None:
-            self.error(tok, f"duplicate name {name!r} (first declared on line {clash})")
+            self.error(tok, f"duplicate name {quoted(name)} (first declared on line {clash})")
             return False
         table[name] = tok.line or 0
         return True
+
+    def _nameable(self, tok: Token) -> bool:
+        problem = name_problem(str(tok))
+        if problem:
+            self.error(tok, f"{quoted(str(tok))} cannot be used as a name: it {problem}")
+        return problem is None
 
     def _check_decl(self, st: Tree[Token]) -> None:
         kind_tok, name_tok, type_tree = (
@@ -236,13 +270,15 @@ class _Checker:
         ok = True
         for tok in map(_tok, tree.children):
             name = str(tok)
-            if name in seen:
-                self.error(tok, f"duplicate enum value {name!r}")
+            if not self._nameable(tok):
+                ok = False
+            elif name in seen:
+                self.error(tok, f"duplicate enum value {quoted(name)}")
                 ok = False
             elif name in self.declared_at:
                 self.error(
                     tok,
-                    f"enum value {name!r} clashes with the name declared on line "
+                    f"enum value {quoted(name)} clashes with the name declared on line "
                     f"{self.declared_at[name]}",
                 )
                 ok = False
@@ -254,7 +290,7 @@ class _Checker:
     def _check_const_decl(self, st: Tree[Token]) -> None:
         name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
         builder = self._builder()
-        expr = builder.as_number(expr_tree, builder.build(expr_tree))
+        expr = builder.number(expr_tree)
         self.errors.extend(builder.errors)
         if expr is None:
             return
@@ -266,14 +302,25 @@ class _Checker:
         except ZeroDivisionError:
             self.error(expr_tree, "division by zero in const")
             return
+        except OverflowError:
+            value = math.inf
+        is_int = isinstance(value, int)
+        if is_int and abs(value) > MAX_EXACT_INT:
+            self.error(expr_tree, "integer const beyond 2**53: not exact as a float")
+            return
+        if not math.isfinite(value):
+            self.error(expr_tree, "const overflows: its value is beyond the float range")
+            return
         if not self._declare(name_tok):
             return
-        is_int = all(self.consts[n].is_int for n in expr_names(expr)) and _all_int(expr)
-        self.consts[str(name_tok)] = Const(str(name_tok), value, is_int, name_tok.line or 0)
+        self.consts[str(name_tok)] = Const(str(name_tok), float(value), is_int,
+                                           name_tok.line or 0)
 
     def _check_prop_decl(self, st: Tree[Token]) -> None:
         name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
-        f = self._formula(expr_tree)
+        builder = self._builder()
+        f = builder.formula(expr_tree)
+        self.errors.extend(builder.errors)
         if f is not None and f.is_temporal():
             self.error(
                 expr_tree,
@@ -284,6 +331,7 @@ class _Checker:
         if self._declare(name_tok) and f is not None:
             name = str(name_tok)
             self.props[name] = Proposition(name, f, name_tok.line or 0, self._doc(st))
+            self.prop_depth[name] = builder.depth
 
     def _check_property_decl(self, st: Tree[Token]) -> None:
         name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
@@ -293,23 +341,16 @@ class _Checker:
         if f is not None and not builder.names_used:
             self.error(expr_tree, "property uses no declared signal, control or proposition")
             f = None
-        names = {p.name: p.line for p in self.properties.values()}
-        if self._declare(name_tok, namespace=names) and f is not None:
+        if self._declare(name_tok, namespace=self.property_lines) and f is not None:
             name = str(name_tok)
             self.properties[name] = Property(name, f, name_tok.line or 0, self._doc(st))
-
-    def _formula(self, tree: Tree[Token]) -> Formula | None:
-        builder = self._builder()
-        f = builder.formula(tree)
-        self.errors.extend(builder.errors)
-        return f
 
     def _builder(self) -> Builder:
         return Builder(self.file, self.text, _Scope(self))
 
     def _doc(self, st: Tree[Token]) -> str:
         """The comment block right above a statement: what the property means."""
-        lines = self.text.splitlines()
+        lines = self.lines
         i = _line(st) - 2
         doc: list[str] = []
         while i >= 0 and lines[i].lstrip().startswith("#"):
@@ -339,16 +380,22 @@ class _Scope:
             return Typed("bool", Ap(name))
         if name in c.members:
             return Typed("member", expr=Var(name), name=name)
+        if name in c.broken:
+            return ERROR
         return None
+
+    @property
+    def nesting(self) -> Mapping[str, int]:
+        return self.checker.prop_depth
 
     def unknown(self, name: str) -> str:
         c = self.checker
         if name in c.all_declared:
-            return f"{name!r} is used before its declaration on line {c.all_declared[name]}"
+            return f"{quoted(name)} is used before its declaration on line {c.all_declared[name]}"
         known = [*c.signals, *c.consts, *c.props, *c.members]
         close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        return f"unknown name {name!r}{hint}"
+        hint = f"; did you mean {quoted(close[0])}?" if close else ""
+        return f"unknown name {quoted(name)}{hint}"
 
 
 def _tok(node: Tree[Token] | Token) -> Token:
@@ -361,25 +408,36 @@ def _tree(node: Tree[Token] | Token) -> Tree[Token]:
     return node
 
 
+def _move_lines(tree: Tree[Token], offset: int) -> None:
+    """Shift every line number in `tree` by `offset` (iterative: trees may be deep)."""
+    if not offset:
+        return
+    for sub in tree.iter_subtrees():
+        if not getattr(sub.meta, "empty", True):
+            sub.meta.line += offset
+            sub.meta.end_line += offset
+        for tok in sub.children:
+            if isinstance(tok, Token) and tok.line is not None:
+                tok.line += offset
+                if tok.end_line is not None:
+                    tok.end_line += offset
+
+
+def _declared_name(st: Tree[Token]) -> str:
+    return str(st.children[1] if st.data == "decl" else st.children[0])
+
+
 def _line(st: Tree[Token]) -> int:
     return int(getattr(st.meta, "line", 1))
 
 
-def _all_int(e: Expr) -> bool:
-    if isinstance(e, Num):
-        return e.is_int
-    if isinstance(e, BinOp):
-        return e.op != "/" and _all_int(e.left) and _all_int(e.right)
-    if isinstance(e, Neg | Abs):
-        return _all_int(e.arg)
-    return True
-
-
-def _evaluate_const(e: Expr, consts: Mapping[str, Const]) -> float:
-    if isinstance(e, Num):
-        return e.value
-    if isinstance(e, Var):
-        return consts[e.name].value
+def _evaluate_const(e: Expr, consts: Mapping[str, Const]) -> int | float:
+    """Integers exactly (Python ints), so that rounding beyond 2**53 shows; `/` and any
+    float operand make a float."""
+    if isinstance(e, Num | Var):
+        value, is_int = (e.value, e.is_int) if isinstance(e, Num) else (
+            consts[e.name].value, consts[e.name].is_int)
+        return int(value) if is_int else value
     if isinstance(e, Neg):
         return -_evaluate_const(e.arg, consts)
     if isinstance(e, Abs):

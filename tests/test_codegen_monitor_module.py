@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import random
 import subprocess
@@ -14,7 +15,9 @@ from typer.testing import CliRunner
 
 from hprl.cli import ltl_app
 from hprl.codegen import CodegenError, generate, write
+from hprl.codegen.monitor_module import identifier
 from hprl.ltl import load_spec, parse_spec
+from hprl.ltl.parser import MAX_NESTING
 
 SPEC = str(Path(__file__).resolve().parent.parent / "specs" / "driving.ltl")
 
@@ -71,17 +74,19 @@ def test_module_runs_without_hprl_and_agrees(tmp_path: Path) -> None:
 BASE = "signal a : bool\nsignal x : float\nprop p := x > 1.0\n"
 
 
-@pytest.mark.parametrize("decl", [
-    "property self : G(a -> p)",
-    "property PROPERTIES : G(a -> p)",
-    "property monitors : G(a -> p)",
-])
-def test_unsafe_names_are_refused(tmp_path: Path, decl: str) -> None:
-    spec = parse_spec(BASE + decl + "\n", file=str(tmp_path / "s.ltl"))
+@pytest.mark.parametrize("name", ["self", "PROPERTIES", "monitors", "tuple", "print", "_x",
+                                  "match", "None"])
+def test_unsafe_names_are_refused(tmp_path: Path, name: str) -> None:
     with pytest.raises(CodegenError, match="cannot be used as a name"):
-        generate(spec)
+        identifier(name)
+    # the checker refuses them first (tests/test_ltl_spec.py); a Spec built around it
+    # still gets no module, and no partial output
+    spec = parse_spec(BASE + "property ok : G(a -> p)\n", file=str(tmp_path / "s.ltl"))
+    bad = dataclasses.replace(spec, properties={name: spec.properties["ok"]})
+    with pytest.raises(CodegenError, match="cannot be used as a name"):
+        generate(bad)
     with pytest.raises(CodegenError):
-        write(spec, tmp_path / "out")
+        write(bad, tmp_path / "out")
     assert not (tmp_path / "out").exists()
     assert not list(tmp_path.glob(".out.tmp-*"))
 
@@ -93,3 +98,18 @@ def test_no_spec_text_is_pasted(tmp_path: Path) -> None:
     src = files["we_ird_name__monitor.py"]
     assert "pwned" not in src and "os.system" not in src
     compile(src, "gen.py", "exec")
+
+
+def test_deepest_accepted_spec_compiles_and_imports(tmp_path: Path) -> None:
+    """At the parser's nesting limit, propositions written out, the generated module stays
+    within what Python's own parser takes (200 nested parentheses)."""
+    half = MAX_NESTING // 2  # p: 30 '&', the comparison, 19 '+'; q: 50 '!' over p
+    text = ("signal a : bool\nsignal x : float\n"
+            f"prop p := {' & '.join(['a'] * 30)} & {' + '.join(['x'] * 20)} > 1\n"
+            f"prop q := {'!(' * half}p{')' * half}\n"
+            "property deep : q\n")
+    spec = parse_spec(text, file=str(tmp_path / "deep.ltl"))
+    write(spec, tmp_path)
+    mod = load(tmp_path / "deep_monitor.py")
+    expected = spec.monitor().step({"a": True, "x": 3.0})["deep"].value
+    assert mod.deep().step(True, 3.0) == expected
