@@ -105,12 +105,25 @@ TraceArg = Annotated[Path, typer.Argument(
     "after signals (docs/traces.md).")]
 
 
+def _state_limit(given: int | None) -> int:
+    from hprl.monitors import DEFAULT_MAX_STATES
+
+    return DEFAULT_MAX_STATES if given is None else given
+
+
+MaxStates = Annotated[int | None, typer.Option(
+    "--max-states", min=1, show_default=False,
+    help="State limit of a whole monitor automaton (default 10000). `monitor` never needs "
+    "one: past the limit it builds states on the fly; `compile` stops with an error.")]
+
+
 @ltl_app.command("monitor")
 def monitor(
     spec: SpecArg,
     trace: TraceArg,
     as_json: Annotated[bool, typer.Option(
         "--json", metavar="", help="One JSON object per line.")] = False,
+    max_states: MaxStates = None,
 ) -> None:
     """Monitor a trace offline: each property's final verdict and when it was decided.
     Exit 0 when nothing is violated, 1 when something is, 2 on bad input."""
@@ -126,7 +139,7 @@ def monitor(
 
     loaded = _with_properties(spec, load_spec_or_exit(spec), "monitor")
     try:
-        report = check_trace(loaded, trace)
+        report = check_trace(loaded, trace, _state_limit(max_states))
     except (TraceError, SignalError) as err:
         message = str(err) if isinstance(err, TraceError) else f"{trace}: error: {err}"
         raise _fail(message) from None
@@ -144,14 +157,15 @@ def monitor(
 def compile(
     spec: SpecArg,
     out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path("."),
+    max_states: MaxStates = None,
 ) -> None:
     """Generate a standalone Python monitor module (and a DOT file per property)."""
     loaded = _with_properties(spec, load_spec_or_exit(spec), "compile")
-    for path in _write_module(loaded, out):
+    for path in _write_module(loaded, out, _state_limit(max_states)):
         typer.echo(str(path))
 
 
-def _write_module(spec: Spec, out: Path) -> list[Path]:
+def _write_module(spec: Spec, out: Path, max_states: int) -> list[Path]:
     """`hprl.codegen.write`, with output errors naming the output, and the `.dot` files an
     earlier run wrote for properties the spec no longer has removed."""
     from hprl.codegen import CodegenError, write
@@ -160,7 +174,7 @@ def _write_module(spec: Spec, out: Path) -> list[Path]:
     if out.exists() and not out.is_dir():
         raise _fail(f"{out}: error: output directory is an existing file")
     try:
-        paths = write(spec, out)
+        paths = write(spec, out, max_states)
     except CodegenError as err:
         raise _fail(f"{spec.file}: error: {err}") from None
     except OSError as err:
@@ -218,7 +232,7 @@ def demo(
     _print_summary(spec_path, spec)
 
     typer.echo(f"== 2. generating standalone monitors into {out}")
-    for path in _write_module(spec, out):
+    for path in _write_module(spec, out, _state_limit(None)):
         typer.echo(f"  {path}")
 
     trace = default_trace_path()

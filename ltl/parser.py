@@ -96,6 +96,8 @@ _TERMINAL_NAMES = {
 #: 3 frames per level, so at this limit they need about 320 of Python's 1000 frames, and
 #: generated modules stay below Python's 200 nested parentheses. See docs/syntax.md.
 MAX_NESTING = 100
+#: Distinct atoms one property may read: a monitor letter is a 64-bit mask of them.
+MAX_ATOMS = 64
 #: Integers are kept as floats (as numpy does for mixed columns): beyond 2**53 they would
 #: silently round, so larger integer literals and consts are refused.
 MAX_EXACT_INT = 2**53

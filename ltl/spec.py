@@ -25,7 +25,7 @@ from lark import Token, Tree
 from .errors import Diagnostic, SpecError, quoted
 from .formula import Abs, Ap, Expr, Formula, Neg, Num, Var, expr_names
 from .names import name_problem
-from .parser import ERROR, MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
+from .parser import ERROR, MAX_ATOMS, MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
 
 if TYPE_CHECKING:
     from hprl.monitors import SpecMonitor
@@ -340,6 +340,10 @@ class _Checker:
         self.errors.extend(builder.errors)
         if f is not None and not builder.names_used:
             self.error(expr_tree, "property uses no declared signal, control or proposition")
+            f = None
+        if f is not None and len(atoms := {a.atom_key for a in f.atoms()}) > MAX_ATOMS:
+            self.error(expr_tree, f"property reads {len(atoms)} atoms (propositions, boolean "
+                       f"signals, comparisons); a monitor takes at most {MAX_ATOMS}")
             f = None
         if self._declare(name_tok, namespace=self.property_lines) and f is not None:
             name = str(name_tok)

@@ -126,3 +126,25 @@ def test_long_names_and_long_normal_forms_are_cut(tmp_path: Path) -> None:
     out = run("check", str(spec))
     assert out.returncode == 2 and len(out.stderr) < 1000, len(out.stderr)
     assert "unknown name 'pppp" in out.stderr
+
+
+BIG = ("signal a : bool\nsignal b : bool\n"
+       "property big : G(a -> " + "X " * 30 + "b)\n")  # about 2^30 states in all
+
+
+def test_monitor_builds_states_on_the_fly_and_compile_stops_at_the_limit(
+        tmp_path: Path) -> None:
+    spec = tmp_path / "big.ltl"
+    spec.write_text(BIG)
+    trace = tmp_path / "t.csv"
+    rows = ["a,b"] + [f"{int(i % 97 == 0 or i == 4990)},1" for i in range(5000)] + ["0,0"] * 40
+    trace.write_text("\n".join(rows) + "\n")
+    out = run("monitor", str(spec), str(trace))
+    # b is 0 from step 5000 on: the a at step 4990 owes b at step 5020
+    assert out.returncode == 1, out.stderr
+    assert "big  violated   decided at step 5020" in out.stdout
+    res = run("compile", str(spec), "-o", str(tmp_path / "gen"), "--max-states", "500")
+    assert res.returncode == 2 and not (tmp_path / "gen").exists()
+    assert res.stderr.strip() == (f"{spec}: error: property 'big': the tableau product needs "
+                                  "more than 500 nodes; a generated module needs the whole "
+                                  "automaton (raise --max-states)")

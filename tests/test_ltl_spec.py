@@ -108,6 +108,9 @@ ERRORS = [
     ("property p : G(flag ->)", "unexpected ')'", 1, 23),
     ("property p : G(flag", "unexpected end of input; expected ')'", 1, 20),
     ("sgnal x : bool", "unexpected 'sgnal'", 1, 1),
+    ("property p : G(" + " | ".join(f"speed > {i}" for i in range(65)) + ")",
+     "property reads 65 atoms (propositions, boolean signals, comparisons); a monitor takes "
+     "at most 64", 1, 14),
 ]
 
 
