@@ -22,10 +22,11 @@ from functools import cached_property
 
 import numpy as np
 
+from hprl.ltl.parser import MAX_ATOMS as MAX_ATOMS
+
 from .guards import Guard, guard_text, min_letter
 from .signals import SignalError
 
-from hprl.ltl.parser import MAX_ATOMS
 DENSE_ATOMS = 8  # up to here a step is one lookup in a flat table of states × 2^n letters
 TABLE_ATOMS = 16  # `transitions` (the full letter table) is offered up to here
 
