@@ -20,6 +20,7 @@ from hprl.monitors import (
     AtomLimitError,
     Automaton,
     AutomatonError,
+    Monitor,
     OnTheFly,
     SignalError,
     StateLimitError,
@@ -106,12 +107,12 @@ def test_on_the_fly_agrees_with_the_automaton_also_when_its_cache_flushes() -> N
     rng = np.random.default_rng(11)
     for f in random_formulas("otf", 60, ("a", "b", "c"), 7):
         auto = build_automaton(f)
-        otf = OnTheFly(f, cache_states=3)
+        otf = Monitor(OnTheFly(f, cache_states=3))  # flushes every few steps
         word = rng.integers(0, 1 << len(auto.atoms), 60)
-        s, t = auto.initial, otf.initial
+        s = auto.initial
         for x in word.tolist():
-            s, t = auto.successor(s, x), otf.successor(t, x)
-            assert auto.verdicts[s] is otf.verdicts[t], str(f)
+            s = auto.successor(s, x)
+            assert otf.step_letter(x) is auto.verdicts[s], str(f)
         assert run_letters(OnTheFly(f), word) == (
             run_letters(OnTheFly(f), word)[0], run_letters(auto, word)[1])
 
