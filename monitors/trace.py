@@ -87,6 +87,7 @@ def check_columns(spec: Spec, columns: Mapping[str, np.ndarray],
 
 # a letter table of states × distinct letters of the trace is used up to this many cells
 _TABLE_CELLS = 1 << 24
+VECTOR_STATES = 64
 
 
 def run_letters(machine: Machine, word: np.ndarray) -> tuple[int, int | None]:
@@ -137,7 +138,9 @@ def _run_table(
     # in a minimal automaton all violated (all satisfied) states are equivalent, so a
     # decided state is an absorbing sink: the run can stop there
     length = max(16, math.isqrt(n // 4))
-    chunks = n // length
+    # running each chunk from every state costs n·k gathers: past VECTOR_STATES states
+    # one plain lookup per step is cheaper
+    chunks = n // length if k <= VECTOR_STATES else 0
     if chunks:
         flat = table.astype(np.intp).ravel()
         cols = word[: chunks * length].reshape(chunks, length).T.copy()

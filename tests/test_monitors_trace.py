@@ -214,7 +214,7 @@ def test_vectorised_run_matches_stepping() -> None:
 
     rng = np.random.default_rng(3)
     for text in ["G((!red & X red) -> X(!red Rbar stop))", "F(red & stop)", "G(red -> O stop)",
-                 "G F red", "red U stop"]:
+                 "G F red", "red U stop", "G(red -> X X X X X X X stop)"]:  # 129 states
         auto = compile_monitor(text).automaton
         for n in [0, 1, 15, 16, 17, 1000, 50_000]:
             p = rng.uniform(0.5, 1.0)

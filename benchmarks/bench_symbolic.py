@@ -1,0 +1,191 @@
+#!/usr/bin/env python3
+"""Symbolic monitors: compile time and memory where the letter table would be 2^n wide.
+
+Run from the repository root with the project's interpreter:
+
+    .venv/bin/python benchmarks/bench_symbolic.py [--steps 1000000] [--quick]
+
+Every case runs in a fresh subprocess, so its peak RSS is its own. Times are CPU seconds.
+Baselines measured in the same run: the dense, letter-by-letter construction (the test
+oracle `tests/monitor_reference.py`, the algorithm the monitors used before guards) where
+it finishes, and a hand-written loop for the generated module's throughput.
+
+1. `G(p0 -> X p1) & G(p2 -> X p3) & ...`, 8…32 atoms: `compile_monitor` (the product of
+   the atom-disjoint parts), the whole minimal automaton (`build_automaton`, while it
+   fits 10 s), and the dense construction.
+2. `G(a -> X^n b)`, n = 8…30, on a 1,000,000-step trace (a lane change is triggered on 1%
+   of the steps, or 5% for the hard row; b always holds): `hprl-ltl monitor`'s offline
+   run, on the fly past the state limit.
+3. One property over 32 atoms (`G(p0 & … & p19 & X p20 -> X((p21|…|p25) Rbar (p26 & …
+   & p31)))`): compile, and the generated module's `step` against a hand-written loop.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+
+
+def family(atoms: int) -> str:
+    return " & ".join(f"G(p{2 * i} -> X p{2 * i + 1})" for i in range(atoms // 2))
+
+
+def chain(n: int) -> str:
+    return "G(a -> " + "X " * n + "b)"
+
+
+WIDE = ("G(" + " & ".join(f"p{i}" for i in range(20)) + " & X p20 -> X((" +
+        " | ".join(f"p{i}" for i in range(21, 26)) + ") Rbar (" +
+        " & ".join(f"p{i}" for i in range(26, 32)) + ")))")
+
+
+def peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def case(kind: str, arg: str, steps: int) -> dict[str, float]:
+    """One measurement, in this (fresh) process."""
+    import numpy as np
+
+    from hprl.ltl import parse_formula
+    from hprl.monitors import build_automaton, compile_monitor
+
+    out: dict[str, float] = {}
+    if kind in ("family", "family_explicit", "family_dense"):
+        f = parse_formula(family(int(arg)))
+        t0 = time.process_time()
+        if kind == "family":
+            m = compile_monitor(f)
+            out["states"] = m.num_states
+        elif kind == "family_explicit":
+            out["states"] = build_automaton(f).num_states
+        else:
+            from monitor_reference import dense_monitor
+
+            out["states"] = len(dense_monitor(f)[0])
+        out["seconds"] = time.process_time() - t0
+    elif kind == "chain":
+        from hprl.monitors.trace import run_letters
+
+        n, p = arg.split("@")
+        rng = np.random.default_rng(2026)
+        word = (rng.random(steps) < float(p)).astype(np.int64) | 2  # b always true
+        t0 = time.process_time()
+        m = compile_monitor(parse_formula(chain(int(n))))
+        _, decided = run_letters(m.machine, word)
+        out["seconds"] = time.process_time() - t0
+        out["states"] = m.num_states
+        out["on_the_fly"] = float(type(m.machine).__name__ == "OnTheFly")
+        assert decided is None
+    elif kind == "wide":
+        from hprl.codegen import write
+        from hprl.ltl import parse_spec
+
+        names = [f"p{i}" for i in range(32)]
+        text = "".join(f"signal {x} : bool\n" for x in names) + f"property wide : {WIDE}\n"
+        tmp = Path(tempfile.mkdtemp())
+        t0 = time.process_time()
+        spec = parse_spec(text, file=str(tmp / "wide.ltl"))
+        write(spec, tmp)
+        out["compile_seconds"] = time.process_time() - t0
+        sys.path.insert(0, str(tmp))
+        import wide_monitor  # the generated module
+
+        rng = np.random.default_rng(7)
+        rows = [tuple(r) for r in (rng.random((steps, 32)) < 0.95).tolist()]
+        step = wide_monitor.wide().step
+
+        def generated() -> None:
+            for r in rows:
+                step(*r)
+
+        def handwritten() -> None:  # the same rule by hand, as an inline loop
+            before, active = False, False
+            for r in rows:
+                active = active or (before and r[20])
+                if active and any(r[21:26]):
+                    active = False
+                elif active and not all(r[26:32]):
+                    break  # violated: decided for good
+                before = all(r[:20])
+
+        for name, fn in (("generated", generated), ("handwritten", handwritten)):
+            best = float("inf")
+            for _ in range(3):
+                t0 = time.process_time()
+                fn()
+                best = min(best, time.process_time() - t0)
+            out[f"{name}_steps_per_s"] = steps / best
+    out["peak_mb"] = peak_mb()
+    return out
+
+
+def run(kind: str, arg: str, steps: int, timeout: float) -> dict[str, float] | None:
+    try:
+        res = subprocess.run([sys.executable, __file__, "--case", kind, arg, "--steps",
+                              str(steps)], capture_output=True, text=True, timeout=timeout,
+                             check=True)
+    except subprocess.TimeoutExpired:
+        return None
+    return dict(json.loads(res.stdout.splitlines()[-1]))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=1_000_000)
+    ap.add_argument("--quick", action="store_true", help="fewer rows, smaller trace")
+    ap.add_argument("--case", nargs=2, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.case:
+        print(json.dumps(case(args.case[0], args.case[1], args.steps)))
+        return
+    steps = 100_000 if args.quick else args.steps
+
+    print("1. G(p0 -> X p1) & G(p2 -> X p3) & ...: CPU s, peak MB (fresh process each); "
+          "'-' = over 10 s")
+    print(f"{'atoms':>5} {'states':>7} {'compile_monitor':>16} {'MB':>6} "
+          f"{'whole automaton':>16} {'dense (before)':>15} {'dense / whole':>14}")
+    for atoms in ((8, 12, 16, 32) if args.quick else (8, 10, 12, 14, 16, 20, 24, 28, 32)):
+        mon = run("family", str(atoms), steps, 120)
+        assert mon is not None
+        whole = run("family_explicit", str(atoms), steps, 10) if atoms <= 16 else None
+        dense = run("family_dense", str(atoms), steps, 10) if atoms <= 14 else None
+
+        def cell(r: dict[str, float] | None) -> str:
+            return "-" if r is None else f"{r['seconds']:.3f}"
+
+        ratio = (f"{dense['seconds'] / whole['seconds']:.1f}x" if dense and whole else "")
+        print(f"{atoms:>5} {2 ** (atoms // 2) + 1:>7} {mon['seconds']:>16.3f} "
+              f"{mon['peak_mb']:>6.0f} {cell(whole):>16} {cell(dense):>15} {ratio:>14}")
+
+    print(f"\n2. G(a -> X^n b) on a {steps:,}-step trace: CPU s (compile + run), peak MB")
+    print(f"{'n':>3} {'a on':>5} {'machine':>10} {'states':>8} {'seconds':>8} {'MB':>6}")
+    for n, p in ([(8, 0.01), (12, 0.01), (30, 0.01), (30, 0.05)] if args.quick else
+                 [(8, 0.01), (10, 0.01), (12, 0.01), (14, 0.01), (16, 0.01), (20, 0.01),
+                  (24, 0.01), (30, 0.01), (30, 0.05)]):
+        r = run("chain", f"{n}@{p}", steps, 600)
+        assert r is not None
+        kind = "on the fly" if r["on_the_fly"] else "minimal"
+        print(f"{n:>3} {p:>5.0%} {kind:>10} {r['states']:>8.0f} {r['seconds']:>8.2f} "
+              f"{r['peak_mb']:>6.0f}")
+
+    r = run("wide", "32", min(steps, 200_000), 600)
+    assert r is not None
+    print("\n3. one property over 32 atoms, generated module (hprl-ltl compile)")
+    print(f"  compile (check + construction + write): {r['compile_seconds']:.3f} s")
+    print(f"  generated step: {r['generated_steps_per_s']:,.0f} steps/s; hand-written loop "
+          f"{r['handwritten_steps_per_s']:,.0f} steps/s; ratio "
+          f"{r['generated_steps_per_s'] / r['handwritten_steps_per_s']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
