@@ -10,6 +10,7 @@ The output depends only on the spec (no time stamps), so it is byte-for-byte rep
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import shutil
@@ -17,7 +18,8 @@ import tempfile
 from pathlib import Path
 
 from hprl.ltl.errors import quoted
-from hprl.ltl.formula import Abs, BinOp, Cmp, Expr, Formula, Neg, Num, Op, Var
+from hprl.ltl.formula import BinOp, Cmp, Op
+from hprl.ltl.interpret import Interpreter
 from hprl.ltl.names import name_problem
 from hprl.ltl.spec import Spec
 from hprl.monitors import (
@@ -55,56 +57,56 @@ def module_name(spec: Spec) -> str:
     return f"{stem}_monitor"
 
 
-class _Emitter:
-    """Python source for atoms: propositions inlined, consts and numbers as literals."""
+class PythonSource:
+    """The source back end of `ltl.interpret`: Python expressions over the step's signal
+    parameters. Names pass `identifier()`, numbers are printed from their values."""
 
-    def __init__(self, spec: Spec) -> None:
-        self.spec = spec
+    def number(self, value: int | float) -> str:
+        if isinstance(value, float) and not math.isfinite(value):
+            raise CodegenError(f"{value} cannot be written as a Python literal")
+        return repr(value)
 
-    def formula(self, f: Formula) -> str:
-        op = f.op
-        if op is Op.TRUE or op is Op.FALSE:
-            return "True" if op is Op.TRUE else "False"
-        if op is Op.AP:
-            atom = f.atom
-            if isinstance(atom, Cmp):
-                if atom.op not in Cmp.OPS:
-                    raise CodegenError(f"unknown comparison {atom.op!r}")
-                return f"({self.expr(atom.left)} {atom.op} {self.expr(atom.right)})"
-            assert isinstance(atom, str)
-            if atom in self.spec.props:
-                return self.formula(self.spec.props[atom].formula)
-            return f"({identifier(atom)})"
+    def signal(self, name: str) -> str:
+        return identifier(name)
+
+    def member(self, name: str) -> str:
+        return repr(identifier(name))  # an enum member: its name as a string literal
+
+    def negate(self, a: str) -> str:
+        return f"(-{a})"
+
+    def absolute(self, a: str) -> str:
+        return f"abs({a})"
+
+    def arith(self, op: str, a: str, b: str, e: BinOp) -> str:
+        if op not in ("+", "-", "*", "/"):
+            raise CodegenError(f"unknown operator {op!r} in {e}")
+        return f"({a} {op} {b})"
+
+    def compare(self, op: str, a: str, b: str) -> str:
+        if op not in Cmp.OPS:
+            raise CodegenError(f"unknown comparison {op!r}")
+        return f"({a} {op} {b})"
+
+    def truth(self, value: bool) -> str:
+        return repr(value)
+
+    def logic(self, op: Op, args: list[str]) -> str:
         if op is Op.NOT:
-            return f"(not {self.formula(f.left)})"
-        a, b = self.formula(f.left), self.formula(f.right)
+            return f"(not {args[0]})"
+        a, b = args
         if op is Op.AND:
             return f"({a} and {b})"
         if op is Op.OR:
             return f"({a} or {b})"
         if op is Op.IMPLIES:
             return f"((not {a}) or {b})"
-        if op is Op.EQUIV:
-            return f"({a} == {b})"
-        raise CodegenError(f"temporal operator {op.value} inside a proposition")
+        return f"({a} == {b})"  # EQUIV
 
-    def expr(self, e: Expr) -> str:
-        if isinstance(e, Num):
-            return repr(int(e.value)) if e.is_int else repr(float(e.value))
-        if isinstance(e, Var):
-            if e.name in self.spec.signals:
-                return identifier(e.name)
-            if e.name in self.spec.consts:
-                c = self.spec.consts[e.name]
-                return repr(int(c.value)) if c.is_int else repr(float(c.value))
-            return repr(identifier(e.name))  # enum member: its name as a string literal
-        if isinstance(e, Neg):
-            return f"(-{self.expr(e.arg)})"
-        if isinstance(e, Abs):
-            return f"abs({self.expr(e.arg)})"
-        if isinstance(e, BinOp) and e.op in "+-*/":
-            return f"({self.expr(e.left)} {e.op} {self.expr(e.right)})"
-        raise CodegenError(f"unknown expression {e!r}")
+
+def source_of(spec: Spec) -> Interpreter[str]:
+    """The walk that prints a spec's atoms as Python source."""
+    return Interpreter(PythonSource(), spec.signals, spec.consts, spec.props)
 
 
 def _tuple(items: list[str], indent: str = "    ", width: int = 96) -> str:
@@ -121,7 +123,7 @@ def _tuple(items: list[str], indent: str = "    ", width: int = 96) -> str:
     return "(\n" + "\n".join(lines) + "\n)"
 
 
-def _property_source(spec: Spec, name: str, auto: Automaton, emit: _Emitter) -> str:
+def _property_source(spec: Spec, name: str, auto: Automaton, emit: Interpreter[str]) -> str:
     cls = identifier(name)
     prop = spec.properties[name]
     params = signals_used(spec, [prop.formula])
@@ -209,7 +211,7 @@ def _decide(dd: DecisionDiagram, ref: int, atom_src: list[str], indent: str) -> 
 def generate(spec: Spec, max_states: int = DEFAULT_MAX_STATES) -> dict[str, str]:
     """File name -> content: the module and one DOT file per property."""
     mod = module_name(spec)
-    emit = _Emitter(spec)
+    emit = source_of(spec)
     if not re.fullmatch(r"[0-9a-f]{64}", spec.sha256):
         raise CodegenError("spec has no sha256")
     automata = {}

@@ -23,7 +23,8 @@ import lark
 from lark import Token, Tree
 
 from .errors import Diagnostic, SpecError, quoted
-from .formula import Abs, Ap, Expr, Formula, Neg, Num, Var, expr_names
+from .formula import Ap, BinOp, Formula, Var, expr_names
+from .interpret import ExprWalk
 from .names import name_problem
 from .parser import ERROR, MAX_ATOMS, MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
 
@@ -298,7 +299,7 @@ class _Checker:
             self.error(expr_tree, "a const may only use numbers and other consts")
             return
         try:
-            value = _evaluate_const(expr, self.consts)
+            value = ExprWalk(_Exact(), {}, self.consts).expr(expr)
         except ZeroDivisionError:
             self.error(expr_tree, "division by zero in const")
             return
@@ -435,17 +436,25 @@ def _line(st: Tree[Token]) -> int:
     return int(getattr(st.meta, "line", 1))
 
 
-def _evaluate_const(e: Expr, consts: Mapping[str, Const]) -> int | float:
-    """Integers exactly (Python ints), so that rounding beyond 2**53 shows; `/` and any
-    float operand make a float."""
-    if isinstance(e, Num | Var):
-        value, is_int = (e.value, e.is_int) if isinstance(e, Num) else (
-            consts[e.name].value, consts[e.name].is_int)
-        return int(value) if is_int else value
-    if isinstance(e, Neg):
-        return -_evaluate_const(e.arg, consts)
-    if isinstance(e, Abs):
-        return abs(_evaluate_const(e.arg, consts))
-    a, b = _evaluate_const(e.left, consts), _evaluate_const(e.right, consts)
-    return {"+": a + b, "-": a - b, "*": a * b}[e.op] if e.op != "/" else a / b
+class _Exact:
+    """Consts exactly: integers as Python ints, so that rounding beyond 2**53 shows; `/`
+    and any float operand make a float. Only numbers and consts reach it (checked)."""
+
+    def number(self, value: int | float) -> int | float:
+        return value
+
+    def signal(self, name: str) -> int | float:
+        raise AssertionError(f"signal {name} in a const")
+
+    member = signal
+
+    def negate(self, a: int | float) -> int | float:
+        return -a
+
+    def absolute(self, a: int | float) -> int | float:
+        return abs(a)
+
+    def arith(self, op: str, a: int | float, b: int | float, e: BinOp) -> int | float:
+        return a / b if op == "/" else a + b if op == "+" else a - b if op == "-" else a * b
+
 

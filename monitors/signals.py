@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 from hprl.ltl.errors import quoted
-from hprl.ltl.formula import Abs, BinOp, Cmp, Expr, Formula, Neg, Num, Op, Var, expr_names
+from hprl.ltl.formula import BinOp, Cmp, Formula, Op, expr_names
+from hprl.ltl.interpret import Interpreter
 from hprl.ltl.spec import Signal, Spec
 
 _CMP = {
@@ -107,78 +108,34 @@ def check_row(spec: Spec, needed: list[str], row: Mapping[str, object]) -> None:
             raise SignalError(f"missing signal {name!r}")
 
 
-class AtomEvaluator:
-    """Evaluates a spec's atoms (by atom_key) on one env: bools for a row of scalars,
-    bool arrays for numpy columns."""
+class _Values:
+    """The value back end: Python scalars for one row, numpy arrays for columns."""
 
-    def __init__(self, spec: Spec) -> None:
-        self.spec = spec
-        self.by_key: dict[str, Formula] = {}
-        for prop in spec.properties.values():
-            self.by_key.update({a.atom_key: a for a in prop.formula.atoms()})
+    def __init__(self) -> None:
         self.env: Mapping[str, Any] = {}
         self.vector = False
 
-    def values(self, atoms: tuple[str, ...], env: Mapping[str, Any]) -> list[Any]:
-        self.env = env
-        self.vector = any(isinstance(v, np.ndarray) for v in env.values())
-        return [self.formula(self.by_key[k]) if k in self.by_key else self.name(k) for k in atoms]
+    def number(self, value: int | float) -> Any:
+        return value
 
-    def name(self, name: str) -> Any:
-        if name in self.spec.props:
-            return self.formula(self.spec.props[name].formula)
+    def signal(self, name: str) -> Any:
         return self.env[name]
 
-    def formula(self, f: Formula) -> Any:
-        op = f.op
-        if op is Op.TRUE or op is Op.FALSE:
-            return self._const(op is Op.TRUE)
-        if op is Op.AP:
-            atom = f.atom
-            if isinstance(atom, Cmp):
-                return _CMP[atom.op](self.expr(atom.left), self.expr(atom.right))
-            assert isinstance(atom, str)
-            return self.name(atom)
-        a = self.formula(f.left)
-        if op is Op.NOT:
-            return np.logical_not(a) if self.vector else not a
-        b = self.formula(f.right)
-        if op is Op.AND:
-            return a & b
-        if op is Op.OR:
-            return a | b
-        if op is Op.IMPLIES:
-            return (np.logical_not(a) if self.vector else not a) | b
-        if op is Op.EQUIV:
-            return a == b
-        raise ValueError(f"temporal operator {op.value} in a proposition")
+    def member(self, name: str) -> Any:
+        return name  # an enum member: compared as its string
 
-    def _const(self, value: bool) -> Any:
-        if not self.vector:
-            return value
-        n = len(next(iter(self.env.values())))
-        return np.full(n, value)
+    def negate(self, a: Any) -> Any:
+        return -a
 
-    def expr(self, e: Expr) -> Any:
-        if isinstance(e, Num):
-            return int(e.value) if e.is_int else e.value
-        if isinstance(e, Var):
-            if e.name in self.spec.signals:
-                return self.env[e.name]
-            if e.name in self.spec.consts:
-                return self.spec.consts[e.name].value
-            return e.name  # an enum member: compared as its string
-        if isinstance(e, Neg):
-            return -self.expr(e.arg)
-        if isinstance(e, Abs):
-            return abs(self.expr(e.arg))
-        assert isinstance(e, BinOp)
-        a, b = self.expr(e.left), self.expr(e.right)
-        if e.op == "+":
+    def absolute(self, a: Any) -> Any:
+        return abs(a)
+
+    def arith(self, op: str, a: Any, b: Any, e: BinOp) -> Any:
+        if op == "+":
             return a + b
-        if e.op == "-":
+        if op == "-":
             return a - b
-        if e.op == "*":
+        if op == "*":
             return a * b
         zero = np.flatnonzero(np.asarray(b) == 0)
         if zero.size:
@@ -186,6 +143,46 @@ class AtomEvaluator:
             where = f"step {zero[0]}: " if isinstance(b, np.ndarray) else ""
             raise SignalError(f"{where}division by zero in {e}")
         return a / b
+
+    def compare(self, op: str, a: Any, b: Any) -> Any:
+        return _CMP[op](a, b)
+
+    def truth(self, value: bool) -> Any:
+        if not self.vector:
+            return value
+        return np.full(len(next(iter(self.env.values()))), value)
+
+    def logic(self, op: Op, args: list[Any]) -> Any:
+        if op is Op.NOT:
+            return self._not(args[0])
+        a, b = args
+        if op is Op.AND:
+            return a & b
+        if op is Op.OR:
+            return a | b
+        if op is Op.IMPLIES:
+            return self._not(a) | b
+        return a == b  # EQUIV
+
+    def _not(self, a: Any) -> Any:
+        return np.logical_not(a) if self.vector else not a
+
+
+class AtomEvaluator:
+    """Evaluates a spec's atoms (by atom_key) on one env: bools for a row of scalars,
+    bool arrays for numpy columns (`ltl.interpret` with the value back end)."""
+
+    def __init__(self, spec: Spec) -> None:
+        self.by_key: dict[str, Formula] = {}
+        for prop in spec.properties.values():
+            self.by_key.update({a.atom_key: a for a in prop.formula.atoms()})
+        self._values = _Values()
+        self._walk = Interpreter(self._values, spec.signals, spec.consts, spec.props)
+
+    def values(self, atoms: tuple[str, ...], env: Mapping[str, Any]) -> list[Any]:
+        self._values.env = env
+        self._values.vector = any(isinstance(v, np.ndarray) for v in env.values())
+        return [self._walk.formula(self.by_key[k]) for k in atoms]
 
 
 def letters(values: list[Any]) -> Any:
