@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 
 from hprl.agents.catalog import ALGO_NAMES, NAMES
 from hprl.agents.envs import check_name
+from hprl.ltl.errors import HprlError
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -19,7 +20,7 @@ MIN_SUCCESS = 0.90
 MAX_COLLISIONS = 0.02
 
 
-class ModelError(ValueError):
+class ModelError(HprlError, ValueError):
     """A model file is missing or does not fit its manoeuvre env."""
 
 

@@ -17,7 +17,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from hprl.ltl.errors import quoted
+from hprl.ltl.errors import HprlError, quoted
 from hprl.ltl.formula import BinOp, Cmp, Op
 from hprl.ltl.interpret import Interpreter
 from hprl.ltl.names import name_problem
@@ -35,7 +35,7 @@ from hprl.monitors.signals import signals_used
 _PY_TYPE = {"bool": "bool", "int": "int", "float": "float", "enum": "str"}
 
 
-class CodegenError(ValueError):
+class CodegenError(HprlError, ValueError):
     """A spec that cannot be turned into a safe module (e.g. a name Python cannot hold)."""
 
 

@@ -8,6 +8,7 @@ highway-env).
 from hprl.ltl import (
     Formula,
     FormulaClass,
+    HprlError,
     Lasso,
     Spec,
     SpecError,
@@ -27,6 +28,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Formula",
     "FormulaClass",
+    "HprlError",
     "Lasso",
     "Monitor",
     "Spec",

@@ -5,7 +5,7 @@ read text (grammar: `hprl.lark`); `hprl.ltl.semantics` is the reference semantic
 lassos; `hprl.ltl.transform` holds NNF, simplification and classification.
 """
 
-from .errors import Diagnostic, SpecError
+from .errors import Diagnostic, HprlError, SpecError
 from .formula import Cmp, Formula, Op
 from .parser import parse_formula
 from .semantics import Lasso, holds
@@ -18,6 +18,7 @@ __all__ = [
     "Diagnostic",
     "Formula",
     "FormulaClass",
+    "HprlError",
     "Lasso",
     "Op",
     "Property",

@@ -49,7 +49,12 @@ class Diagnostic:
         return f"{self.headline()}\n    {text}\n    {' ' * (column - 1)}{'^' * span}"
 
 
-class SpecError(Exception):
+class HprlError(Exception):
+    """The base of every error hprl reports about its input (a spec, a trace, a signal row,
+    a model file, a limit): one `except HprlError` separates bad input from bugs."""
+
+
+class SpecError(HprlError):
     """Every problem found in a spec or formula; the parser raises nothing else on bad input.
 
     `str(err)` renders all diagnostics with carets; `err.diagnostics` holds them.

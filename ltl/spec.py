@@ -17,7 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
 import lark
 from lark import Token, Tree
@@ -27,9 +27,6 @@ from .formula import Ap, BinOp, Formula, Var, expr_names
 from .interpret import ExprWalk
 from .names import name_problem
 from .parser import ERROR, MAX_ATOMS, MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
-
-if TYPE_CHECKING:
-    from hprl.monitors import SpecMonitor
 
 TypeKind = Literal["bool", "int", "float", "enum"]
 
@@ -105,11 +102,15 @@ class Spec:
     def enum_members(self) -> frozenset[str]:
         return frozenset(m for s in self.signals.values() for m in s.type.members)
 
-    def monitor(self) -> SpecMonitor:
-        """One object stepping every property on a row of signal values."""
-        from hprl.monitors import SpecMonitor
+    @property
+    def observations(self) -> Mapping[str, Signal]:
+        """The observed signals (`signal`): what the environment decides each step."""
+        return MappingProxyType({n: s for n, s in self.signals.items() if not s.is_control})
 
-        return SpecMonitor(self)
+    @property
+    def controls(self) -> Mapping[str, Signal]:
+        """The actuated signals (`control`): what the controller (or a shield) decides."""
+        return MappingProxyType({n: s for n, s in self.signals.items() if s.is_control})
 
 
 _NAMED_START = re.compile(r"^[ \t]*(?:signal|control|const|prop)[ \t]+([A-Za-z_][A-Za-z0-9_]*)")

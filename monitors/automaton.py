@@ -22,6 +22,7 @@ from functools import cached_property
 
 import numpy as np
 
+from hprl.ltl.errors import HprlError
 from hprl.ltl.parser import MAX_ATOMS as MAX_ATOMS
 
 from .guards import Guard, guard_text, min_letter
@@ -39,7 +40,7 @@ class Verdict(StrEnum):
     PENDING = "pending"
 
 
-class AutomatonError(ValueError):
+class AutomatonError(HprlError, ValueError):
     """Edges that do not form a deterministic, complete automaton."""
 
 

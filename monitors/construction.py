@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections import deque
 
+from hprl.ltl.errors import HprlError
 from hprl.ltl.formula import Formula, Not
 
 from .automaton import MAX_ATOMS, Automaton, Verdict, order_edges
@@ -36,11 +37,11 @@ Node = tuple[int, int]  # (tableau state, past carries)
 Key = tuple[int, frozenset[int], frozenset[int]]  # (carries, φ states, ¬φ states)
 
 
-class StateLimitError(ValueError):
+class StateLimitError(HprlError, ValueError):
     """The whole automaton would exceed the state limit (the message says which part)."""
 
 
-class AtomLimitError(ValueError):
+class AtomLimitError(HprlError, ValueError):
     """More atoms than a letter holds."""
 
 

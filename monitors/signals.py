@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from hprl.ltl.errors import quoted
+from hprl.ltl.errors import HprlError, quoted
 from hprl.ltl.formula import BinOp, Cmp, Formula, Op, expr_names
 from hprl.ltl.interpret import Interpreter
 from hprl.ltl.spec import Signal, Spec
@@ -29,7 +29,7 @@ _CMP = {
 }
 
 
-class SignalError(ValueError):
+class SignalError(HprlError, ValueError):
     """A row or column that does not fit the spec's declared signals."""
 
 

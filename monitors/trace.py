@@ -25,7 +25,7 @@ import pyarrow.compute as pc
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
-from hprl.ltl.errors import quoted
+from hprl.ltl.errors import HprlError, quoted
 from hprl.ltl.spec import Signal, Spec
 
 from .automaton import DENSE_ATOMS, Verdict
@@ -35,7 +35,7 @@ from .product import Machine, Product
 from .signals import AtomEvaluator, SignalError, check_value, letters, signals_used
 
 
-class TraceError(ValueError):
+class TraceError(HprlError, ValueError):
     """A bad trace: the message is one line naming the file, row and column."""
 
 

@@ -18,6 +18,7 @@ from hprl.codegen import CodegenError, generate, write
 from hprl.codegen.monitor_module import identifier
 from hprl.ltl import load_spec, parse_spec
 from hprl.ltl.parser import MAX_NESTING
+from hprl.monitors import SpecMonitor
 
 SPEC = str(Path(__file__).resolve().parent.parent / "specs" / "driving.ltl")
 
@@ -57,7 +58,7 @@ def test_module_runs_without_hprl_and_agrees(tmp_path: Path) -> None:
     assert out.stdout.split() == ["pending", "violated"]
     mod = load(tmp_path / "driving_monitor.py")
     rng = random.Random(1)
-    gen, ref = mod.monitors(), spec.monitor()
+    gen, ref = mod.monitors(), SpecMonitor(spec)
     for _ in range(3000):
         row = dict(light=rng.choice(["red", "yellow", "green"]), speed=1.0,
                    dist_lead=rng.choice([5.0, 20.0]), lat_gap=rng.choice([0.5, 2.0]),
@@ -111,5 +112,5 @@ def test_deepest_accepted_spec_compiles_and_imports(tmp_path: Path) -> None:
     spec = parse_spec(text, file=str(tmp_path / "deep.ltl"))
     write(spec, tmp_path)
     mod = load(tmp_path / "deep_monitor.py")
-    expected = spec.monitor().step({"a": True, "x": 3.0})["deep"].value
+    expected = SpecMonitor(spec).step({"a": True, "x": 3.0})["deep"].value
     assert mod.deep().step(True, 3.0) == expected

@@ -100,7 +100,7 @@ ROW = dict(light="green", speed=3.0, dist_lead=30.0, lat_gap=2.0, lane_change=Fa
 
 
 def test_spec_monitor() -> None:
-    m = load_spec(DRIVING).monitor()
+    m = SpecMonitor(load_spec(DRIVING))
     assert isinstance(m, SpecMonitor)
     assert set(m.step(ROW).values()) == {P}
     out = m.step({**ROW, "light": "red", "brake": 1.0, "throttle": 0.0})
@@ -128,7 +128,7 @@ def test_spec_monitor() -> None:
     ],
 )
 def test_spec_monitor_bad_rows(change: dict[str, object], message: str) -> None:
-    m = load_spec(DRIVING).monitor()
+    m = SpecMonitor(load_spec(DRIVING))
     with pytest.raises(SignalError, match=message):
         m.step({**ROW, **change})
     row = dict(ROW)
@@ -155,7 +155,7 @@ def test_offline_matches_online_on_random_traces() -> None:
                 in_junction=rng.random() < 0.3, priority_other=rng.randint(0, 2),
                 target_gap=rng.choice([5.0, 12.0]), throttle=rng.choice([0.0, 0.5]),
                 brake=rng.choice([0.0, 1.0]), steer=rng.choice([0.0, 0.0, 0.1])))
-        online = spec.monitor()
+        online = SpecMonitor(spec)
         decided: dict[str, int | None] = dict.fromkeys(spec.properties)
         for i, row in enumerate(rows):
             for name, v in online.step(row).items():

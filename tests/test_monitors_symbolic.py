@@ -23,6 +23,7 @@ from hprl.monitors import (
     Monitor,
     OnTheFly,
     SignalError,
+    SpecMonitor,
     StateLimitError,
     Verdict,
     build_automaton,
@@ -200,7 +201,7 @@ def test_generated_module_with_many_atoms_agrees(tmp_path: Path) -> None:
     spec = parse_spec(text, file=str(tmp_path / "wide.ltl"))
     write(spec, tmp_path / "gen")
     mod = _load(tmp_path / "gen" / "wide_monitor.py")
-    gen, ref = mod.wide(), spec.monitor()  # type: ignore[attr-defined]
+    gen, ref = mod.wide(), SpecMonitor(spec)  # type: ignore[attr-defined]
     assert "nested conditionals" in (tmp_path / "gen" / "wide_monitor.py").read_text()
     rng = random.Random(4)
     for step in range(4000):

@@ -68,3 +68,44 @@ def test_spec_repr_is_short() -> None:
     spec = hprl.load_spec(Path(__file__).resolve().parents[1] / "specs" / "driving.ltl")
     text = repr(spec)
     assert len(text) < 200 and "5 properties" in text and "driving.ltl" in text, text
+
+
+def test_layers_point_one_way() -> None:
+    """ltl <- monitors <- shield/codegen <- agents <- CLI: no module imports a layer above
+    its own (read from the sources, so a lazy import inside a function counts too)."""
+    import ast
+
+    root = Path(__file__).resolve().parent.parent
+    above = {"ltl": {"monitors", "shield", "codegen", "agents"},
+             "monitors": {"shield", "codegen", "agents"},
+             "codegen": {"agents"}, "shield": {"agents"}}
+    for layer, banned in above.items():
+        for path in (root / layer).glob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text())):
+                names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                         else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+                for name in names:
+                    parts = name.split(".")
+                    assert not (parts[0] == "hprl" and len(parts) > 1 and parts[1] in banned), (
+                        f"{path.name} imports {name}")
+
+
+def test_every_input_error_is_an_hprl_error() -> None:
+    from hprl import HprlError, SpecError
+    from hprl.agents.models import ModelError
+    from hprl.codegen import CodegenError
+    from hprl.monitors import AtomLimitError, AutomatonError, SignalError, StateLimitError
+    from hprl.monitors.trace import TraceError
+
+    for cls in (SpecError, SignalError, TraceError, CodegenError, ModelError,
+                StateLimitError, AtomLimitError, AutomatonError):
+        assert issubclass(cls, HprlError), cls
+
+
+def test_spec_splits_observations_and_controls() -> None:
+    from hprl import load_spec
+
+    spec = load_spec(Path(__file__).resolve().parent.parent / "specs" / "driving.ltl")
+    assert list(spec.controls) == ["throttle", "brake", "steer"]
+    assert set(spec.observations) | set(spec.controls) == set(spec.signals)
+    assert not set(spec.observations) & set(spec.controls)
