@@ -15,10 +15,11 @@ Construction lives in `hprl.monitors.construction`.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -155,8 +156,8 @@ def encode(atoms: tuple[str, ...], valuation: Mapping[str, object]) -> int:
     """The letter of a valuation `{atom: bool}`: bit i is `valuation[atoms[i]]`.
     `SignalError` for a missing atom or a value that is not a bool (the string "false"
     is not false)."""
-    letter = 0
-    for i, key in enumerate(atoms):
+    values = []
+    for key in atoms:
         try:
             value = valuation[key]
         except KeyError:
@@ -168,9 +169,19 @@ def encode(atoms: tuple[str, ...], valuation: Mapping[str, object]) -> int:
         if not isinstance(value, bool | np.bool_):
             raise SignalError(f"atom {key!r}: expected bool, got {type(value).__name__} "
                               f"{value!r}")
-        if value:
-            letter |= 1 << i
-    return letter
+        values.append(value)
+    return int(pack(values))
+
+
+def pack(values: Sequence[Any]) -> Any:
+    """Atom truths (bit i = `values[i]`) as one letter: an int for one step's bools, an
+    int64 array for numpy columns (offline)."""
+    if values and isinstance(values[0], np.ndarray):
+        out = np.zeros(len(values[0]), dtype=np.int64)
+        for i, v in enumerate(values):
+            out |= np.asarray(v, dtype=np.int64) << i
+        return out
+    return sum(1 << i for i, v in enumerate(values) if v)
 
 
 def check_letter(atoms: tuple[str, ...], letter: object) -> int:

@@ -14,10 +14,10 @@ from hprl.ltl.formula import Formula
 from hprl.ltl.parser import parse_formula
 from hprl.ltl.spec import Spec
 
-from .automaton import DENSE_ATOMS, Automaton, Verdict, check_letter, encode
+from .automaton import DENSE_ATOMS, Automaton, Verdict, check_letter, encode, pack
 from .construction import DEFAULT_MAX_STATES, OnTheFly, StateLimitError, build_automaton
 from .product import Machine, Product, components
-from .signals import AtomEvaluator, SignalError, check_row, letters, signals_used
+from .signals import AtomEvaluator, SignalError, check_row, signals_used
 
 
 @lru_cache(maxsize=256)
@@ -172,7 +172,7 @@ class SpecMonitor:
         """Check the row (raises `SignalError` naming the bad signal), then step all."""
         check_row(self.spec, self.needed, row)
         values = dict(zip(self._atoms, self._evaluator.values(self._atoms, row), strict=True))
-        return {name: m.step_letter(letters([values[a] for a in m.atoms]))
+        return {name: m.step_letter(pack([values[a] for a in m.atoms]))
                 for name, m in self.monitors.items()}
 
     def reset(self) -> None:

@@ -183,13 +183,3 @@ class AtomEvaluator:
         self._values.env = env
         self._values.vector = any(isinstance(v, np.ndarray) for v in env.values())
         return [self._walk.formula(self.by_key[k]) for k in atoms]
-
-
-def letters(values: list[Any]) -> Any:
-    """Pack atom values (bit i = atom i) into one letter: an int or an int64 array."""
-    if values and isinstance(values[0], np.ndarray):
-        out = np.zeros(len(values[0]), dtype=np.int64)
-        for i, v in enumerate(values):
-            out |= np.asarray(v, dtype=np.int64) << i
-        return out
-    return sum(1 << i for i, v in enumerate(values) if v)

@@ -28,11 +28,11 @@ import pyarrow.parquet as pq
 from hprl.ltl.errors import HprlError, quoted
 from hprl.ltl.spec import Signal, Spec
 
-from .automaton import DENSE_ATOMS, Verdict
+from .automaton import DENSE_ATOMS, Verdict, pack
 from .construction import DEFAULT_MAX_STATES, OnTheFly
 from .monitor import machine_of
 from .product import Machine, Product
-from .signals import AtomEvaluator, SignalError, check_value, letters, signals_used
+from .signals import AtomEvaluator, SignalError, check_value, signals_used
 
 
 class TraceError(HprlError, ValueError):
@@ -78,7 +78,7 @@ def check_columns(spec: Spec, columns: Mapping[str, np.ndarray],
     n = len(next(iter(columns.values())))
     out = []
     for name, machine in machines.items():
-        word = (letters([values[a] for a in machine.atoms]) if machine.atoms
+        word = (pack([values[a] for a in machine.atoms]) if machine.atoms
                 else np.zeros(n, np.int64))
         state, decided = run_letters(machine, np.asarray(word, dtype=np.int64))
         out.append(PropertyResult(name, machine.verdicts[state], decided))
