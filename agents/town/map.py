@@ -1,0 +1,201 @@
+"""The town map: one highway-env `RoadNetwork` holding every manoeuvre's road.
+
+Layout (x east, y south, right-hand traffic, 4 m lanes; node names are unique per place):
+
+    S.n              U.n
+     |                |
+S.w -S- link -------- U - two-way segment - U.e
+     |                |
+    S.s              U.s
+
+- `S`, at the origin: a signalised four-way intersection; `U`, 242 m east: an unsignalised
+  one. Both use highway-env's intersection geometry (right-turn radius 9 m, left 13 m,
+  stop lines 11 m from the centre): one approach lane per arm, and from each approach one
+  connector lane to each other arm (left, straight, right).
+- The link S→U is a one-way two-lane carriageway (`L.a`→`L.b`, 120 m) for lane changes; its
+  right lane then tapers into the left one over 30 m before U's approach. U→S is one lane.
+- U's east arm is a 200 m two-way segment, one lane each way with a broken centre line,
+  for passing with oncoming traffic.
+- The other five arms end at the map boundary: the entry and exit points.
+
+Each junction arm has a 50 m approach lane ending at the stop line (the only lane a light
+governs) and an exit lane starting at the junction box.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from highway_env.road.lane import AbstractLane, CircularLane, LineType, StraightLane
+from highway_env.road.road import LaneIndex, RoadNetwork
+
+#: Arms in highway-env's corner order: rotation by 90° k maps the south arm onto arm k.
+ARMS = ("s", "w", "n", "e")
+#: Exit arm = (approach arm + k) % 4.
+TURNS = {1: "left", 2: "straight", 3: "right"}
+
+WIDTH = AbstractLane.DEFAULT_WIDTH  # 4 m
+RIGHT_RADIUS = WIDTH + 5.0  # m, highway-env's intersection
+LEFT_RADIUS = RIGHT_RADIUS + WIDTH  # m
+OUTER = RIGHT_RADIUS + WIDTH / 2  # m, junction centre to stop line
+APPROACH = 50.0  # m, approach lane (stop line at its end)
+FEED = 50.0  # m, boundary road before an approach
+EXIT = 100.0  # m, boundary exit lane
+LINK_EXIT = 20.0  # m, S's east exit before the carriageway widens
+LINK_TWO_LANES = 120.0  # m, the lane-change section
+LINK_TAPER = 30.0  # m, right lane merging into the left
+TWO_WAY = 200.0  # m, U's east arm
+SPACING = 2 * OUTER + LINK_EXIT + LINK_TWO_LANES + LINK_TAPER + APPROACH  # m, S to U
+JUNCTION_SPEED = 10.0  # m/s
+ROAD_SPEED = 15.0  # m/s
+
+_N, _C, _S = LineType.NONE, LineType.CONTINUOUS, LineType.STRIPED
+
+
+@dataclass(frozen=True)
+class Movement:
+    """One way through a junction: approach lane (ends at the stop line), connector, exit."""
+
+    approach: LaneIndex
+    connector: LaneIndex
+    exit: LaneIndex
+    turn: str
+
+
+@dataclass(frozen=True)
+class Junction:
+    name: str
+    centre: tuple[float, float]
+    signalised: bool
+    movements: tuple[Movement, ...]
+
+    @property
+    def approaches(self) -> tuple[LaneIndex, ...]:
+        return tuple(dict.fromkeys(m.approach for m in self.movements))
+
+    def movement(self, approach_arm: str, exit_arm: str) -> Movement:
+        """The movement from one arm to another, e.g. `movement("s", "w")` (a left turn)."""
+        stop, exit_ = f"{self.name}.{approach_arm}.stop", f"{self.name}.{exit_arm}.exit"
+        return next(m for m in self.movements if m.connector[:2] == (stop, exit_))
+
+
+@dataclass
+class Town:
+    """The network plus what the world needs to know about it."""
+
+    network: RoadNetwork
+    junctions: dict[str, Junction]
+    #: boundary point -> the lane a route starts on / ends on there
+    entries: dict[str, LaneIndex]
+    exits: dict[str, LaneIndex]
+    by_connector: dict[LaneIndex, tuple[Junction, Movement]] = field(init=False)
+    by_approach: dict[LaneIndex, Junction] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.by_connector = {m.connector: (j, m) for j in self.junctions.values()
+                             for m in j.movements}
+        self.by_approach = {m.approach: j for j in self.junctions.values() for m in j.movements}
+
+    def lane(self, index: LaneIndex) -> AbstractLane:
+        return self.network.get_lane(index)
+
+
+def _rotation(k: int) -> np.ndarray:
+    a = np.pi / 2 * k
+    return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+
+
+def _straight(net: RoadNetwork, a: str, b: str, start: Sequence[float] | np.ndarray,
+              end: Sequence[float] | np.ndarray,
+              lines: tuple[LineType, LineType], speed: float = ROAD_SPEED) -> LaneIndex:
+    index = len(net.graph.get(a, {}).get(b, []))
+    net.add_lane(a, b, StraightLane(start, end, line_types=lines, speed_limit=speed))
+    return a, b, index
+
+
+def _junction(net: RoadNetwork, name: str, centre: np.ndarray, signalised: bool) -> Junction:
+    """Approach, connector and exit lanes of a four-way junction (highway-env's geometry)."""
+    movements = []
+    for k, arm in enumerate(ARMS):
+        rot, angle = _rotation(k), np.pi / 2 * k
+        approach = _straight(net, f"{name}.{arm}.app", f"{name}.{arm}.stop",
+                             centre + rot @ [WIDTH / 2, OUTER + APPROACH],
+                             centre + rot @ [WIDTH / 2, OUTER], (_S, _C))
+        for turn in TURNS:
+            exit_arm = ARMS[(k + turn) % 4]
+            a, b = f"{name}.{arm}.stop", f"{name}.{exit_arm}.exit"
+            if turn == 3:
+                lane: AbstractLane = CircularLane(
+                    centre + rot @ [OUTER, OUTER], RIGHT_RADIUS, angle + np.pi,
+                    angle + 1.5 * np.pi, line_types=[_N, _C], speed_limit=JUNCTION_SPEED)
+            elif turn == 1:
+                lane = CircularLane(
+                    centre + rot @ [-LEFT_RADIUS + WIDTH / 2, LEFT_RADIUS - WIDTH / 2],
+                    LEFT_RADIUS, angle, angle - np.pi / 2, clockwise=False,
+                    line_types=[_N, _N], speed_limit=JUNCTION_SPEED)
+            else:
+                lane = StraightLane(centre + rot @ [WIDTH / 2, OUTER],
+                                    centre + rot @ [WIDTH / 2, -OUTER],
+                                    line_types=[_S, _N], speed_limit=JUNCTION_SPEED)
+            net.add_lane(a, b, lane)
+            movements.append(Movement(approach, (a, b, 0), _exit_lane(name, exit_arm),
+                                      TURNS[turn]))
+    return Junction(name, (float(centre[0]), float(centre[1])), signalised, tuple(movements))
+
+
+def _exit_lane(name: str, arm: str) -> LaneIndex:
+    """Exit lanes are added after the junction; their end node depends on what follows."""
+    return f"{name}.{arm}.exit", _EXIT_END[(name, arm)], 0
+
+
+#: What each junction exit leads to: the boundary, the link, or the two-way segment.
+_EXIT_END = {("S", "s"): "S.s.sink", ("S", "w"): "S.w.sink", ("S", "n"): "S.n.sink",
+             ("S", "e"): "L.a", ("U", "s"): "U.s.sink", ("U", "n"): "U.n.sink",
+             ("U", "w"): "S.e.app", ("U", "e"): "U.e.sink"}
+
+
+def _exit_start(centre: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """(exit start point, unit direction outwards) of arm k."""
+    rot = _rotation((k + 1) % 4)
+    start = centre + rot @ [OUTER, WIDTH / 2]
+    return start, rot @ [1.0, 0.0]
+
+
+def build_town() -> Town:
+    """Build the town network (a few dozen lanes; cheap enough to build per env)."""
+    net = RoadNetwork()
+    s_centre, u_centre = np.array([0.0, 0.0]), np.array([SPACING, 0.0])
+    junctions = {"S": _junction(net, "S", s_centre, signalised=True),
+                 "U": _junction(net, "U", u_centre, signalised=False)}
+    entries, exits = {}, {}
+    boundary = {"S": ("s", "w", "n"), "U": ("s", "n", "e")}
+    for name, centre in (("S", s_centre), ("U", u_centre)):
+        for k, arm in enumerate(ARMS):
+            start, direction = _exit_start(centre, k)
+            end_node = _EXIT_END[(name, arm)]
+            if arm in boundary[name]:
+                length = TWO_WAY if (name, arm) == ("U", "e") else EXIT
+                exits[f"{name}.{arm}"] = _straight(net, f"{name}.{arm}.exit", end_node, start,
+                                                   start + length * direction, (_N, _C))
+                feed = length - APPROACH if (name, arm) == ("U", "e") else FEED
+                rot = _rotation(k)
+                entries[f"{name}.{arm}"] = _straight(
+                    net, f"{name}.{arm}.src", f"{name}.{arm}.app",
+                    centre + rot @ [WIDTH / 2, OUTER + APPROACH + feed],
+                    centre + rot @ [WIDTH / 2, OUTER + APPROACH], (_S, _C))
+    # The link. Eastbound: S's east exit, two lanes, taper, U's west approach.
+    y0, y1 = WIDTH / 2, 1.5 * WIDTH
+    x = OUTER
+    _straight(net, "S.e.exit", "L.a", [x, y0], [x + LINK_EXIT, y0], (_C, _C))
+    x += LINK_EXIT
+    _straight(net, "L.a", "L.b", [x, y0], [x + LINK_TWO_LANES, y0], (_C, _S))
+    _straight(net, "L.a", "L.b", [x, y1], [x + LINK_TWO_LANES, y1], (_N, _C))
+    x += LINK_TWO_LANES
+    _straight(net, "L.b", "U.w.app", [x, y0], [x + LINK_TAPER, y0], (_C, _N))
+    _straight(net, "L.b", "U.w.app", [x, y1], [x + LINK_TAPER, y0], (_N, _C))
+    # Westbound: one lane from U's west exit to S's east approach.
+    _straight(net, "U.w.exit", "S.e.app", [SPACING - OUTER, -y0], [OUTER + APPROACH, -y0],
+              (_N, _C))
+    return Town(net, junctions, entries, exits)

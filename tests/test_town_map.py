@@ -1,0 +1,74 @@
+"""Town map and routes: every movement at both junctions, the lane-change and passing
+segments, routes between all boundary points, and the renderer."""
+
+from __future__ import annotations
+
+from itertools import pairwise
+
+import numpy as np
+import pytest
+
+from hprl.agents.town.map import build_town
+from hprl.agents.town.routes import Planner, RouteError, lane_graph
+from hprl.agents.world import wrap_angle
+
+TOWN = build_town()
+PLANNER = Planner(TOWN)
+
+
+def test_both_junctions_have_left_straight_right_from_every_approach() -> None:
+    for junction in TOWN.junctions.values():
+        assert len(junction.approaches) == 4
+        for approach in junction.approaches:
+            turns = {}
+            for m in junction.movements:
+                if m.approach == approach:
+                    lane = TOWN.lane(m.connector)
+                    turns[m.turn] = wrap_angle(float(lane.heading_at(lane.length))
+                                               - float(lane.heading_at(0.0)))
+            # y points south, so a left turn turns the heading by -90°
+            assert turns == pytest.approx({"left": -np.pi / 2, "straight": 0.0,
+                                           "right": np.pi / 2}, abs=1e-6)
+
+
+def test_routes_join_every_entry_to_every_other_exit_continuously() -> None:
+    graph = lane_graph(TOWN.network)
+    for entry in TOWN.entries:
+        for exit_ in TOWN.exits:
+            if entry == exit_:
+                continue
+            route = PLANNER.between(entry, exit_)
+            assert route[0] == TOWN.entries[entry] and route[-1] == TOWN.exits[exit_]
+            for a, b in pairwise(route):
+                assert b in {edge.to for edge in graph[a]}
+                lane_a, lane_b = TOWN.lane(a), TOWN.lane(b)
+                if a[:2] != b[:2]:  # a successor starts where the lane ends
+                    assert np.linalg.norm(lane_a.position(lane_a.length, 0)
+                                          - lane_b.position(0, 0)) < 0.1
+
+
+def test_one_way_segment_has_lane_changes_and_two_way_segment_runs_both_ways() -> None:
+    graph = lane_graph(TOWN.network)
+    changes = {(a, e.to) for a, edges in graph.items() for e in edges if e.lane_change}
+    assert changes == {(("L.a", "L.b", 0), ("L.a", "L.b", 1)),
+                       (("L.a", "L.b", 1), ("L.a", "L.b", 0))}
+    east, west = TOWN.lane(TOWN.exits["U.e"]), TOWN.lane(("U.e.src", "U.e.app", 0))
+    assert east.length >= 150 and west.length >= 150
+    for s in (0.0, 75.0, 150.0):
+        s_w, lat = west.local_coordinates(east.position(s, 0.0))
+        assert abs(lat) == pytest.approx(4.0)  # adjacent lanes...
+        assert abs(wrap_angle(float(west.heading_at(s_w) - east.heading_at(s)))) == (
+            pytest.approx(np.pi))  # ...of opposite direction
+
+
+def test_planner_changes_lane_only_when_the_goal_needs_it() -> None:
+    def changes(route: tuple[tuple[str, str, int], ...]) -> int:
+        return sum(a[:2] == b[:2] for a, b in pairwise(route))
+
+    assert changes(PLANNER.between("S.w", "U.e")) == 0
+    assert changes(PLANNER.route(TOWN.entries["S.w"], ("L.a", "L.b", 1))) == 1
+    with pytest.raises(RouteError, match="no boundary point 'X'"):
+        PLANNER.between("X", "U.e")
+    with pytest.raises(RouteError, match="no route"):
+        PLANNER.route(TOWN.exits["U.e"], TOWN.entries["U.e"])  # no U-turns
+
