@@ -1,0 +1,43 @@
+"""Lane tracking that follows the route.
+
+The whole-network search (`RoadNetwork.get_closest_lane_index`) and the successor search of
+`world.nearby_lane_index` both pick whichever lane fits position and heading best, so at a
+junction entry a car turning left is put on the straight connector, and where an exit lane
+ends beside the opposite approach it can land on the opposite-direction lane. Here the
+candidates are only the current lane, its neighbours in the same road segment (lane
+changes, drift), and the next lane of the vehicle's route; candidates heading the other
+way (more than 90° off the vehicle) are never taken.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from highway_env.road.road import LaneIndex, RoadNetwork
+
+from hprl.agents.town.routes import Route
+
+
+def next_on_route(route: Route, leg: int) -> LaneIndex | None:
+    """The first route lane after `route[leg]` on another road segment."""
+    segment = route[leg][:2]
+    return next((lane for lane in route[leg + 1:] if lane[:2] != segment), None)
+
+
+def track(network: RoadNetwork, route: Route, leg: int, current: LaneIndex,
+          position: np.ndarray, heading: float) -> tuple[LaneIndex, int]:
+    """(lane the vehicle is on, index of the route lane reached so far)."""
+    _from, _to, _ = current
+    candidates = [(_from, _to, i) for i in range(len(network.graph[_from][_to]))]
+    ahead = next_on_route(route, leg)
+    if ahead is not None:
+        candidates.append(ahead)
+    scored = []
+    for index in candidates:
+        lane = network.get_lane(index)
+        s = lane.local_coordinates(position)[0]
+        if abs(lane.local_angle(heading, s)) < np.pi / 2:
+            scored.append((lane.distance_with_heading(position, heading), index))
+    lane_index = min(scored)[1] if scored else current
+    if lane_index in route[leg:]:
+        leg = route.index(lane_index, leg)
+    return lane_index, leg

@@ -1,0 +1,100 @@
+"""Town signals: the conflict matrix against an independent geometric check, every instant
+of the signal cycle against the matrix, and IDM traffic obeying the lights."""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+
+from hprl.agents.town.conflicts import CONFLICT_DISTANCE, junction_conflicts
+from hprl.agents.town.map import JUNCTION_SPEED, Movement, build_town
+from hprl.agents.town.signals import approach_conflicts
+from hprl.agents.town.world import TownRoad, TownTraffic, town_model
+from hprl.agents.world import StopLine
+
+TOWN = build_town()
+
+
+def _polyline(movement: Movement) -> np.ndarray:
+    lane = TOWN.lane(movement.connector)
+    return np.array([lane.position(s, 0.0) for s in np.linspace(0, lane.length, 200)])
+
+
+def _segments_cross(p: np.ndarray, q: np.ndarray) -> bool:
+    """Whether two polylines properly intersect (orientation test on every segment pair)."""
+    def orient(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+        return np.sign((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
+                       - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
+
+    a, b = p[:-1, None], p[1:, None]
+    c, d = q[None, :-1], q[None, 1:]
+    return bool(((orient(a, b, c) * orient(a, b, d) < 0)
+                 & (orient(c, d, a) * orient(c, d, b) < 0)).any())
+
+
+def test_conflict_matrix_is_crossings_and_merges() -> None:
+    """Independent of the matrix's distance test: two movements from different approaches
+    conflict exactly when their paths cross or they merge into one exit."""
+    for junction in TOWN.junctions.values():
+        matrix = junction_conflicts(TOWN, junction)
+        for a in junction.movements:
+            for b in junction.movements:
+                if a.approach == b.approach:
+                    assert (a.connector, b.connector) not in matrix
+                    continue
+                expected = a.exit == b.exit or _segments_cross(_polyline(a), _polyline(b))
+                assert ((a.connector, b.connector) in matrix) == expected, (a.turn, b.turn)
+                if expected:  # clear by more than the conflict distance otherwise
+                    continue
+                gaps = np.linalg.norm(_polyline(a)[:, None] - _polyline(b)[None], axis=2)
+                assert gaps.min() > CONFLICT_DISTANCE
+
+
+def test_every_instant_of_the_cycle_is_conflict_free_with_all_red_clearance() -> None:
+    model = town_model()
+    junction, plan = TOWN.junctions["S"], model.plans["S"]
+    clash = approach_conflicts(junction, junction_conflicts(TOWN, junction))
+    assert len(clash) == 6  # single-lane approaches: every pair conflicts
+    # all-red must let a car that entered at the end of yellow clear the longest path
+    longest = max(TOWN.lane(m.connector).length for m in junction.movements)
+    clearance = (longest + TownTraffic.LENGTH) / JUNCTION_SPEED
+    road = TownRoad(signal_start=7.0)
+    lights = {light.lane_index: light for light in road.signals.lights}
+    assert set(lights) == set(junction.approaches)  # one light per approach lane
+    ever_green: set[tuple[str, str, int]] = set()
+    last_moving: dict[tuple[str, str, int], float] = {}  # lane -> last instant not red
+    for t in np.arange(0.0, 2 * plan.cycle, 0.05):
+        states = {lane: light.state(float(t)) for lane, light in lights.items()}
+        moving = {lane for lane, state in states.items() if state != "red"}
+        for a, b in combinations(moving, 2):
+            assert frozenset((a, b)) not in clash, (t, states)
+        for lane in moving - {x for x, seen in last_moving.items() if seen > t - 0.06}:
+            # a new green comes at least the all-red clearance after any other movement
+            for other, seen in last_moving.items():
+                if other != lane:
+                    assert t - seen >= clearance, (t, lane, other)
+        last_moving.update(dict.fromkeys(moving, float(t)))
+        ever_green |= {lane for lane, state in states.items() if state == "green"}
+    assert ever_green == set(junction.approaches)
+
+
+def _advance(road: TownRoad, seconds: float) -> None:
+    for _ in range(round(seconds * 15)):
+        road.act()
+        road.step(1 / 15)
+        road.signals.update(1 / 15)
+
+
+def test_idm_traffic_stops_at_its_red_and_goes_on_green() -> None:
+    plan = town_model().plans["S"]
+    road = TownRoad(signal_start=0.0)  # S.s green first; S.w waits for the second slot
+    route = road.planner.between("S.w", "S.n")
+    car = road.add(TownTraffic, route, 60.0, 10.0, target_speed=10.0)
+    _advance(road, plan.slot - 1.0)  # S.w still red
+    approach = road.network.get_lane(route[1])
+    stop_s = approach.length - StopLine.LENGTH
+    assert car.lane_index == route[1] and car.speed < 0.5
+    assert approach.local_coordinates(car.position)[0] + car.LENGTH / 2 < stop_s
+    _advance(road, plan.green)
+    assert car.lane_index[0] != route[1][0]  # through the junction on green
