@@ -9,6 +9,7 @@ centre); away from junctions both are 0.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any, cast
 
 import gymnasium as gym
@@ -30,6 +31,46 @@ SIGNAL_TYPES: dict[str, type] = {
 }
 
 
+def side_neighbour(ego: Vehicle, lane: AbstractLane,
+                   others: Iterable[Vehicle]) -> tuple[float, float] | None:
+    """(lateral bumper gap, signed lateral offset) of the nearest longitudinally
+    overlapping vehicle, in `lane`'s frame; None if there is none."""
+    s_e, lat_e = lane.local_coordinates(ego.position)
+    best: tuple[float, float] | None = None
+    for v in others:
+        s_v, lat_v = lane.local_coordinates(v.position)
+        if abs(s_v - s_e) >= (ego.LENGTH + v.LENGTH) / 2:
+            continue
+        gap = max(float(abs(lat_v - lat_e) - (ego.WIDTH + v.WIDTH) / 2), 0.0)
+        if best is None or gap < best[0]:
+            best = (min(gap, CAP), float(lat_v - lat_e))
+    return best
+
+
+def moving_away(lane_offset: int, neighbour: tuple[float, float] | None) -> bool:
+    """Whether a lane change by `lane_offset` lanes (+ = right) is not towards the side
+    neighbour (true if there is none)."""
+    return bool(neighbour is None or np.sign(lane_offset) != np.sign(neighbour[1]))
+
+
+def target_gap(ego: Vehicle, lane: AbstractLane, others: Iterable[Vehicle]) -> float:
+    """Free length of the target `lane` around the ego: rear car's front bumper to the
+    front car's rear bumper (CAP if open, 0 with a car alongside)."""
+    s_e = lane.local_coordinates(ego.position)[0]
+    front, rear = s_e + CAP / 2, s_e - CAP / 2
+    for v in others:
+        s_v, lat_v = lane.local_coordinates(v.position)
+        if not lane.on_lane(v.position, s_v, lat_v):
+            continue
+        if abs(s_v - s_e) < (ego.LENGTH + v.LENGTH) / 2:
+            return 0.0  # a car alongside: no room at all
+        if s_v >= s_e:
+            front = min(front, s_v - v.LENGTH / 2)
+        else:
+            rear = max(rear, s_v + v.LENGTH / 2)
+    return float(min(max(front - rear, 0.0), CAP))
+
+
 class Perception:
     """Reads a manoeuvre env (any wrapper stack) and returns the spec's signals."""
 
@@ -38,10 +79,10 @@ class Perception:
 
     def __call__(self) -> Signals:
         env, ego = self.env, self.env.ego
-        neighbour = self._side_neighbour()
+        others = self._others()
+        neighbour = side_neighbour(ego, self._ego_lane(), others)
         lane_change = env.target_lane is not None and not env.is_success()
-        away = lane_change and (neighbour is None or
-                                np.sign(self._lane_offset()) != np.sign(neighbour[1]))
+        away = lane_change and moving_away(self._lane_offset(), neighbour)
         in_junction, priority_ego, priority_other = self._junction()
         return {
             "light": env.signals.state_for(ego.lane_index),
@@ -53,7 +94,8 @@ class Perception:
             "in_junction": in_junction,
             "priority_ego": priority_ego,
             "priority_other": priority_other,
-            "target_gap": self._target_gap() if lane_change else CAP,
+            "target_gap": (target_gap(ego, env.road.network.get_lane(
+                cast(LaneIndex, env.target_lane)), others) if lane_change else CAP),
             "throttle": float(ego.control.throttle),
             "brake": float(ego.control.brake),
             "steer": float(ego.control.steer),
@@ -65,44 +107,10 @@ class Perception:
     def _others(self) -> list[Vehicle]:
         return [v for v in self.env.road.vehicles if v is not self.env.ego]
 
-    def _side_neighbour(self) -> tuple[float, float] | None:
-        """(lateral bumper gap, signed lateral offset) of the nearest longitudinally
-        overlapping vehicle, in the ego lane's frame; None if there is none."""
-        ego, lane = self.env.ego, self._ego_lane()
-        s_e, lat_e = lane.local_coordinates(ego.position)
-        best: tuple[float, float] | None = None
-        for v in self._others():
-            s_v, lat_v = lane.local_coordinates(v.position)
-            if abs(s_v - s_e) >= (ego.LENGTH + v.LENGTH) / 2:
-                continue
-            gap = max(float(abs(lat_v - lat_e) - (ego.WIDTH + v.WIDTH) / 2), 0.0)
-            if best is None or gap < best[0]:
-                best = (min(gap, CAP), float(lat_v - lat_e))
-        return best
-
     def _lane_offset(self) -> int:
         """Lane-index step of the triggered lane change (+1 = to the right)."""
         target = self.env.target_lane
         return 0 if target is None else int(target[2]) - int(self.env.ego.lane_index[2])
-
-    def _target_gap(self) -> float:
-        """Free length of the target lane around the ego: rear car's front bumper to the
-        front car's rear bumper (CAP if open, 0 with a car alongside)."""
-        env, ego = self.env, self.env.ego
-        lane = env.road.network.get_lane(cast(LaneIndex, env.target_lane))
-        s_e = lane.local_coordinates(ego.position)[0]
-        front, rear = s_e + CAP / 2, s_e - CAP / 2
-        for v in self._others():
-            s_v, lat_v = lane.local_coordinates(v.position)
-            if not lane.on_lane(v.position, s_v, lat_v):
-                continue
-            if abs(s_v - s_e) < (ego.LENGTH + v.LENGTH) / 2:
-                return 0.0  # a car alongside: no room at all
-            if s_v >= s_e:
-                front = min(front, s_v - v.LENGTH / 2)
-            else:
-                rear = max(rear, s_v + v.LENGTH / 2)
-        return float(min(max(front - rear, 0.0), CAP))
 
     def _junction(self) -> tuple[bool, int, int]:
         """(in_junction, priority_ego, priority_other) against the most relevant other car."""

@@ -1,0 +1,81 @@
+"""The spec's signals (specs/driving.ltl) for the ego on a town road.
+
+Same conventions as `hprl.agents.perception` (bumper gaps capped at CAP = 200 m, lanes read
+in the ego lane's frame), with the town's rules: lanes come from route tracking, `light` is
+the ego's own approach light until it crosses the stop line, `dist_lead` looks ahead along
+the route, and junction priority is `priority.junction_signals`.
+"""
+
+from __future__ import annotations
+
+from highway_env.road.road import LaneIndex
+
+from hprl.agents.envs import CAP
+from hprl.agents.perception import Signals, moving_away, side_neighbour, target_gap
+from hprl.agents.town.priority import junction_signals, own_light
+from hprl.agents.town.tracking import next_on_route
+from hprl.agents.town.world import TownEgo, TownRoad
+from hprl.agents.world import StopLine
+
+
+def lanes_ahead(ego: TownEgo) -> list[LaneIndex]:
+    """The ego's lane, then the route's lanes on the following road segments."""
+    lanes, route = [ego.lane_index], ego.route_plan
+    leg = ego.leg
+    while (ahead := next_on_route(route, leg)) is not None:
+        lanes.append(ahead)
+        leg = route.index(ahead, leg)
+    return lanes
+
+
+def route_lead_gap(road: TownRoad, ego: TownEgo) -> float:
+    """Bumper gap to the nearest vehicle or obstacle ahead along the route (stop lines
+    excluded), capped at CAP: vehicles count on the lane they track, obstacles where they
+    lie."""
+    gap, offset = CAP, 0.0
+    s_ego = road.network.get_lane(ego.lane_index).local_coordinates(ego.position)[0]
+    for index in lanes_ahead(ego):
+        lane = road.network.get_lane(index)
+        present = [v for v in road.vehicles if v is not ego and v.lane_index == index]
+        present += [o for o in road.objects
+                    if not isinstance(o, StopLine) and lane.on_lane(o.position, margin=0.5)]
+        for other in present:
+            s = offset + lane.local_coordinates(other.position)[0]
+            if s > s_ego:
+                gap = min(gap, float(s - s_ego - (ego.LENGTH + other.LENGTH) / 2))
+        offset += float(lane.length)
+        if offset - s_ego > CAP:
+            break
+    return gap
+
+
+class TownPerception:
+    """Reads the ego's signals from a town road, one dict per call."""
+
+    def __init__(self, road: TownRoad, ego: TownEgo) -> None:
+        self.road, self.ego = road, ego
+
+    def __call__(self, target_lane: LaneIndex | None = None) -> Signals:
+        """`target_lane`: the lane of the lane change in progress (None when none is)."""
+        road, ego = self.road, self.ego
+        others = [v for v in road.vehicles if v is not ego]
+        neighbour = side_neighbour(ego, road.network.get_lane(ego.lane_index), others)
+        lane_change = target_lane is not None
+        in_junction, priority_ego, priority_other = junction_signals(road, ego)
+        return {
+            "light": own_light(road, ego),
+            "speed": float(ego.speed),
+            "dist_lead": route_lead_gap(road, ego),
+            "lat_gap": CAP if neighbour is None else neighbour[0],
+            "lane_change": lane_change,
+            "lane_change_away": target_lane is not None and moving_away(
+                int(target_lane[2]) - int(ego.lane_index[2]), neighbour),
+            "in_junction": in_junction,
+            "priority_ego": priority_ego,
+            "priority_other": priority_other,
+            "target_gap": (CAP if target_lane is None else
+                           target_gap(ego, road.network.get_lane(target_lane), others)),
+            "throttle": float(ego.control.throttle),
+            "brake": float(ego.control.brake),
+            "steer": float(ego.control.steer),
+        }

@@ -1,0 +1,170 @@
+"""Town perception on hand-built scenes: route lane tracking, the ego's own light, junction
+priority over conflicting vehicles that may move, and the gaps along the route."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hprl.agents.envs import CAP
+from hprl.agents.perception import SIGNAL_TYPES
+from hprl.agents.town.perception import TownPerception
+from hprl.agents.town.routes import Route
+from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
+from hprl.agents.world import StopLine, nearby_lane_index
+
+PLAN = town_model().plans["S"]
+S_S_GREEN = 1.0  # signal start [s]: S.s green, every other approach red
+S_W_GREEN = PLAN.slot + 1.0  # S.w green, S.s red
+
+
+def route(road: TownRoad, entry: str, exit_: str) -> Route:
+    return road.planner.between(entry, exit_)
+
+
+def on_approach(road: TownRoad, cls: type[TownEgo] | type[TownTraffic], entry: str,
+                exit_: str, to_stop: float, speed: float = 0.0) -> TownEgo | TownTraffic:
+    """A vehicle on the approach of its route's first junction, `to_stop` m from the stop
+    line (front bumper)."""
+    r = route(road, entry, exit_)
+    leg = 1  # boundary routes: feed lane, then the approach
+    lane = road.network.get_lane(r[leg])
+    s = lane.length - StopLine.LENGTH - to_stop - cls.LENGTH / 2
+    return road.add(cls, r, s, speed, leg=leg)
+
+
+def signals(road: TownRoad, ego: TownEgo) -> dict[str, object]:
+    return dict(TownPerception(road, ego)())
+
+
+def test_signal_names_and_types_match_the_spec() -> None:
+    road = TownRoad()
+    ego = road.add(TownEgo, route(road, "S.s", "U.e"), 10.0, 5.0)
+    values = TownPerception(road, ego)()
+    assert set(values) == set(SIGNAL_TYPES)
+    for name, value in values.items():
+        assert type(value) is SIGNAL_TYPES[name], name
+
+
+def test_tracking_follows_the_route_into_a_left_turn() -> None:
+    road = TownRoad()
+    ego = on_approach(road, TownEgo, "S.s", "S.w", to_stop=0.0)
+    left = route(road, "S.s", "S.w")[2]
+    ego.position = ego.position + np.array([0.0, -4.0])  # 4 m on, still heading north
+    # the old successor search puts it on the straight connector it is best aligned with
+    assert nearby_lane_index(ego)[:2] == ("S.s.stop", "S.n.exit")
+    ego.on_state_update()
+    assert ego.lane_index == left  # route tracking keeps it on its turn (0.6 m off centre)
+
+
+def test_tracking_never_takes_the_opposite_lane_while_passing() -> None:
+    road = TownRoad()
+    r = route(road, "S.s", "U.e")
+    east = r.index(road.town.exits["U.e"])
+    ego = road.add(TownEgo, r, 50.0, 10.0, leg=east)
+    for lat in (-1.0, -2.5, -4.0, -5.0):  # fully into the oncoming lane and beyond
+        ego.position = road.network.get_lane(r[east]).position(50.0, lat)
+        ego.heading = -0.2
+        ego.on_state_update()
+        assert ego.lane_index == r[east]
+    # the whole-network search would take the oncoming lane it now sits on
+    closest = road.network.get_closest_lane_index(ego.position, ego.heading)
+    assert closest[:2] == ("U.e.src", "U.e.app")
+
+
+def test_light_is_the_own_approach_light_until_the_stop_line() -> None:
+    road = TownRoad(signal_start=S_W_GREEN)
+    ego = on_approach(road, TownEgo, "S.s", "S.w", to_stop=10.0)
+    assert road.signals.state_for(("S.w.app", "S.w.stop", 0)) == "green"
+    assert signals(road, ego)["light"] == "red"  # its own, not the cross street's green
+    lane = road.network.get_lane(ego.lane_index)
+    stop_s = lane.length - StopLine.LENGTH
+    for front, expected in ((-0.1, "red"), (0.1, "green"), (2.0, "green")):
+        ego.position = lane.position(stop_s + front - ego.LENGTH / 2, 0.0)
+        ego.on_state_update()
+        assert ego.lane_index == ("S.s.app", "S.s.stop", 0), front  # centre still on it
+        assert signals(road, ego)["light"] == expected, front
+    upstream = road.add(TownEgo, route(road, "S.s", "S.w"), 10.0, 5.0)  # feed lane
+    assert signals(road, upstream)["light"] == "green"  # no light governs it
+
+
+def test_cross_car_held_at_its_red_is_no_rival() -> None:
+    road = TownRoad(signal_start=S_S_GREEN)
+    ego = on_approach(road, TownEgo, "S.s", "S.n", to_stop=8.0, speed=8.0)
+    cross = on_approach(road, TownTraffic, "S.w", "U.e", to_stop=1.0)  # nearer, at red
+    values = signals(road, ego)
+    assert not values["in_junction"]
+    assert (values["priority_ego"], values["priority_other"]) == (0, 0)
+    # once it is past its stop line (running the red) it may move: it is a rival, and nearer
+    lane = road.network.get_lane(cross.lane_index)
+    cross.position = lane.position(lane.length - 1.0, 0.0)
+    values = signals(road, ego)
+    assert values["in_junction"]
+    assert (values["priority_ego"], values["priority_other"]) == (0, 1)
+
+
+def test_unsignalised_priority_nearer_then_first_in() -> None:
+    road = TownRoad()
+    ego = on_approach(road, TownEgo, "U.s", "U.n", to_stop=3.0)
+    other = on_approach(road, TownTraffic, "U.n", "U.e", to_stop=15.0)  # left across ego
+    values = signals(road, ego)
+    assert values["in_junction"]
+    assert (values["priority_ego"], values["priority_other"]) == (1, 0)  # ego nearer
+    lane = road.network.get_lane(other.lane_index)
+    other.position = lane.position(lane.length - 3.0, 0.0)  # now the other is nearer
+    assert (signals(road, ego)["priority_ego"], signals(road, ego)["priority_other"]) == (0, 1)
+    ego.entered["U"] = 0.0  # but the ego entered the junction first
+    assert (signals(road, ego)["priority_ego"], signals(road, ego)["priority_other"]) == (1, 0)
+
+
+def test_only_conflicting_paths_count() -> None:
+    road = TownRoad()
+    ego = on_approach(road, TownEgo, "U.s", "U.e", to_stop=2.0)  # right turn
+    on_approach(road, TownTraffic, "U.n", "S.s", to_stop=2.0)  # opposite right turn
+    on_approach(road, TownTraffic, "U.e", "S.s", to_stop=2.0)  # straight, away from ego
+    assert not signals(road, ego)["in_junction"]
+    road.vehicles = [ego]
+    on_approach(road, TownTraffic, "U.n", "U.s", to_stop=2.0)  # oncoming straight
+    straight = on_approach(road, TownEgo, "U.s", "U.n", to_stop=2.0)
+    assert not signals(road, straight)["in_junction"]  # opposite straights: no conflict
+    left = on_approach(road, TownEgo, "U.s", "S.s", to_stop=8.0)  # unprotected left
+    values = signals(road, left)
+    assert values["in_junction"]
+    assert (values["priority_ego"], values["priority_other"]) == (0, 1)  # oncoming nearer
+
+
+def test_vehicle_past_the_junction_is_no_rival() -> None:
+    road = TownRoad()
+    ego = on_approach(road, TownEgo, "U.s", "U.n", to_stop=2.0)
+    r = route(road, "S.w", "U.e")
+    road.add(TownTraffic, r, 20.0, 8.0, leg=r.index(road.town.exits["U.e"]))
+    assert not signals(road, ego)["in_junction"]
+
+
+def test_dist_lead_looks_along_the_route_only() -> None:
+    road = TownRoad(signal_start=S_S_GREEN)
+    ego = on_approach(road, TownEgo, "S.s", "S.w", to_stop=5.0)
+    straight = route(road, "S.s", "S.n")
+    road.add(TownTraffic, straight, 8.0, 0.0, leg=2)  # on the straight connector: not ahead
+    assert signals(road, ego)["dist_lead"] == CAP
+    left = route(road, "S.s", "S.w")
+    road.add(TownTraffic, left, 8.0, 0.0, leg=2)  # on the ego's left-turn connector
+    # 5 m to the stop line, the line itself, 8 m into the connector, minus half of each car
+    assert signals(road, ego)["dist_lead"] == pytest.approx(5.0 + StopLine.LENGTH + 8.0 - 2.5)
+
+
+def test_lane_change_gaps_on_the_link() -> None:
+    road = TownRoad()
+    r = route(road, "S.w", "U.e")
+    leg = r.index(("L.a", "L.b", 0))
+    ego = road.add(TownEgo, r, 50.0, 9.0, leg=leg)
+    target = ("L.a", "L.b", 1)
+    cars = route(road, "S.w", "U.e")
+    for s in (62.0, 42.0):  # front rear bumper at 59.5, rear front bumper at 44.5
+        car = road.add(TownTraffic, cars, s, 9.0, leg=leg)
+        car.position = road.network.get_lane(target).position(s, 0.0)
+        car.on_state_update()
+    values = TownPerception(road, ego)(target_lane=target)
+    assert values["lane_change"] and values["lane_change_away"]
+    assert values["target_gap"] == pytest.approx(59.5 - 44.5)
+    assert not TownPerception(road, ego)()["lane_change"]
