@@ -8,6 +8,7 @@ from itertools import pairwise
 import numpy as np
 import pytest
 
+from hprl.agents.town.env import TownEnv
 from hprl.agents.town.map import build_town
 from hprl.agents.town.routes import Planner, RouteError, lane_graph
 from hprl.agents.world import wrap_angle
@@ -72,3 +73,12 @@ def test_planner_changes_lane_only_when_the_goal_needs_it() -> None:
     with pytest.raises(RouteError, match="no route"):
         PLANNER.route(TOWN.exits["U.e"], TOWN.entries["U.e"])  # no U-turns
 
+
+
+def test_renderer_draws_the_town() -> None:
+    env = TownEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    image = env.render()
+    assert image is not None and image.shape == (600, 800, 3)
+    assert (image.min(axis=2) > 200).sum() > 500  # white lane markings
+    env.close()

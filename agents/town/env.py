@@ -1,0 +1,70 @@
+"""The town as a highway-env env: the ego on a route through the town, the lights cycling.
+
+`TownEnv` is the world the option-style manoeuvre envs will specialise (start distribution
+= initiation set, termination set = sub-goal); on its own it drives a route from one
+boundary point to another with the full `Control` range and a route-following
+observation, so the world can be stepped, rendered and benchmarked.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from hprl.agents.envs import CAP, ManoeuvreEnv
+from hprl.agents.town.map import WIDTH
+from hprl.agents.town.perception import route_lead_gap
+from hprl.agents.town.world import TownEgo, TownRoad
+from hprl.agents.world import wrap_angle
+
+
+class TownEnv(ManoeuvreEnv):
+    """Ego on `config["route"]` (entry, exit), `config["start_s"]` m into it."""
+
+    THROTTLE: ClassVar[tuple[float, float]] = (0.0, 1.0)
+    STEER: ClassVar[tuple[float, float]] = (-1.0, 1.0)
+    OBS_NAMES: ClassVar[tuple[str, ...]] = ("dx_centre", "d_angle", "v_ego", "dx_lead")
+    OBS_BOUNDS: ClassVar[tuple[tuple[float, ...], tuple[float, ...]]] = (
+        (-5.0, -np.pi, 0.0, 0.0), (5.0, np.pi, 25.0, CAP))
+
+    road: TownRoad
+    ego: TownEgo
+
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        config = super().default_config()
+        config.update({"route": ("S.s", "U.e"), "start_s": 20.0, "start_speed": 8.0,
+                       "signal_start": 0.0, "screen_width": 800, "screen_height": 600,
+                       "scaling": 3.0})
+        return config
+
+    def _build(self) -> None:
+        self.road = TownRoad(np_random=self.np_random,
+                             signal_start=float(self.config["signal_start"]))
+        self.signals = self.road.signals
+        route = self.road.planner.between(*self.config["route"])
+        self.ego = self.vehicle = self.road.add(
+            TownEgo, route, float(self.config["start_s"]), float(self.config["start_speed"]))
+
+    def _lane_coordinates(self) -> tuple[float, float, float]:
+        """(s, lateral offset, heading error) on the ego's tracked lane."""
+        lane = self.road.network.get_lane(self.ego.lane_index)
+        s, lat = lane.local_coordinates(self.ego.position)
+        return float(s), float(lat), wrap_angle(self.ego.heading - float(lane.heading_at(s)))
+
+    def features(self) -> np.ndarray:
+        _, lat, d_angle = self._lane_coordinates()
+        return np.array([lat, d_angle, self.ego.speed, route_lead_gap(self.road, self.ego)])
+
+    def reward_terms(self) -> dict[str, float]:
+        return {}
+
+    def is_success(self) -> bool:
+        """At the end of the route's last lane."""
+        route, lane = self.ego.route_plan, self.road.network.get_lane(self.ego.lane_index)
+        return bool(self.ego.lane_index == route[-1]
+                    and self._lane_coordinates()[0] >= lane.length - self.ego.LENGTH)
+
+    def is_off_road(self) -> bool:
+        return bool(abs(self._lane_coordinates()[1]) > WIDTH)
