@@ -1,0 +1,197 @@
+"""Option-style manoeuvre envs on the town map (skeleton: no rewards yet, not registered).
+
+Each env is the town with a start distribution drawn from the option's initiation set
+(`options.OPTIONS`) at a place where the program triggers it, and an episode that ends in
+the termination set (success), a collision, off the road, or at the time limit. The
+observation and action spaces are the shipped envs' (the paper's tuples, Table 1), so the
+retrained models keep their interfaces. Starts vary with and without a lead and with the
+lights at any point of their cycle.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from highway_env.road.road import LaneIndex
+
+from hprl.agents.envs import (
+    ChangeLeftLaneEnv,
+    ChangeRightLaneEnv,
+    DriveStraightEnv,
+    LeftTurnEnv,
+    ManoeuvreEnv,
+    RightTurnEnv,
+)
+from hprl.agents.town.env import TownEnv
+from hprl.agents.town.options import OPTIONS, OptionSets
+from hprl.agents.town.perception import route_lead_gap
+from hprl.agents.town.routes import Route
+from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
+from hprl.agents.world import StopLine, wrap_angle
+
+LEAD_PROBABILITY = 0.5
+LEAD_GAP = (10.0, 40.0)  # m, bumper gap to a lead at the start
+
+
+class TownOptionEnv(TownEnv):
+    """Common start sampling and termination; subclasses say where and towards what."""
+
+    NAME: ClassVar[str]
+    PAPER_ENV: ClassVar[type[ManoeuvreEnv]]
+    #: (entry, exit) routes the option is triggered on
+    ROUTES: ClassVar[tuple[tuple[str, str], ...]]
+
+    goal_lane: LaneIndex
+    goal_s: float
+
+    @property
+    def sets(self) -> OptionSets:
+        return OPTIONS[self.NAME]
+
+    def _build(self) -> None:
+        rng = self.np_random
+        cycle = town_model().plans["S"].cycle
+        self.road = TownRoad(np_random=rng, signal_start=self._signal_start(cycle))
+        self.signals = self.road.signals
+        entry, exit_ = self.ROUTES[int(rng.integers(len(self.ROUTES)))]
+        route, leg, s = self._start(self.road.planner.between(entry, exit_))
+        lat, heading, speed = self.sets.initiation.sample(rng)
+        self.ego = self.vehicle = self.road.add(TownEgo, route, s, speed, lat, heading, leg)
+        if rng.random() < LEAD_PROBABILITY:
+            lane = self.road.network.get_lane(route[leg])
+            gap = float(rng.uniform(*LEAD_GAP)) + self.ego.LENGTH
+            if s + gap < lane.length:
+                self.road.add(TownTraffic, route, s + gap, speed, leg=leg,
+                              target_speed=max(speed, 5.0))
+
+    def _signal_start(self, cycle: float) -> float:
+        return float(self.np_random.uniform(0.0, cycle))
+
+    def _start(self, route: Route) -> tuple[Route, int, float]:
+        """(route, leg, s along it) of the trigger point; sets `goal_lane` and `goal_s`."""
+        raise NotImplementedError
+
+    def handover_state(self, lane_index: LaneIndex) -> tuple[float, float, float]:
+        """(lateral offset, heading error, speed) of the ego on `lane_index`."""
+        lane = self.road.network.get_lane(lane_index)
+        s, lat = lane.local_coordinates(self.ego.position)
+        return (float(lat), wrap_angle(self.ego.heading - float(lane.heading_at(s))),
+                float(self.ego.speed))
+
+    def _goal_reached(self) -> bool:
+        lane = self.road.network.get_lane(self.goal_lane)
+        return bool(self.ego.lane_index == self.goal_lane
+                    and lane.local_coordinates(self.ego.position)[0] >= self.goal_s)
+
+    def is_success(self) -> bool:
+        return bool(self._goal_reached() and not self.ego.crashed
+                    and self.sets.termination.contains(*self.handover_state(self.goal_lane)))
+
+    def _is_terminated(self) -> bool:
+        return super()._is_terminated() or self._goal_reached()
+
+    def features(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def _info(self, obs: Any, action: Any = None) -> dict[str, Any]:
+        info = super()._info(obs, action)
+        info["handover_state"] = self.handover_state(self.goal_lane)
+        return info
+
+
+class TownDriveStraight(TownOptionEnv):
+    """From anywhere on a feed lane to the handover point 3 m before the stop line."""
+
+    NAME, PAPER_ENV = "drive_straight", DriveStraightEnv
+    THROTTLE, STEER = DriveStraightEnv.THROTTLE, DriveStraightEnv.STEER
+    OBS_NAMES, OBS_BOUNDS = DriveStraightEnv.OBS_NAMES, DriveStraightEnv.OBS_BOUNDS
+    ROUTES = (("S.s", "S.n"), ("S.w", "U.e"), ("U.s", "U.n"), ("U.e", "S.s"))
+    HANDOVER_BEFORE = 3.0  # m, front bumper to the stop line
+
+    def _start(self, route: Route) -> tuple[Route, int, float]:
+        self.goal_lane = route[1]
+        approach = self.road.network.get_lane(self.goal_lane)
+        self.goal_s = approach.length - StopLine.LENGTH - self.HANDOVER_BEFORE - 2.5
+        feed = self.road.network.get_lane(route[0])
+        return route, 0, float(self.np_random.uniform(0.0, feed.length - 10.0))
+
+    def features(self) -> np.ndarray:
+        lane = self.road.network.get_lane(self.goal_lane)
+        target = lane.position(self.goal_s, 0.0)
+        _, lat, _ = self._lane_coordinates()
+        return np.array([float(np.linalg.norm(target - self.ego.position)), lat,
+                         self.ego.speed, route_lead_gap(self.road, self.ego)])
+
+
+class _TownTurn(TownOptionEnv):
+    """From the stop line (the program released the ego: its light is green, or no rival
+    at the unsignalised junction) to 2 m into the exit lane, settled."""
+
+    OBS_NAMES, OBS_BOUNDS = LeftTurnEnv.OBS_NAMES, LeftTurnEnv.OBS_BOUNDS
+    THROTTLE = LeftTurnEnv.THROTTLE
+
+    def _signal_start(self, cycle: float) -> float:
+        return float(self.np_random.uniform(0.0, 10.0))  # S.s green for 5-15 s more
+
+    def _start(self, route: Route) -> tuple[Route, int, float]:
+        self.goal_lane, self.goal_s = route[3], 2.0
+        approach = self.road.network.get_lane(route[1])
+        return route, 1, float(approach.length - StopLine.LENGTH - 2.5
+                        - self.np_random.uniform(0.0, 2.0))
+
+    def features(self) -> np.ndarray:
+        lat, d_angle, _ = self.handover_state(self.ego.lane_index)
+        exit_lane = self.road.network.get_lane(self.goal_lane)
+        dx_t = float(np.linalg.norm(exit_lane.position(5.0, 0.0) - self.ego.position))
+        return np.array([lat, dx_t, self.nearest_object(), self.ego.speed, d_angle])
+
+
+class TownLeftTurn(_TownTurn):
+    NAME, PAPER_ENV, STEER = "left_turn", LeftTurnEnv, LeftTurnEnv.STEER
+    ROUTES = (("S.s", "S.w"), ("U.s", "S.s"))
+
+
+class TownRightTurn(_TownTurn):
+    NAME, PAPER_ENV, STEER = "right_turn", RightTurnEnv, RightTurnEnv.STEER
+    ROUTES = (("S.s", "U.e"), ("U.s", "U.e"))
+
+
+class _TownLaneChange(TownOptionEnv):
+    """On the link's two-lane section, into the neighbour lane, settled."""
+
+    OBS_NAMES, OBS_BOUNDS = ChangeLeftLaneEnv.OBS_NAMES, ChangeLeftLaneEnv.OBS_BOUNDS
+    THROTTLE = ChangeLeftLaneEnv.THROTTLE
+    ROUTES = (("S.w", "U.e"), ("S.s", "U.n"), ("S.n", "U.s"))
+    FROM_LANE: ClassVar[int]
+    TO_LANE: ClassVar[int]
+
+    def _start(self, route: Route) -> tuple[Route, int, float]:
+        """The route re-planned to enter the link in FROM_LANE and change to TO_LANE."""
+        planner = self.road.planner
+        self.goal_lane, self.goal_s = ("L.a", "L.b", self.TO_LANE), 0.0
+        start = planner.route(route[0], ("L.a", "L.b", self.FROM_LANE))
+        changed = start + planner.route(self.goal_lane, route[-1])
+        return changed, len(start) - 1, float(self.np_random.uniform(10.0, 50.0))
+
+    def features(self) -> np.ndarray:
+        _, d_yaw, _ = self.handover_state(self.goal_lane)
+        lane = self.road.network.get_lane(self.goal_lane)
+        s = lane.local_coordinates(self.ego.position)[0]
+        dx_t = float(np.linalg.norm(lane.position(s + 30.0, 0.0) - self.ego.position))
+        return np.array([wrap_angle(self.ego.heading), d_yaw, dx_t, self.ego.speed])
+
+
+class TownChangeLeftLane(_TownLaneChange):
+    NAME, PAPER_ENV, STEER = "change_left_lane", ChangeLeftLaneEnv, ChangeLeftLaneEnv.STEER
+    FROM_LANE, TO_LANE = 1, 0
+
+
+class TownChangeRightLane(_TownLaneChange):
+    NAME, PAPER_ENV, STEER = "change_right_lane", ChangeRightLaneEnv, ChangeRightLaneEnv.STEER
+    FROM_LANE, TO_LANE = 0, 1
+
+
+#: The five option envs by manoeuvre name.
+TOWN_OPTIONS: dict[str, type[TownOptionEnv]] = {cls.NAME: cls for cls in (
+    TownDriveStraight, TownLeftTurn, TownRightTurn, TownChangeLeftLane, TownChangeRightLane)}

@@ -1,0 +1,59 @@
+"""Manoeuvres as options on the town: termination sets inside the followers' initiation
+sets, starts drawn from the initiation set, success only in the termination set."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hprl.agents.catalog import NAMES
+from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
+from hprl.agents.town.options import FOLLOWERS, OPTIONS, handover_gaps
+
+
+def test_every_termination_set_lies_in_each_followers_initiation_set() -> None:
+    assert set(OPTIONS) == set(FOLLOWERS) == set(TOWN_OPTIONS) == set(NAMES)
+    assert handover_gaps() == []
+    for name in NAMES:  # drive_straight can follow every manoeuvre
+        assert name == "drive_straight" or FOLLOWERS[name] == ("drive_straight",)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_starts_are_in_the_initiation_set_at_the_trigger_place(name: str) -> None:
+    env = TOWN_OPTIONS[name]()
+    assert env.observation_space.shape == env.PAPER_ENV().observation_space.shape
+    assert (env.action_space.low == env.PAPER_ENV().action_space.low).all()
+    leads = 0
+    for seed in range(12):
+        env.reset(seed=seed)
+        lat, heading, speed = env.handover_state(env.ego.lane_index)
+        assert env.sets.initiation.contains(lat, heading, speed), seed
+        assert not env.is_success()
+        leads += len(env.road.vehicles) > 1
+    if name == "drive_straight":
+        assert 0 < leads < 12  # with and without a lead
+
+
+def _run(env: TownOptionEnv, steer: float, seed: int) -> dict[str, object]:
+    env.reset(seed=seed)
+    info: dict[str, object] = {}
+    for _ in range(30):
+        _, _, terminated, _, info = env.step(np.array([0.45, steer]))
+        if terminated:
+            break
+    return info
+
+
+@pytest.mark.parametrize("name", ["change_left_lane", "change_right_lane"])
+def test_lane_change_succeeds_only_inside_the_termination_set(name: str) -> None:
+    env = TOWN_OPTIONS[name]()
+    gentle, steep = sorted((float(env.action_space.low[1]), float(env.action_space.high[1])),
+                           key=abs)
+    for seed in range(5):
+        info = _run(env, gentle, seed)  # least yaw: reaches the target lane closing gently
+        assert info["success"]
+        state = info["handover_state"]
+        assert isinstance(state, tuple)
+        assert env.sets.termination.contains(*state)
+        assert OPTIONS["drive_straight"].initiation.contains(*state)  # the handover
+        assert not _run(env, steep, seed)["success"]  # too steep for drive_straight
