@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from hprl.agents.catalog import NAMES
@@ -18,11 +20,11 @@ from hprl.agents.envs import make_env
 KINEMATICS: dict[str, Any] = {"observation": {"type": "Kinematics"}}
 
 
-def steps_per_cpu_second(name: str, config: dict[str, Any] | None, steps: int) -> float:
-    """Median over 3 repeats of env steps per process CPU-second."""
+def steps_per_cpu_second(make: Callable[[], gym.Env[Any, Any]], steps: int) -> float:
+    """Median over 3 repeats of env steps per process CPU-second (random actions)."""
     rates = []
     for repeat in range(3):
-        env = make_env(name, config=config)
+        env = make()
         rng = np.random.default_rng(repeat)
         env.reset(seed=repeat)
         low, high = env.action_space.low, env.action_space.high  # type: ignore[attr-defined]
@@ -45,8 +47,8 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{'env':<18} {'numpy obs':>10} {'Kinematics':>11} {'ratio':>6}   (steps/CPU-s)")
     for name in NAMES:
-        fast = steps_per_cpu_second(name, None, args.steps)
-        slow = steps_per_cpu_second(name, KINEMATICS, args.steps)
+        fast = steps_per_cpu_second(lambda n=name: make_env(n), args.steps)
+        slow = steps_per_cpu_second(lambda n=name: make_env(n, config=KINEMATICS), args.steps)
         print(f"{name:<18} {fast:>10.0f} {slow:>11.0f} {fast / slow:>5.1f}x", flush=True)
 
 
