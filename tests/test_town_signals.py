@@ -10,6 +10,7 @@ import numpy as np
 from hprl.agents.town.conflicts import CONFLICT_DISTANCE, junction_conflicts
 from hprl.agents.town.map import JUNCTION_SPEED, Movement, build_town
 from hprl.agents.town.signals import approach_conflicts
+from hprl.agents.town.traffic import GiveWayTraffic
 from hprl.agents.town.world import TownRoad, TownTraffic, town_model
 from hprl.agents.world import StopLine
 
@@ -98,3 +99,19 @@ def test_idm_traffic_stops_at_its_red_and_goes_on_green() -> None:
     assert approach.local_coordinates(car.position)[0] + car.LENGTH / 2 < stop_s
     _advance(road, plan.green)
     assert car.lane_index[0] != route[1][0]  # through the junction on green
+
+
+def test_traffic_gives_way_at_the_unsignalised_junction() -> None:
+    road = TownRoad()
+    north = road.planner.between("U.s", "U.n")
+    east = road.planner.between("S.w", "U.e")  # through U from the west
+    west_leg = east.index(("U.w.app", "U.w.stop", 0))
+    first = road.add(GiveWayTraffic, east, 30.0, 8.0, leg=west_leg, target_speed=8.0)
+    second = road.add(GiveWayTraffic, north, 20.0, 8.0, leg=1, target_speed=8.0)
+    waited = False
+    for _ in range(12 * 15):
+        _advance(road, 1 / 15)
+        assert not (first.crashed or second.crashed)
+        waited |= second.speed < 0.5 and second.lane_index == north[1]
+    assert waited  # the farther car stopped for the nearer one
+    assert first.lane_index[0] == "U.e.exit" and second.lane_index[0] == "U.n.exit"
