@@ -57,9 +57,17 @@ class TownRoad(Road):
         self.model = model or town_model()
         self.town, self.planner = self.model.town, self.model.planner
         self.conflicts = self.model.conflicts
-        super().__init__(network=self.town.network, np_random=np_random)
+        super().__init__(network=self.town.network, np_random=np_random,
+                         neighbour_vehicles_connected_lanes=True)
         self.signals = SignalController(self, [light for plan in self.model.plans.values()
                                                for light in plan.lights(signal_start)])
+
+    def step(self, dt: float) -> None:
+        """Step every vehicle; traffic at the end of its route leaves the map (the sinks
+        have no successor, and cars driving on past a lane's end lose their leader)."""
+        super().step(dt)
+        self.vehicles = [v for v in self.vehicles
+                         if not (isinstance(v, TownTraffic) and v.arrived())]
 
     def add(self, cls: type[_V], route: Route, s: float, speed: float, lat: float = 0.0,
             heading_error: float = 0.0, leg: int = 0, **kwargs: Any) -> _V:
@@ -86,6 +94,13 @@ class RouteFollowing(Vehicle):
         self.entered: dict[str, float] = {}
         self.lane_index = route[leg]
         self.lane = self.road.network.get_lane(self.lane_index)
+
+    def arrived(self) -> bool:
+        """On the route's last lane, within a car length of its end."""
+        if self.lane_index != self.route_plan[-1]:
+            return False
+        s = self.lane.local_coordinates(self.position)[0]
+        return bool(s >= self.lane.length - self.LENGTH)
 
     def on_state_update(self) -> None:
         self.lane_index, self.leg = track(self.road.network, self.route_plan, self.leg,
