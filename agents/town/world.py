@@ -51,6 +51,8 @@ class TownRoad(Road):
     `signals.time` is the world clock (advanced by the env's `signals.update`).
     """
 
+    vehicles: list[Vehicle]
+
     def __init__(self, model: TownModel | None = None,
                  np_random: np.random.Generator | None = None, signal_start: float = 0.0
                  ) -> None:
