@@ -7,9 +7,10 @@ terms (eqs 3–5). Episodes end on the sub-goal (success), a collision or leavin
 time limit is the gymnasium `TimeLimit` added by registration. Scenes are sparse (3–4 other
 actors) so a step costs a few milliseconds (see benchmarks/bench_observation.py).
 
-Reward constants: the paper names C1, C2, C3, β and r_sub_goal but gives no values; the values
-below are ours. r_c = −C1 is paid on a collision and also on leaving the road (ours: in CARLA
-the kerb is a collision; without it the turn agents learn to end episodes by driving off).
+Reward constants (in `rewards.py`): the paper names C1, C2, C3, β and r_sub_goal but gives no
+values; the values are ours. r_c = −C1 is paid on a collision and also on leaving the road
+(ours: in CARLA the kerb is a collision; without it the turn agents learn to end episodes by
+driving off).
 β is the paper's (−1 below the target speed, +1 above, i.e. −|Δv|). The paper's unit
 weights are kept; distances and speed errors are divided by a fixed scale
 (ours) so that no term dwarfs the others and per-step rewards stay within a few units.
@@ -33,6 +34,7 @@ from highway_env.vehicle.kinematics import Vehicle
 
 from hprl.agents.catalog import NAMES
 from hprl.agents.control import Control
+from hprl.agents.rewards import lane_change_terms, straight_terms, turn_terms
 from hprl.agents.world import (
     EgoVehicle,
     Phase,
@@ -47,13 +49,6 @@ from hprl.agents.world import (
 LANE_WIDTH = AbstractLane.DEFAULT_WIDTH
 CAP = 200.0  # m, "nothing there" for distance signals
 CAP_BEHIND = 5.0  # m past a stop line within which the ego still counts as on its lane
-C1 = 100.0  # collision / leaving-the-road penalty (ours): outweighs any per-step terms
-C2 = 1.0  # per-step "not yet in the desired lane" penalty (ours)
-C3 = 2.0  # weight of still steering once in the desired lane (ours)
-R_SUB_GOAL = 50.0  # sub-goal bonus (ours)
-V_TARGET = 10.0  # m/s, straight-driving target speed (ours; urban 36 km/h)
-D_SAFE = 20.0  # m, lead gap beyond which r_lon saturates (ours)
-D_NEAR = 20.0  # m, nearest-object distance beyond which r_n saturates (ours)
 
 
 
@@ -338,15 +333,8 @@ class DriveStraightEnv(_StraightRoadEnv):
 
     def reward_terms(self) -> dict[str, float]:
         dx_t, lat, v, gap = self.features()
-        beta = -1.0 if v <= V_TARGET else 1.0
-        return {
-            "r_c": -C1 if self.failed() else 0.0,
-            "r_l": -abs(lat),
-            "r_v": beta * (V_TARGET - v) / V_TARGET,
-            "r_lon": min(gap, D_SAFE) / D_SAFE,
-            "r_t": -dx_t / self.start_distance,
-            "r_sub_goal": R_SUB_GOAL if self.is_success() else 0.0,
-        }
+        return straight_terms(lat, v, gap, dx_t, self.start_distance, self.failed(),
+                              self.is_success())
 
 
 class _TurnEnv(ManoeuvreEnv):
@@ -438,14 +426,8 @@ class _TurnEnv(ManoeuvreEnv):
 
     def reward_terms(self) -> dict[str, float]:
         lat, dx_t, dx_n, _, d_angle = self.features()
-        return {
-            "r_c": -C1 if self.failed() else 0.0,
-            "r_l": -abs(lat),
-            "r_n": min(dx_n, D_NEAR) / D_NEAR,
-            "r_a": -abs(d_angle),
-            "r_t": -dx_t / self.start_distance,
-            "r_sub_goal": R_SUB_GOAL if self.is_success() else 0.0,
-        }
+        return turn_terms(lat, dx_t, dx_n, d_angle, self.start_distance, self.failed(),
+                          self.is_success())
 
 
 class LeftTurnEnv(_TurnEnv):
@@ -515,13 +497,8 @@ class _LaneChangeEnv(_StraightRoadEnv):
     def reward_terms(self) -> dict[str, float]:
         _, d_yaw, _, _ = self.features()
         in_lane = abs(self._target_coordinates()[1]) < LANE_WIDTH / 2
-        return {
-            "r_c": -C1 if self.failed() else 0.0,
-            "r_ch": 0.0 if in_lane else -C2,
-            "r_st": -C3 * abs(self.ego.control.steer) if in_lane else 0.0,
-            "r_yaw": -abs(d_yaw),
-            "r_sub_goal": R_SUB_GOAL if self.is_success() else 0.0,
-        }
+        return lane_change_terms(in_lane, self.ego.control.steer, d_yaw, self.failed(),
+                                 self.is_success())
 
 
 class ChangeLeftLaneEnv(_LaneChangeEnv):

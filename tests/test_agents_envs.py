@@ -9,7 +9,8 @@ import pytest
 
 from hprl.agents.catalog import NAMES
 from hprl.agents.control import Control
-from hprl.agents.envs import C1, C2, C3, R_SUB_GOAL, ManoeuvreEnv, make_env
+from hprl.agents.envs import ManoeuvreEnv, make_env
+from hprl.agents.rewards import C1, C2, C3, R_SUB_GOAL
 from hprl.agents.world import Traffic
 
 from agents_scenes import scene
