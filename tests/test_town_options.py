@@ -3,10 +3,13 @@ sets, starts drawn from the initiation set, success only in the termination set.
 
 from __future__ import annotations
 
+from importlib.resources import files
+
 import numpy as np
 import pytest
 
 from hprl.agents.catalog import NAMES
+from hprl.agents.rewards import R_SUB_GOAL, safe_gap
 from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
 from hprl.agents.town.options import FOLLOWERS, OPTIONS, handover_gaps
 
@@ -56,4 +59,25 @@ def test_lane_change_succeeds_only_inside_the_termination_set(name: str) -> None
         assert isinstance(state, tuple)
         assert env.sets.termination.contains(*state)
         assert OPTIONS["drive_straight"].initiation.contains(*state)  # the handover
+        rewards = info["rewards"]
+        assert isinstance(rewards, dict) and rewards["r_sub_goal"] == R_SUB_GOAL
         assert not _run(env, steep, seed)["success"]  # too steep for drive_straight
+
+
+def test_following_gap_reward_turns_negative_below_the_specs_safe_gap() -> None:
+    text = files("hprl.specs").joinpath("driving.ltl").read_text()
+    safe = float(next(line.split("=")[1].split()[0] for line in text.splitlines()
+                      if line.startswith("const SAFE_GAP_LON")))
+    assert safe_gap(safe) == 0.0
+    assert safe_gap(safe - 0.5) < 0.0 < safe_gap(safe + 0.5)
+    env = TOWN_OPTIONS["drive_straight"]()
+    for seed in range(20):
+        env.reset(seed=seed)
+        if len(env.road.vehicles) > 1:
+            break
+    lead = env.road.vehicles[1]
+    lane = env.road.network.get_lane(env.ego.lane_index)
+    s_ego = lane.local_coordinates(env.ego.position)[0]
+    for gap, sign in ((safe - 3.0, -1.0), (safe + 3.0, 1.0)):
+        lead.position = lane.position(s_ego + env.ego.LENGTH + gap, 0.0)
+        assert np.sign(env.reward_terms()["r_lon"]) == sign, gap

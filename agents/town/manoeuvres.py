@@ -1,11 +1,12 @@
-"""Option-style manoeuvre envs on the town map (skeleton: no rewards yet, not registered).
+"""Option-style manoeuvre envs on the town map (not registered yet: no models trained on them).
 
 Each env is the town with a start distribution drawn from the option's initiation set
 (`options.OPTIONS`) at a place where the program triggers it, and an episode that ends in
 the termination set (success), a collision, off the road, or at the time limit. The
 observation and action spaces are the shipped envs' (the paper's tuples, Table 1), so the
-retrained models keep their interfaces. Starts vary with and without a lead and with the
-lights at any point of their cycle.
+retrained models keep their interfaces, and so are the reward terms (`rewards.py`), except
+that drive_straight's following-gap term is the spec's SAFE_GAP_LON-based `safe_gap`.
+Starts vary with and without a lead and with the lights at any point of their cycle.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from hprl.agents.envs import (
     ManoeuvreEnv,
     RightTurnEnv,
 )
+from hprl.agents.rewards import lane_change_terms, safe_gap, straight_terms, turn_terms
 from hprl.agents.town.env import TownEnv
 from hprl.agents.town.options import OPTIONS, OptionSets
 from hprl.agents.town.perception import route_lead_gap
@@ -44,6 +46,9 @@ class TownOptionEnv(TownEnv):
 
     goal_lane: LaneIndex
     goal_s: float
+    #: feature index of δx_t (the progress term's distance), and its value at the start
+    DX_TARGET: ClassVar[int]
+    start_distance: float
 
     @property
     def sets(self) -> OptionSets:
@@ -64,6 +69,7 @@ class TownOptionEnv(TownEnv):
             if s + gap < lane.length:
                 self.road.add(TownTraffic, route, s + gap, speed, leg=leg,
                               target_speed=max(speed, 5.0))
+        self.start_distance = max(float(self.features()[self.DX_TARGET]), 1.0)
 
     def _signal_start(self, cycle: float) -> float:
         return float(self.np_random.uniform(0.0, cycle))
@@ -108,6 +114,7 @@ class TownDriveStraight(TownOptionEnv):
     OBS_NAMES, OBS_BOUNDS = DriveStraightEnv.OBS_NAMES, DriveStraightEnv.OBS_BOUNDS
     ROUTES = (("S.s", "S.n"), ("S.w", "U.e"), ("U.s", "U.n"), ("U.e", "S.s"))
     HANDOVER_BEFORE = 3.0  # m, front bumper to the stop line
+    DX_TARGET = 0
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
         self.goal_lane = route[1]
@@ -123,6 +130,11 @@ class TownDriveStraight(TownOptionEnv):
         return np.array([float(np.linalg.norm(target - self.ego.position)), lat,
                          self.ego.speed, route_lead_gap(self.road, self.ego)])
 
+    def reward_terms(self) -> dict[str, float]:
+        dx_t, lat, v, gap = self.features()
+        return straight_terms(lat, v, gap, dx_t, self.start_distance, self.failed(),
+                              self.is_success(), gap_term=safe_gap)
+
 
 class _TownTurn(TownOptionEnv):
     """From the stop line (the program released the ego: its light is green, or no rival
@@ -130,6 +142,7 @@ class _TownTurn(TownOptionEnv):
 
     OBS_NAMES, OBS_BOUNDS = LeftTurnEnv.OBS_NAMES, LeftTurnEnv.OBS_BOUNDS
     THROTTLE = LeftTurnEnv.THROTTLE
+    DX_TARGET = 1
 
     def _signal_start(self, cycle: float) -> float:
         return float(self.np_random.uniform(0.0, 10.0))  # S.s green for 5-15 s more
@@ -145,6 +158,11 @@ class _TownTurn(TownOptionEnv):
         exit_lane = self.road.network.get_lane(self.goal_lane)
         dx_t = float(np.linalg.norm(exit_lane.position(5.0, 0.0) - self.ego.position))
         return np.array([lat, dx_t, self.nearest_object(), self.ego.speed, d_angle])
+
+    def reward_terms(self) -> dict[str, float]:
+        lat, dx_t, dx_n, _, d_angle = self.features()
+        return turn_terms(lat, dx_t, dx_n, d_angle, self.start_distance, self.failed(),
+                          self.is_success())
 
 
 class TownLeftTurn(_TownTurn):
@@ -163,6 +181,7 @@ class _TownLaneChange(TownOptionEnv):
     OBS_NAMES, OBS_BOUNDS = ChangeLeftLaneEnv.OBS_NAMES, ChangeLeftLaneEnv.OBS_BOUNDS
     THROTTLE = ChangeLeftLaneEnv.THROTTLE
     ROUTES = (("S.w", "U.e"), ("S.s", "U.n"), ("S.n", "U.s"))
+    DX_TARGET = 2
     FROM_LANE: ClassVar[int]
     TO_LANE: ClassVar[int]
 
@@ -180,6 +199,12 @@ class _TownLaneChange(TownOptionEnv):
         s = lane.local_coordinates(self.ego.position)[0]
         dx_t = float(np.linalg.norm(lane.position(s + 30.0, 0.0) - self.ego.position))
         return np.array([wrap_angle(self.ego.heading), d_yaw, dx_t, self.ego.speed])
+
+    def reward_terms(self) -> dict[str, float]:
+        _, d_yaw, _, _ = self.features()
+        return lane_change_terms(self.ego.lane_index == self.goal_lane,
+                                 self.ego.control.steer, d_yaw, self.failed(),
+                                 self.is_success())
 
 
 class TownChangeLeftLane(_TownLaneChange):
