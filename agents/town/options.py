@@ -71,7 +71,7 @@ class OptionSets:
 _STRAIGHT_IN = StateBox(offset=(0.0, 2.0), closing=(-0.2, 0.35), speed=(0.0, 15.0))
 #: Where drive_straight hands over to a turn or lane change: centred, aligned, slow enough.
 _TRIGGER = StateBox(offset=(0.0, 0.4), closing=(-0.05, 0.05), speed=(0.0, 10.0))
-_TURNED = StateBox(offset=(0.0, 1.0), closing=(-0.2, 0.2), speed=(0.0, 15.0))
+_TURNED = StateBox(offset=(0.0, 1.5), closing=(-0.2, 0.35), speed=(0.0, 15.0))
 _CHANGED = StateBox(offset=(0.0, 2.0), closing=(0.0, 0.35), speed=(0.0, 15.0))
 
 OPTIONS: dict[str, OptionSets] = {
