@@ -1,0 +1,63 @@
+"""Untrained baselines on the town option envs: a uniformly random policy and the best
+constant action swept over Table 1's ranges (success rate and mean return per option).
+
+The issue's bar: each scores at least 40 points (success %) below the trained agent on every
+manoeuvre; the trained column comes with the retrained models.
+Run: .venv/bin/python benchmarks/bench_town_baselines.py [--episodes N] [--grid K]
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+
+import numpy as np
+
+from hprl.agents.envs import SPECS
+from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
+
+Policy = Callable[[np.random.Generator], np.ndarray]
+
+
+def score(env: TownOptionEnv, policy: Policy, episodes: int, limit: int) -> tuple[float, float]:
+    """(success %, mean return) over episodes seeded 1000, 1001, ..."""
+    successes, returns = 0, []
+    for seed in range(1000, 1000 + episodes):
+        env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        total, info = 0.0, {}
+        for _ in range(limit):
+            _, reward, terminated, _, info = env.step(policy(rng))
+            total += float(reward)
+            if terminated:
+                break
+        successes += bool(info["success"])
+        returns.append(total)
+    return 100.0 * successes / episodes, float(np.mean(returns))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--grid", type=int, default=5, help="constants per action axis")
+    args = parser.parse_args()
+    print(f"{'town option env':<18} {'random %':>9} {'return':>8} {'best const %':>13} "
+          f"{'return':>8}  (throttle, steer)")
+    for name, cls in TOWN_OPTIONS.items():
+        env, limit = cls(), SPECS[name][1]
+        low, high = env.action_space.low, env.action_space.high  # type: ignore[attr-defined]
+        random = score(env, lambda rng, lo=low, hi=high: rng.uniform(lo, hi), args.episodes,
+                       limit)
+        best, best_action = (-1.0, 0.0), (0.0, 0.0)
+        for throttle in np.linspace(low[0], high[0], args.grid):
+            for steer in np.linspace(low[1], high[1], args.grid):
+                action = np.array([throttle, steer], dtype=np.float32)
+                result = score(env, lambda _, a=action: a, args.episodes, limit)
+                if result > best:
+                    best, best_action = result, (float(throttle), float(steer))
+        print(f"{name:<18} {random[0]:>9.0f} {random[1]:>8.1f} {best[0]:>13.0f} "
+              f"{best[1]:>8.1f}  ({best_action[0]:.2f}, {best_action[1]:.2f})", flush=True)
+
+
+if __name__ == "__main__":
+    main()
