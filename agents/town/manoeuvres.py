@@ -32,15 +32,16 @@ from hprl.agents.town.routes import Route
 from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
 from hprl.agents.world import StopLine, wrap_angle
 
-LEAD_PROBABILITY = 0.5
-LEAD_GAP = (10.0, 40.0)  # m, bumper gap to a lead at the start
-
 
 class TownOptionEnv(TownEnv):
     """Common start sampling and termination; subclasses say where and towards what."""
 
     NAME: ClassVar[str]
     PAPER_ENV: ClassVar[type[ManoeuvreEnv]]
+    LEAD_PROBABILITY: ClassVar[float] = 0.5
+    LEAD_GAP: ClassVar[tuple[float, float]] = (10.0, 40.0)  # m, bumper gap at the start
+    #: lead speed range [m/s]; None: the ego's start speed
+    LEAD_SPEED: ClassVar[tuple[float, float] | None] = None
     #: (entry, exit) routes the option is triggered on
     ROUTES: ClassVar[tuple[tuple[str, str], ...]]
 
@@ -63,12 +64,12 @@ class TownOptionEnv(TownEnv):
         route, leg, s = self._start(self.road.planner.between(entry, exit_))
         lat, heading, speed = self.sets.initiation.sample(rng)
         self.ego = self.vehicle = self.road.add(TownEgo, route, s, speed, lat, heading, leg)
-        if rng.random() < LEAD_PROBABILITY:
+        if rng.random() < self.LEAD_PROBABILITY:
             lane = self.road.network.get_lane(route[leg])
-            gap = float(rng.uniform(*LEAD_GAP)) + self.ego.LENGTH
+            gap = float(rng.uniform(*self.LEAD_GAP)) + self.ego.LENGTH
+            v = speed if self.LEAD_SPEED is None else float(rng.uniform(*self.LEAD_SPEED))
             if s + gap < lane.length:
-                self.road.add(TownTraffic, route, s + gap, speed, leg=leg,
-                              target_speed=max(speed, 5.0))
+                self.road.add(TownTraffic, route, s + gap, v, leg=leg, target_speed=v)
         self.start_distance = max(float(self.features()[self.DX_TARGET]), 1.0)
 
     def _signal_start(self, cycle: float) -> float:
@@ -176,7 +177,13 @@ class TownRightTurn(_TownTurn):
 
 
 class _TownLaneChange(TownOptionEnv):
-    """On the link's two-lane section, into the neighbour lane, settled."""
+    """On the link's two-lane section behind a slow or stopped lead, into the neighbour
+    lane, closing gently enough for drive_straight. (Still solved by a constant action:
+    the lead rarely forces a sharper change; traffic in the target lane is next.)"""
+
+    LEAD_PROBABILITY = 1.0  # the reason to change lanes
+    LEAD_GAP = (10.0, 40.0)
+    LEAD_SPEED = (0.0, 5.0)
 
     OBS_NAMES, OBS_BOUNDS = ChangeLeftLaneEnv.OBS_NAMES, ChangeLeftLaneEnv.OBS_BOUNDS
     THROTTLE = ChangeLeftLaneEnv.THROTTLE
