@@ -11,7 +11,7 @@ Starts vary with and without a lead and with the lights at any point of their cy
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 import numpy as np
 from highway_env.road.road import LaneIndex
@@ -32,6 +32,9 @@ from hprl.agents.town.routes import Route
 from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
 from hprl.agents.world import StopLine, wrap_angle
 
+#: m along the two-lane section where drive_straight hands over to a planned lane change
+LANE_CHANGE_AT = 30.0
+
 
 class TownOptionEnv(TownEnv):
     """Common start sampling and termination; subclasses say where and towards what."""
@@ -47,6 +50,9 @@ class TownOptionEnv(TownEnv):
 
     goal_lane: LaneIndex
     goal_s: float
+    time: float  # s, AbstractEnv's policy clock
+    steps: int  # sim frames so far
+    _options: dict[str, Any] | None = None
     #: feature index of δx_t (the progress term's distance), and its value at the start
     DX_TARGET: ClassVar[int]
     start_distance: float
@@ -60,7 +66,8 @@ class TownOptionEnv(TownEnv):
         cycle = town_model().plans["S"].cycle
         self.road = TownRoad(np_random=rng, signal_start=self._signal_start(cycle))
         self.signals = self.road.signals
-        entry, exit_ = self.ROUTES[int(rng.integers(len(self.ROUTES)))]
+        entry, exit_ = (self._options or {}).get(
+            "route", self.ROUTES[int(rng.integers(len(self.ROUTES)))])
         route, leg, s = self._start(self.road.planner.between(entry, exit_))
         lat, heading, speed = self.sets.initiation.sample(rng)
         self.ego = self.vehicle = self.road.add(TownEgo, route, s, speed, lat, heading, leg)
@@ -70,13 +77,40 @@ class TownOptionEnv(TownEnv):
             v = speed if self.LEAD_SPEED is None else float(rng.uniform(*self.LEAD_SPEED))
             if s + gap < lane.length:
                 self.road.add(TownTraffic, route, s + gap, v, leg=leg, target_speed=v)
+        self._aim()
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """`options={"route": (entry, exit)}` fixes the route instead of drawing one of
+        ROUTES (chains)."""
+        self._options = options
+        return cast(tuple[np.ndarray, dict[str, Any]], super().reset(seed=seed, options=options))
+
+    def continue_from(self, previous: TownOptionEnv) -> np.ndarray:
+        """Take over `previous`'s world where its option terminated (the program's
+        handover): same road, traffic, lights and ego; a new goal on the ego's route."""
+        self.road, self.signals = previous.road, previous.signals
+        self.ego = self.vehicle = previous.ego
+        self.time, self.steps = float(previous.time), int(previous.steps)
+        self.red_light_crossings = 0
+        self._aim()
+        obs: np.ndarray = self.observation_type.observe()
+        return obs
+
+    def _aim(self) -> None:
+        """Set the goal from the ego's position on its route, and the progress scale."""
+        self.goal_lane, self.goal_s = self._goal(self.ego.route_plan, self.ego.leg)
         self.start_distance = max(float(self.features()[self.DX_TARGET]), 1.0)
+
+    def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
+        """(lane, s) where the option's sub-goal is, ahead of `route[leg]`."""
+        raise NotImplementedError
 
     def _signal_start(self, cycle: float) -> float:
         return float(self.np_random.uniform(0.0, cycle))
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
-        """(route, leg, s along it) of the trigger point; sets `goal_lane` and `goal_s`."""
+        """(route, leg, s along it) of the trigger point, drawn at reset."""
         raise NotImplementedError
 
     def handover_state(self, lane_index: LaneIndex) -> tuple[float, float, float]:
@@ -118,11 +152,21 @@ class TownDriveStraight(TownOptionEnv):
     DX_TARGET = 0
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
-        self.goal_lane = route[1]
-        approach = self.road.network.get_lane(self.goal_lane)
-        self.goal_s = approach.length - StopLine.LENGTH - self.HANDOVER_BEFORE - 2.5
         feed = self.road.network.get_lane(route[0])
         return route, 0, float(self.np_random.uniform(0.0, feed.length - 10.0))
+
+    def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
+        """The next handover point: before the next stop line, or where the next lane
+        change starts, or the end of the route."""
+        for i in range(leg, len(route)):
+            lane = self.road.network.get_lane(route[i])
+            if route[i] in self.road.town.by_approach:
+                return route[i], (float(lane.length) - StopLine.LENGTH
+                                  - self.HANDOVER_BEFORE - TownEgo.LENGTH / 2)
+            if i + 1 < len(route) and route[i + 1][:2] == route[i][:2]:
+                return route[i], LANE_CHANGE_AT
+        last = self.road.network.get_lane(route[-1])
+        return route[-1], float(last.length) - 2 * TownEgo.LENGTH
 
     def features(self) -> np.ndarray:
         lane = self.road.network.get_lane(self.goal_lane)
@@ -144,15 +188,22 @@ class _TownTurn(TownOptionEnv):
     OBS_NAMES, OBS_BOUNDS = LeftTurnEnv.OBS_NAMES, LeftTurnEnv.OBS_BOUNDS
     THROTTLE = LeftTurnEnv.THROTTLE
     DX_TARGET = 1
+    #: m, front bumper to the stop line at the start: covers drive_straight's handover
+    START_BEFORE = (0.0, 3.0)
 
     def _signal_start(self, cycle: float) -> float:
         return float(self.np_random.uniform(0.0, 10.0))  # S.s green for 5-15 s more
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
-        self.goal_lane, self.goal_s = route[3], 2.0
         approach = self.road.network.get_lane(route[1])
-        return route, 1, float(approach.length - StopLine.LENGTH - 2.5
-                        - self.np_random.uniform(0.0, 2.0))
+        return route, 1, float(approach.length - StopLine.LENGTH - TownEgo.LENGTH / 2
+                               - self.np_random.uniform(*self.START_BEFORE))
+
+    def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
+        """2 m into the exit lane after the next connector."""
+        connector = next(i for i in range(leg, len(route))
+                         if route[i] in self.road.town.by_connector)
+        return route[connector + 1], 2.0
 
     def features(self) -> np.ndarray:
         lat, d_angle, _ = self.handover_state(self.ego.lane_index)
@@ -189,16 +240,23 @@ class _TownLaneChange(TownOptionEnv):
     THROTTLE = ChangeLeftLaneEnv.THROTTLE
     ROUTES = (("S.w", "U.e"), ("S.s", "U.n"), ("S.n", "U.s"))
     DX_TARGET = 2
+    #: m along the two-lane section at the start: covers drive_straight's handover
+    START_S = (10.0, 50.0)
     FROM_LANE: ClassVar[int]
     TO_LANE: ClassVar[int]
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
         """The route re-planned to enter the link in FROM_LANE and change to TO_LANE."""
         planner = self.road.planner
-        self.goal_lane, self.goal_s = ("L.a", "L.b", self.TO_LANE), 0.0
         start = planner.route(route[0], ("L.a", "L.b", self.FROM_LANE))
-        changed = start + planner.route(self.goal_lane, route[-1])
-        return changed, len(start) - 1, float(self.np_random.uniform(10.0, 50.0))
+        changed = start + planner.route(("L.a", "L.b", self.TO_LANE), route[-1])
+        return changed, len(start) - 1, float(self.np_random.uniform(*self.START_S))
+
+    def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
+        """Anywhere in the lane the route changes into next."""
+        change = next(i for i in range(leg, len(route) - 1)
+                      if route[i + 1][:2] == route[i][:2])
+        return route[change + 1], 0.0
 
     def features(self) -> np.ndarray:
         _, d_yaw, _ = self.handover_state(self.goal_lane)
