@@ -10,8 +10,19 @@ import pytest
 
 from hprl.agents.catalog import NAMES
 from hprl.agents.rewards import R_SUB_GOAL, safe_gap
-from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
+from hprl.agents.town.chains import run_chain
+from hprl.agents.town.manoeuvres import (
+    LANE_CHANGE_AT,
+    TOWN_OPTIONS,
+    TownChangeLeftLane,
+    TownChangeRightLane,
+    TownDriveStraight,
+    TownLeftTurn,
+    TownOptionEnv,
+    TownRightTurn,
+)
 from hprl.agents.town.options import FOLLOWERS, OPTIONS, handover_gaps
+from hprl.agents.town.reference import REFERENCE
 
 
 def test_every_termination_set_lies_in_each_followers_initiation_set() -> None:
@@ -81,3 +92,23 @@ def test_following_gap_reward_turns_negative_below_the_specs_safe_gap() -> None:
     for gap, sign in ((safe - 3.0, -1.0), (safe + 3.0, 1.0)):
         lead.position = lane.position(s_ego + env.ego.LENGTH + gap, 0.0)
         assert np.sign(env.reward_terms()["r_lon"]) == sign, gap
+
+
+def test_handover_places_lie_in_the_followers_start_ranges() -> None:
+    straight = TownDriveStraight.HANDOVER_BEFORE
+    for turn in (TownLeftTurn, TownRightTurn):
+        assert turn.START_BEFORE[0] <= straight <= turn.START_BEFORE[1]
+    for change in (TownChangeLeftLane, TownChangeRightLane):
+        assert change.START_S[0] <= LANE_CHANGE_AT <= change.START_S[1]
+
+
+@pytest.mark.parametrize(("names", "route"), [
+    (("change_left_lane", "drive_straight"), ("S.w", "U.e")),
+    (("right_turn", "drive_straight"), ("S.s", "U.e")),
+    (("drive_straight", "right_turn"), ("U.s", "U.e")),
+])
+def test_reference_controllers_hand_over_in_one_world(names: tuple[str, ...],
+                                                      route: tuple[str, str]) -> None:
+    policies = [lambda env, obs, n=n: REFERENCE[n](env) for n in names]
+    results = [run_chain(names, policies, seed, route) for seed in range(1001, 1005)]
+    assert sum(r.success for r in results) >= 3, [r.completed for r in results]

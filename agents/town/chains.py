@@ -1,0 +1,58 @@
+"""Handover chains: options run one after another in one world, each taking over where the
+previous one terminated, as the program triggers them (issue 10's chains: lane change →
+straight, turn → straight, straight → turn, straight → lane change → straight).
+
+A chain succeeds when every option reaches its termination set; the first failure
+(collision, off the road, time limit, or goal reached outside the termination set) ends it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from hprl.agents.envs import SPECS
+from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
+
+Policy = Callable[[TownOptionEnv, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class ChainResult:
+    names: tuple[str, ...]
+    #: how many options of the chain reached their termination set, in order
+    completed: int
+
+    @property
+    def success(self) -> bool:
+        return self.completed == len(self.names)
+
+
+def run_option(env: TownOptionEnv, policy: Policy, obs: np.ndarray) -> bool:
+    """Step `env` under `policy` until its option terminates or times out; success?"""
+    for _ in range(SPECS[env.NAME][1]):
+        obs, _, terminated, _, info = env.step(policy(env, obs))
+        if terminated:
+            return bool(info["success"])
+    return False
+
+
+def run_chain(names: Sequence[str], policies: Sequence[Policy], seed: int,
+              route: tuple[str, str]) -> ChainResult:
+    """Run the options `names` in turn on `route`, the first one started from its
+    initiation set (seeded), each later one taking over the world."""
+    envs = [TOWN_OPTIONS[name]() for name in names]
+    obs, _ = envs[0].reset(seed=seed, options={"route": route})
+    completed = 0
+    for i, (env, policy) in enumerate(zip(envs, policies, strict=True)):
+        if i:
+            env.reset(seed=seed)
+            obs = env.continue_from(envs[i - 1])
+        if not run_option(env, policy, obs):
+            break
+        completed += 1
+    for env in envs:
+        env.close()
+    return ChainResult(tuple(names), completed)
