@@ -10,7 +10,7 @@ import pytest
 
 from hprl.agents.catalog import NAMES
 from hprl.agents.rewards import R_SUB_GOAL, safe_gap
-from hprl.agents.town.chains import run_chain
+from hprl.agents.town.chains import CHAINS, run_chain
 from hprl.agents.town.manoeuvres import (
     LANE_CHANGE_AT,
     TOWN_OPTIONS,
@@ -102,13 +102,11 @@ def test_handover_places_lie_in_the_followers_start_ranges() -> None:
         assert change.START_S[0] <= LANE_CHANGE_AT <= change.START_S[1]
 
 
-@pytest.mark.parametrize(("names", "route"), [
-    (("change_left_lane", "drive_straight"), ("S.w", "U.e")),
-    (("right_turn", "drive_straight"), ("S.s", "U.e")),
-    (("drive_straight", "right_turn"), ("U.s", "U.e")),
-])
-def test_reference_controllers_hand_over_in_one_world(names: tuple[str, ...],
-                                                      route: tuple[str, str]) -> None:
+@pytest.mark.parametrize("chain", ["change_left_lane>drive_straight",
+                                   "right_turn>drive_straight", "drive_straight>right_turn",
+                                   "drive_straight>change_right_lane>drive_straight"])
+def test_reference_controllers_hand_over_in_one_world(chain: str) -> None:
+    names, start = CHAINS[chain]
     policies = [lambda env, obs, n=n: REFERENCE[n](env) for n in names]
-    results = [run_chain(names, policies, seed, route) for seed in range(1001, 1005)]
+    results = [run_chain(names, policies, seed, start) for seed in range(1001, 1005)]
     assert sum(r.success for r in results) >= 3, [r.completed for r in results]

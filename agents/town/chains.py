@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -40,11 +41,12 @@ def run_option(env: TownOptionEnv, policy: Policy, obs: np.ndarray) -> bool:
 
 
 def run_chain(names: Sequence[str], policies: Sequence[Policy], seed: int,
-              route: tuple[str, str]) -> ChainResult:
-    """Run the options `names` in turn on `route`, the first one started from its
-    initiation set (seeded), each later one taking over the world."""
+              start: dict[str, Any]) -> ChainResult:
+    """Run the options `names` in turn, the first one started from its initiation set
+    (seeded; `start` are its reset options, e.g. the route), each later one taking over
+    the world."""
     envs = [TOWN_OPTIONS[name]() for name in names]
-    obs, _ = envs[0].reset(seed=seed, options={"route": route})
+    obs, _ = envs[0].reset(seed=seed, options=start)
     completed = 0
     for i, (env, policy) in enumerate(zip(envs, policies, strict=True)):
         if i:
@@ -56,3 +58,22 @@ def run_chain(names: Sequence[str], policies: Sequence[Policy], seed: int,
     for env in envs:
         env.close()
     return ChainResult(tuple(names), completed)
+
+
+#: The issue's chains and where each starts (reset options of its first option).
+CHAINS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
+    "change_left_lane>drive_straight": (("change_left_lane", "drive_straight"),
+                                        {"route": ("S.w", "U.e")}),
+    "change_right_lane>drive_straight": (("change_right_lane", "drive_straight"),
+                                         {"route": ("S.w", "U.e")}),
+    "left_turn>drive_straight": (("left_turn", "drive_straight"), {"route": ("U.s", "S.s")}),
+    "right_turn>drive_straight": (("right_turn", "drive_straight"),
+                                  {"route": ("S.s", "U.e")}),
+    "drive_straight>left_turn": (("drive_straight", "left_turn"), {"route": ("U.s", "S.s")}),
+    "drive_straight>right_turn": (("drive_straight", "right_turn"),
+                                  {"route": ("U.s", "U.e")}),
+    # from S's east exit (leg 2 of S.s -> U.e: a right turn at S) along the link
+    "drive_straight>change_right_lane>drive_straight": (
+        ("drive_straight", "change_right_lane", "drive_straight"),
+        {"route": ("S.s", "U.e"), "via": ("L.a", "L.b", 1), "leg": 3}),
+}

@@ -66,9 +66,13 @@ class TownOptionEnv(TownEnv):
         cycle = town_model().plans["S"].cycle
         self.road = TownRoad(np_random=rng, signal_start=self._signal_start(cycle))
         self.signals = self.road.signals
-        entry, exit_ = (self._options or {}).get(
-            "route", self.ROUTES[int(rng.integers(len(self.ROUTES)))])
-        route, leg, s = self._start(self.road.planner.between(entry, exit_))
+        options, planner = self._options or {}, self.road.planner
+        entry, exit_ = options.get("route", self.ROUTES[int(rng.integers(len(self.ROUTES)))])
+        planned = planner.between(entry, exit_)
+        if "via" in options:  # e.g. a lane change the program plans
+            planned = (planner.route(planned[0], options["via"])
+                       + planner.route(options["via"], planned[-1])[1:])
+        route, leg, s = self._start(planned)
         lat, heading, speed = self.sets.initiation.sample(rng)
         self.ego = self.vehicle = self.road.add(TownEgo, route, s, speed, lat, heading, leg)
         if rng.random() < self.LEAD_PROBABILITY:
@@ -81,8 +85,8 @@ class TownOptionEnv(TownEnv):
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
-        """`options={"route": (entry, exit)}` fixes the route instead of drawing one of
-        ROUTES (chains)."""
+        """Options (chains): "route": (entry, exit) instead of one of ROUTES; "via": a lane
+        the route must use; "leg" (drive_straight): the route lane to start on."""
         self._options = options
         return cast(tuple[np.ndarray, dict[str, Any]], super().reset(seed=seed, options=options))
 
@@ -152,8 +156,9 @@ class TownDriveStraight(TownOptionEnv):
     DX_TARGET = 0
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
-        feed = self.road.network.get_lane(route[0])
-        return route, 0, float(self.np_random.uniform(0.0, feed.length - 10.0))
+        leg = int((self._options or {}).get("leg", 0))
+        lane = self.road.network.get_lane(route[leg])
+        return route, leg, float(self.np_random.uniform(0.0, lane.length - 10.0))
 
     def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
         """The next handover point: before the next stop line, or where the next lane
