@@ -541,22 +541,40 @@ for _name, (_cls, _steps, _) in SPECS.items():
         gym.register(f"hprl/{_name}-v0", entry_point=_cls, max_episode_steps=_steps)
 
 
-def make_env(name: str, algo: str | None = None,
-             config: dict[str, Any] | None = None) -> gym.Env[Any, Any]:
-    """Build a manoeuvre env; with `algo`, add the learner's wrappers.
+class GridAction(DiscretizeAction):
+    """`DiscretizeAction` on an evenly spaced grid that includes the range ends (Table 1's
+    ends are actions), instead of bin centres, which never reach them."""
 
-    `algo="dqn"` discretises the Table 1 range into a grid (`DiscretizeAction`),
-    `algo="ddpg"` exposes it as [-1, 1]² (`RescaleAction`); both rescale the bounded paper
-    observation to [-1, 1] (`RescaleObservation`). `algo=None` leaves the raw env (physical
-    units, `[throttle, steer]` actions) for tests, benchmarks and the program.
-    """
-    env = gym.make(env_id(name), config=config or {})
-    if algo is None:
-        return env
+    def __init__(self, env: gym.Env[Any, Any], bins: tuple[int, ...]) -> None:
+        super().__init__(env, bins)
+        self.bin_centers = [np.linspace(lo, hi, n)
+                            for lo, hi, n in zip(self.low, self.high, self.bins, strict=True)]
+
+
+def learner_view(env: gym.Env[Any, Any], algo: str, bins: tuple[int, int],
+                 grid: type[DiscretizeAction] = DiscretizeAction) -> gym.Env[Any, Any]:
+    """The learner's wrappers: observation rescaled to [-1, 1], then the action either
+    discretised (`algo="dqn"`, with `grid`) or rescaled to [-1, 1]² (`algo="ddpg"`)."""
     if algo not in ("dqn", "ddpg"):
         raise ValueError(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
     unit = np.ones(env.observation_space.shape or (), dtype=np.float32)
     env = RescaleObservation(env, -unit, unit)
     if algo == "dqn":
-        return DiscretizeAction(env, bins=SPECS[name][2])
+        return grid(env, bins=bins)
     return RescaleAction(env, -np.ones(2, np.float32), np.ones(2, np.float32))
+
+
+def make_env(name: str, algo: str | None = None,
+             config: dict[str, Any] | None = None) -> gym.Env[Any, Any]:
+    """Build a manoeuvre env; with `algo`, add the learner's wrappers.
+
+    `algo="dqn"` discretises the Table 1 range into a grid of bin centres
+    (`DiscretizeAction`, as the shipped models were trained), `algo="ddpg"` exposes it as
+    [-1, 1]² (`RescaleAction`); both rescale the bounded paper observation to [-1, 1]
+    (`RescaleObservation`). `algo=None` leaves the raw env (physical units,
+    `[throttle, steer]` actions) for tests, benchmarks and the program.
+    """
+    env = gym.make(env_id(name), config=config or {})
+    if algo is None:
+        return env
+    return learner_view(env, algo, SPECS[name][2])

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from hprl.agents.catalog import NAMES
+from hprl.agents.envs import make_env
 from hprl.agents.rewards import R_SUB_GOAL, safe_gap
 from hprl.agents.town.chains import CHAINS, run_chain
+from hprl.agents.town.learning import make_town_env
 from hprl.agents.town.manoeuvres import (
     LANE_CHANGE_AT,
     TOWN_OPTIONS,
@@ -110,3 +112,20 @@ def test_reference_controllers_hand_over_in_one_world(chain: str) -> None:
     policies = [lambda env, obs, n=n: REFERENCE[n](env) for n in names]
     results = [run_chain(names, policies, seed, start) for seed in range(1001, 1005)]
     assert sum(r.success for r in results) >= 3, [r.completed for r in results]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_town_dqn_grid_includes_table_1_range_ends(name: str) -> None:
+    env = make_town_env(name, "dqn")
+    raw = env.unwrapped
+    assert isinstance(raw, TownOptionEnv)
+    low, high = raw.action_space.low, raw.action_space.high
+    actions = np.array([env.action(a) for a in range(int(env.action_space.n))])
+    assert actions.min(axis=0) == pytest.approx(low) and actions.max(axis=0) == (
+        pytest.approx(high))
+    env.reset(seed=0)
+    env.step(0)  # the corner (low throttle, low steer) drives the ego
+    assert raw.ego.control.throttle == pytest.approx(float(low[0]))
+    # the scene envs keep bin centres: the shipped DQN models were trained on them
+    shipped = make_env(name, "dqn")
+    assert shipped.action(0)[0] > shipped.unwrapped.action_space.low[0]
