@@ -10,7 +10,7 @@ import pytest
 
 from hprl.agents.catalog import NAMES
 from hprl.agents.envs import make_env
-from hprl.agents.rewards import R_SUB_GOAL, safe_gap
+from hprl.agents.rewards import C1, R_SUB_GOAL, safe_gap
 from hprl.agents.town.chains import CHAINS, run_chain
 from hprl.agents.town.learning import make_town_env
 from hprl.agents.town.manoeuvres import (
@@ -74,7 +74,10 @@ def test_lane_change_succeeds_only_inside_the_termination_set(name: str) -> None
         assert OPTIONS["drive_straight"].initiation.contains(*state)  # the handover
         rewards = info["rewards"]
         assert isinstance(rewards, dict) and rewards["r_sub_goal"] == R_SUB_GOAL
-        assert not _run(env, steep, seed)["success"]  # too steep for drive_straight
+        steep_info = _run(env, steep, seed)  # too steep for drive_straight to take over
+        assert not steep_info["success"]
+        rewards = steep_info["rewards"]
+        assert isinstance(rewards, dict) and rewards["r_c"] == -C1  # a failed handover
 
 
 def test_following_gap_reward_turns_negative_below_the_specs_safe_gap() -> None:

@@ -136,6 +136,11 @@ class TownOptionEnv(TownEnv):
     def _is_terminated(self) -> bool:
         return super()._is_terminated() or self._goal_reached()
 
+    def failed(self) -> bool:
+        """Also a failed handover: the goal reached outside the termination set (the next
+        option cannot take over from there), so it pays r_c as a collision does."""
+        return super().failed() or (self._goal_reached() and not self.is_success())
+
     def features(self) -> np.ndarray:
         raise NotImplementedError
 
