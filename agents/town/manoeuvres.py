@@ -78,7 +78,7 @@ class TownOptionEnv(TownEnv):
         if rng.random() < self.LEAD_PROBABILITY:
             lane = self.road.network.get_lane(route[leg])
             gap = float(rng.uniform(*self.LEAD_GAP)) + self.ego.LENGTH
-            v = speed if self.LEAD_SPEED is None else float(rng.uniform(*self.LEAD_SPEED))
+            v = self._lead_speed(speed)
             if s + gap < lane.length:
                 self.road.add(TownTraffic, route, s + gap, v, leg=leg, target_speed=v)
         self._aim()
@@ -112,6 +112,12 @@ class TownOptionEnv(TownEnv):
 
     def _signal_start(self, cycle: float) -> float:
         return float(self.np_random.uniform(0.0, cycle))
+
+    def _lead_speed(self, ego_speed: float) -> float:
+        """Speed of the lead placed at the start [m/s]."""
+        if self.LEAD_SPEED is None:
+            return ego_speed
+        return float(self.np_random.uniform(*self.LEAD_SPEED))
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
         """(route, leg, s along it) of the trigger point, drawn at reset."""
@@ -159,6 +165,12 @@ class TownDriveStraight(TownOptionEnv):
     ROUTES = (("S.s", "S.n"), ("S.w", "U.e"), ("U.s", "U.n"), ("U.e", "S.s"))
     HANDOVER_BEFORE = 3.0  # m, front bumper to the stop line
     DX_TARGET = 0
+
+    def _lead_speed(self, ego_speed: float) -> float:
+        """6-12 m/s and at most 2 m/s slower than the ego: this agent cannot brake (its
+        lowest throttle settles at 4 m/s, drag slows it ~0.2 v m/s²), braking for a lead is
+        the program's and the shield's (property 2), so no start forces a collision."""
+        return float(self.np_random.uniform(max(6.0, ego_speed - 2.0), max(12.0, ego_speed)))
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
         leg = int((self._options or {}).get("leg", 0))
