@@ -53,13 +53,14 @@ def distance_to(road: TownRoad, vehicle: RouteFollowing, connector: LaneIndex,
     return float(lane.length) - s + s_zone
 
 
-def junction_signals(road: TownRoad, ego: RouteFollowing) -> tuple[bool, int, int]:
-    """(in_junction, priority_ego, priority_other) of the ego against its rivals."""
+def rivals(road: TownRoad, ego: RouteFollowing) -> list[tuple[RouteFollowing, bool]]:
+    """(vehicle, whether the ego goes first) for every vehicle the ego must negotiate
+    with at its junction: conflicting movement, allowed to move."""
     mine = movement_ahead(road, ego)
     if mine is None:
-        return False, 0, 0
+        return []
     junction, movement = mine
-    ego_first, rivals = True, 0
+    found = []
     for other in road.vehicles:
         if other is ego or not isinstance(other, RouteFollowing):
             continue
@@ -69,12 +70,18 @@ def junction_signals(road: TownRoad, ego: RouteFollowing) -> tuple[bool, int, in
         zone = road.conflicts.get((movement.connector, theirs[1].connector))
         if zone is None or own_light(road, other) == "red":
             continue
-        rivals += 1
         key_ego = (ego.entered.get(junction.name, math.inf),
                    distance_to(road, ego, movement.connector, zone.s_first))
         key_other = (other.entered.get(junction.name, math.inf),
                      distance_to(road, other, theirs[1].connector, zone.s_second))
-        ego_first = ego_first and key_ego < key_other
-    if not rivals:
+        found.append((other, key_ego < key_other))
+    return found
+
+
+def junction_signals(road: TownRoad, ego: RouteFollowing) -> tuple[bool, int, int]:
+    """(in_junction, priority_ego, priority_other) of the ego against its rivals."""
+    found = rivals(road, ego)
+    if not found:
         return False, 0, 0
+    ego_first = all(first for _, first in found)
     return True, int(ego_first), int(not ego_first)
