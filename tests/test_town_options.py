@@ -24,7 +24,9 @@ from hprl.agents.town.manoeuvres import (
     TownRightTurn,
 )
 from hprl.agents.town.options import FOLLOWERS, OPTIONS, handover_gaps
+from hprl.agents.town.priority import junction_signals
 from hprl.agents.town.reference import REFERENCE
+from hprl.agents.world import StopLine
 
 
 def test_every_termination_set_lies_in_each_followers_initiation_set() -> None:
@@ -132,3 +134,21 @@ def test_town_dqn_grid_includes_table_1_range_ends(name: str) -> None:
     # the scene envs keep bin centres: the shipped DQN models were trained on them
     shipped = make_env(name, "dqn")
     assert shipped.action(0)[0] > shipped.unwrapped.action_space.low[0]
+
+
+@pytest.mark.parametrize("name", ["left_turn", "right_turn"])
+def test_turns_start_with_cross_traffic_the_ego_goes_before(name: str) -> None:
+    env = TOWN_OPTIONS[name]()
+    assert isinstance(env, TownLeftTurn | TownRightTurn)
+    crossing = 0
+    for seed in range(20):
+        env.reset(seed=seed)
+        in_junction, priority_ego, _ = junction_signals(env.road, env.ego)
+        assert not in_junction or priority_ego == 1, seed  # the program released it
+        for car in env.road.vehicles[1:]:
+            crossing += 1
+            lane = env.road.network.get_lane(car.lane_index)
+            to_line = lane.length - StopLine.LENGTH - lane.local_coordinates(car.position)[0]
+            # it can still stop comfortably after the ego has entered the junction
+            assert to_line >= car.speed * env.ENTER_TIME + car.speed**2 / 10.0 - 1e-6
+    assert crossing >= 20

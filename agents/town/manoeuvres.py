@@ -29,6 +29,8 @@ from hprl.agents.town.env import TownEnv
 from hprl.agents.town.options import OPTIONS, OptionSets
 from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.town.routes import Route
+from hprl.agents.town.tracking import next_on_route
+from hprl.agents.town.traffic import GiveWayTraffic
 from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
 from hprl.agents.world import StopLine, wrap_angle
 
@@ -212,6 +214,8 @@ class _TownTurn(TownOptionEnv):
     DX_TARGET = 1
     #: m, front bumper to the stop line at the start: covers drive_straight's handover
     START_BEFORE = (0.0, 3.0)
+    CROSS_PROBABILITY = 0.7
+    ENTER_TIME = 3.5  # s, the longest the ego takes from its start into the junction box
 
     def _signal_start(self, cycle: float) -> float:
         return float(self.np_random.uniform(0.0, 10.0))  # S.s green for 5-15 s more
@@ -220,6 +224,35 @@ class _TownTurn(TownOptionEnv):
         approach = self.road.network.get_lane(route[1])
         return route, 1, float(approach.length - StopLine.LENGTH - TownEgo.LENGTH / 2
                                - self.np_random.uniform(*self.START_BEFORE))
+
+    def _build(self) -> None:
+        super()._build()
+        self._add_cross_traffic()
+
+    def _add_cross_traffic(self) -> None:
+        """A car on each other approach of the ego's junction with probability
+        CROSS_PROBABILITY, on a random movement. At `S` the split phases hold them at red;
+        at `U` they give way. The program releases the turn only when the ego goes first
+        (property 4), so a car is placed only where it can still stop comfortably once the
+        ego has entered the box (within ENTER_TIME); that is farther from the conflict than
+        the ego, which starts at its stop line, so none has priority."""
+        rng, town, planner = self.np_random, self.road.town, self.road.planner
+        junction, mine = town.by_connector[next_on_route(self.ego.route_plan, self.ego.leg)
+                                           or self.ego.lane_index]
+        for approach in junction.approaches:
+            if approach == mine.approach or rng.random() >= self.CROSS_PROBABILITY:
+                continue
+            moves = [m for m in junction.movements if m.approach == approach]
+            move = moves[int(rng.integers(len(moves)))]
+            lane = self.road.network.get_lane(approach)
+            speed = float(rng.uniform(5.0, 9.0))
+            nearest = speed * self.ENTER_TIME - speed**2 / (2 * GiveWayTraffic.COMFORT_ACC_MIN)
+            if nearest >= lane.length - 5.0:
+                continue
+            to_line = float(rng.uniform(nearest, lane.length - 5.0))
+            self.road.add(GiveWayTraffic, planner.route(approach, move.exit),
+                          float(lane.length) - StopLine.LENGTH - to_line, speed,
+                          target_speed=speed)
 
     def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
         """2 m into the exit lane after the next connector."""
