@@ -7,9 +7,10 @@ terms (eqs 3–5). Episodes end on the sub-goal (success), a collision or leavin
 time limit is the gymnasium `TimeLimit` added by registration. Scenes are sparse (3–4 other
 actors) so a step costs a few milliseconds (see benchmarks/bench_observation.py).
 
-Reward constants: the paper names C1, C2, C3, β and r_sub_goal but gives no values; the values
-below are ours. r_c = −C1 is paid on a collision and also on leaving the road (ours: in CARLA
-the kerb is a collision; without it the turn agents learn to end episodes by driving off).
+Reward constants (in `rewards.py`): the paper names C1, C2, C3, β and r_sub_goal but gives no
+values; the values are ours. r_c = −C1 is paid on a collision and also on leaving the road
+(ours: in CARLA the kerb is a collision; without it the turn agents learn to end episodes by
+driving off).
 β is the paper's (−1 below the target speed, +1 above, i.e. −|Δv|). The paper's unit
 weights are kept; distances and speed errors are divided by a fixed scale
 (ours) so that no term dwarfs the others and per-step rewards stay within a few units.
@@ -33,6 +34,7 @@ from highway_env.vehicle.kinematics import Vehicle
 
 from hprl.agents.catalog import NAMES
 from hprl.agents.control import Control
+from hprl.agents.rewards import lane_change_terms, straight_terms, turn_terms
 from hprl.agents.world import (
     EgoVehicle,
     Phase,
@@ -47,13 +49,6 @@ from hprl.agents.world import (
 LANE_WIDTH = AbstractLane.DEFAULT_WIDTH
 CAP = 200.0  # m, "nothing there" for distance signals
 CAP_BEHIND = 5.0  # m past a stop line within which the ego still counts as on its lane
-C1 = 100.0  # collision / leaving-the-road penalty (ours): outweighs any per-step terms
-C2 = 1.0  # per-step "not yet in the desired lane" penalty (ours)
-C3 = 2.0  # weight of still steering once in the desired lane (ours)
-R_SUB_GOAL = 50.0  # sub-goal bonus (ours)
-V_TARGET = 10.0  # m/s, straight-driving target speed (ours; urban 36 km/h)
-D_SAFE = 20.0  # m, lead gap beyond which r_lon saturates (ours)
-D_NEAR = 20.0  # m, nearest-object distance beyond which r_n saturates (ours)
 
 
 
@@ -338,15 +333,8 @@ class DriveStraightEnv(_StraightRoadEnv):
 
     def reward_terms(self) -> dict[str, float]:
         dx_t, lat, v, gap = self.features()
-        beta = -1.0 if v <= V_TARGET else 1.0
-        return {
-            "r_c": -C1 if self.failed() else 0.0,
-            "r_l": -abs(lat),
-            "r_v": beta * (V_TARGET - v) / V_TARGET,
-            "r_lon": min(gap, D_SAFE) / D_SAFE,
-            "r_t": -dx_t / self.start_distance,
-            "r_sub_goal": R_SUB_GOAL if self.is_success() else 0.0,
-        }
+        return straight_terms(lat, v, gap, dx_t, self.start_distance, self.failed(),
+                              self.is_success())
 
 
 class _TurnEnv(ManoeuvreEnv):
@@ -438,14 +426,8 @@ class _TurnEnv(ManoeuvreEnv):
 
     def reward_terms(self) -> dict[str, float]:
         lat, dx_t, dx_n, _, d_angle = self.features()
-        return {
-            "r_c": -C1 if self.failed() else 0.0,
-            "r_l": -abs(lat),
-            "r_n": min(dx_n, D_NEAR) / D_NEAR,
-            "r_a": -abs(d_angle),
-            "r_t": -dx_t / self.start_distance,
-            "r_sub_goal": R_SUB_GOAL if self.is_success() else 0.0,
-        }
+        return turn_terms(lat, dx_t, dx_n, d_angle, self.start_distance, self.failed(),
+                          self.is_success())
 
 
 class LeftTurnEnv(_TurnEnv):
@@ -515,13 +497,8 @@ class _LaneChangeEnv(_StraightRoadEnv):
     def reward_terms(self) -> dict[str, float]:
         _, d_yaw, _, _ = self.features()
         in_lane = abs(self._target_coordinates()[1]) < LANE_WIDTH / 2
-        return {
-            "r_c": -C1 if self.failed() else 0.0,
-            "r_ch": 0.0 if in_lane else -C2,
-            "r_st": -C3 * abs(self.ego.control.steer) if in_lane else 0.0,
-            "r_yaw": -abs(d_yaw),
-            "r_sub_goal": R_SUB_GOAL if self.is_success() else 0.0,
-        }
+        return lane_change_terms(in_lane, self.ego.control.steer, d_yaw, self.failed(),
+                                 self.is_success())
 
 
 class ChangeLeftLaneEnv(_LaneChangeEnv):
@@ -564,22 +541,40 @@ for _name, (_cls, _steps, _) in SPECS.items():
         gym.register(f"hprl/{_name}-v0", entry_point=_cls, max_episode_steps=_steps)
 
 
-def make_env(name: str, algo: str | None = None,
-             config: dict[str, Any] | None = None) -> gym.Env[Any, Any]:
-    """Build a manoeuvre env; with `algo`, add the learner's wrappers.
+class GridAction(DiscretizeAction):
+    """`DiscretizeAction` on an evenly spaced grid that includes the range ends (Table 1's
+    ends are actions), instead of bin centres, which never reach them."""
 
-    `algo="dqn"` discretises the Table 1 range into a grid (`DiscretizeAction`),
-    `algo="ddpg"` exposes it as [-1, 1]² (`RescaleAction`); both rescale the bounded paper
-    observation to [-1, 1] (`RescaleObservation`). `algo=None` leaves the raw env (physical
-    units, `[throttle, steer]` actions) for tests, benchmarks and the program.
-    """
-    env = gym.make(env_id(name), config=config or {})
-    if algo is None:
-        return env
+    def __init__(self, env: gym.Env[Any, Any], bins: tuple[int, ...]) -> None:
+        super().__init__(env, bins)
+        self.bin_centers = [np.linspace(lo, hi, n)
+                            for lo, hi, n in zip(self.low, self.high, self.bins, strict=True)]
+
+
+def learner_view(env: gym.Env[Any, Any], algo: str, bins: tuple[int, int],
+                 grid: type[DiscretizeAction] = DiscretizeAction) -> gym.Env[Any, Any]:
+    """The learner's wrappers: observation rescaled to [-1, 1], then the action either
+    discretised (`algo="dqn"`, with `grid`) or rescaled to [-1, 1]² (`algo="ddpg"`)."""
     if algo not in ("dqn", "ddpg"):
         raise ValueError(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
     unit = np.ones(env.observation_space.shape or (), dtype=np.float32)
     env = RescaleObservation(env, -unit, unit)
     if algo == "dqn":
-        return DiscretizeAction(env, bins=SPECS[name][2])
+        return grid(env, bins=bins)
     return RescaleAction(env, -np.ones(2, np.float32), np.ones(2, np.float32))
+
+
+def make_env(name: str, algo: str | None = None,
+             config: dict[str, Any] | None = None) -> gym.Env[Any, Any]:
+    """Build a manoeuvre env; with `algo`, add the learner's wrappers.
+
+    `algo="dqn"` discretises the Table 1 range into a grid of bin centres
+    (`DiscretizeAction`, as the shipped models were trained), `algo="ddpg"` exposes it as
+    [-1, 1]² (`RescaleAction`); both rescale the bounded paper observation to [-1, 1]
+    (`RescaleObservation`). `algo=None` leaves the raw env (physical units,
+    `[throttle, steer]` actions) for tests, benchmarks and the program.
+    """
+    env = gym.make(env_id(name), config=config or {})
+    if algo is None:
+        return env
+    return learner_view(env, algo, SPECS[name][2])

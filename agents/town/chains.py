@@ -1,0 +1,79 @@
+"""Handover chains: options run one after another in one world, each taking over where the
+previous one terminated, as the program triggers them (issue 10's chains: lane change →
+straight, turn → straight, straight → turn, straight → lane change → straight).
+
+A chain succeeds when every option reaches its termination set; the first failure
+(collision, off the road, time limit, or goal reached outside the termination set) ends it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hprl.agents.envs import SPECS
+from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
+
+Policy = Callable[[TownOptionEnv, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class ChainResult:
+    names: tuple[str, ...]
+    #: how many options of the chain reached their termination set, in order
+    completed: int
+
+    @property
+    def success(self) -> bool:
+        return self.completed == len(self.names)
+
+
+def run_option(env: TownOptionEnv, policy: Policy, obs: np.ndarray) -> bool:
+    """Step `env` under `policy` until its option terminates or times out; success?"""
+    for _ in range(SPECS[env.NAME][1]):
+        obs, _, terminated, _, info = env.step(policy(env, obs))
+        if terminated:
+            return bool(info["success"])
+    return False
+
+
+def run_chain(names: Sequence[str], policies: Sequence[Policy], seed: int,
+              start: dict[str, Any]) -> ChainResult:
+    """Run the options `names` in turn, the first one started from its initiation set
+    (seeded; `start` are its reset options, e.g. the route), each later one taking over
+    the world."""
+    envs = [TOWN_OPTIONS[name]() for name in names]
+    obs, _ = envs[0].reset(seed=seed, options=start)
+    completed = 0
+    for i, (env, policy) in enumerate(zip(envs, policies, strict=True)):
+        if i:
+            env.reset(seed=seed)
+            obs = env.continue_from(envs[i - 1])
+        if not run_option(env, policy, obs):
+            break
+        completed += 1
+    for env in envs:
+        env.close()
+    return ChainResult(tuple(names), completed)
+
+
+#: The issue's chains and where each starts (reset options of its first option).
+CHAINS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
+    "change_left_lane>drive_straight": (("change_left_lane", "drive_straight"),
+                                        {"route": ("S.w", "U.e")}),
+    "change_right_lane>drive_straight": (("change_right_lane", "drive_straight"),
+                                         {"route": ("S.w", "U.e")}),
+    "left_turn>drive_straight": (("left_turn", "drive_straight"), {"route": ("U.s", "S.s")}),
+    "right_turn>drive_straight": (("right_turn", "drive_straight"),
+                                  {"route": ("S.s", "U.e")}),
+    "drive_straight>left_turn": (("drive_straight", "left_turn"), {"route": ("U.s", "S.s")}),
+    "drive_straight>right_turn": (("drive_straight", "right_turn"),
+                                  {"route": ("U.s", "U.e")}),
+    # from S's east exit (leg 2 of S.s -> U.e: a right turn at S) along the link
+    "drive_straight>change_right_lane>drive_straight": (
+        ("drive_straight", "change_right_lane", "drive_straight"),
+        {"route": ("S.s", "U.e"), "via": ("L.a", "L.b", 1), "leg": 3}),
+}

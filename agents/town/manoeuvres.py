@@ -1,0 +1,342 @@
+"""Option-style manoeuvre envs on the town map (not registered yet: no models trained on them).
+
+Each env is the town with a start distribution drawn from the option's initiation set
+(`options.OPTIONS`) at a place where the program triggers it, and an episode that ends in
+the termination set (success), a collision, off the road, or at the time limit. The
+observation and action spaces are the shipped envs' (the paper's tuples, Table 1), so the
+retrained models keep their interfaces, and so are the reward terms (`rewards.py`), except
+that drive_straight's following-gap term is the spec's SAFE_GAP_LON-based `safe_gap`.
+Starts vary with and without a lead and with the lights at any point of their cycle.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, cast
+
+import numpy as np
+from highway_env.road.road import LaneIndex
+
+from hprl.agents.envs import (
+    ChangeLeftLaneEnv,
+    ChangeRightLaneEnv,
+    DriveStraightEnv,
+    LeftTurnEnv,
+    ManoeuvreEnv,
+    RightTurnEnv,
+)
+from hprl.agents.rewards import lane_change_terms, safe_gap, straight_terms, turn_terms
+from hprl.agents.town.env import TownEnv
+from hprl.agents.town.options import OPTIONS, OptionSets
+from hprl.agents.town.perception import route_lead_gap
+from hprl.agents.town.routes import Route
+from hprl.agents.town.tracking import next_on_route
+from hprl.agents.town.traffic import GiveWayTraffic
+from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
+from hprl.agents.world import StopLine, wrap_angle
+
+#: m along the two-lane section where drive_straight hands over to a planned lane change
+LANE_CHANGE_AT = 30.0
+
+
+class TownOptionEnv(TownEnv):
+    """Common start sampling and termination; subclasses say where and towards what."""
+
+    NAME: ClassVar[str]
+    PAPER_ENV: ClassVar[type[ManoeuvreEnv]]
+    LEAD_PROBABILITY: ClassVar[float] = 0.5
+    LEAD_GAP: ClassVar[tuple[float, float]] = (10.0, 40.0)  # m, bumper gap at the start
+    #: lead speed range [m/s]; None: the ego's start speed
+    LEAD_SPEED: ClassVar[tuple[float, float] | None] = None
+    #: (entry, exit) routes the option is triggered on
+    ROUTES: ClassVar[tuple[tuple[str, str], ...]]
+
+    goal_lane: LaneIndex
+    goal_s: float
+    time: float  # s, AbstractEnv's policy clock
+    steps: int  # sim frames so far
+    _options: dict[str, Any] | None = None
+    #: feature index of δx_t (the progress term's distance), and its value at the start
+    DX_TARGET: ClassVar[int]
+    start_distance: float
+
+    @property
+    def sets(self) -> OptionSets:
+        return OPTIONS[self.NAME]
+
+    def _build(self) -> None:
+        rng = self.np_random
+        cycle = town_model().plans["S"].cycle
+        self.road = TownRoad(np_random=rng, signal_start=self._signal_start(cycle))
+        self.signals = self.road.signals
+        options, planner = self._options or {}, self.road.planner
+        entry, exit_ = options.get("route", self.ROUTES[int(rng.integers(len(self.ROUTES)))])
+        planned = planner.between(entry, exit_)
+        if "via" in options:  # e.g. a lane change the program plans
+            planned = (planner.route(planned[0], options["via"])
+                       + planner.route(options["via"], planned[-1])[1:])
+        route, leg, s = self._start(planned)
+        lat, heading, speed = self.sets.initiation.sample(rng)
+        self.ego = self.vehicle = self.road.add(TownEgo, route, s, speed, lat, heading, leg)
+        if rng.random() < self.LEAD_PROBABILITY:
+            lane = self.road.network.get_lane(route[leg])
+            gap = float(rng.uniform(*self.LEAD_GAP)) + self.ego.LENGTH
+            v = self._lead_speed(speed)
+            if s + gap < lane.length:
+                self.road.add(TownTraffic, route, s + gap, v, leg=leg, target_speed=v)
+        self._aim()
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Options (chains): "route": (entry, exit) instead of one of ROUTES; "via": a lane
+        the route must use; "leg" (drive_straight): the route lane to start on."""
+        self._options = options
+        return cast(tuple[np.ndarray, dict[str, Any]], super().reset(seed=seed, options=options))
+
+    def continue_from(self, previous: TownOptionEnv) -> np.ndarray:
+        """Take over `previous`'s world where its option terminated (the program's
+        handover): same road, traffic, lights and ego; a new goal on the ego's route."""
+        self.road, self.signals = previous.road, previous.signals
+        self.ego = self.vehicle = previous.ego
+        self.time, self.steps = float(previous.time), int(previous.steps)
+        self.red_light_crossings = 0
+        self._aim()
+        obs: np.ndarray = self.observation_type.observe()
+        return obs
+
+    def _aim(self) -> None:
+        """Set the goal from the ego's position on its route, and the progress scale."""
+        self.goal_lane, self.goal_s = self._goal(self.ego.route_plan, self.ego.leg)
+        self.start_distance = max(float(self.features()[self.DX_TARGET]), 1.0)
+
+    def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
+        """(lane, s) where the option's sub-goal is, ahead of `route[leg]`."""
+        raise NotImplementedError
+
+    def _signal_start(self, cycle: float) -> float:
+        return float(self.np_random.uniform(0.0, cycle))
+
+    def _lead_speed(self, ego_speed: float) -> float:
+        """Speed of the lead placed at the start [m/s]."""
+        if self.LEAD_SPEED is None:
+            return ego_speed
+        return float(self.np_random.uniform(*self.LEAD_SPEED))
+
+    def _start(self, route: Route) -> tuple[Route, int, float]:
+        """(route, leg, s along it) of the trigger point, drawn at reset."""
+        raise NotImplementedError
+
+    def handover_state(self, lane_index: LaneIndex) -> tuple[float, float, float]:
+        """(lateral offset, heading error, speed) of the ego on `lane_index`."""
+        lane = self.road.network.get_lane(lane_index)
+        s, lat = lane.local_coordinates(self.ego.position)
+        return (float(lat), wrap_angle(self.ego.heading - float(lane.heading_at(s))),
+                float(self.ego.speed))
+
+    def _goal_reached(self) -> bool:
+        lane = self.road.network.get_lane(self.goal_lane)
+        return bool(self.ego.lane_index == self.goal_lane
+                    and lane.local_coordinates(self.ego.position)[0] >= self.goal_s)
+
+    def is_success(self) -> bool:
+        return bool(self._goal_reached() and not self.ego.crashed
+                    and self.sets.termination.contains(*self.handover_state(self.goal_lane)))
+
+    def _is_terminated(self) -> bool:
+        return super()._is_terminated() or self._goal_reached()
+
+    def failed(self) -> bool:
+        """Also a failed handover: the goal reached outside the termination set (the next
+        option cannot take over from there), so it pays r_c as a collision does."""
+        return super().failed() or (self._goal_reached() and not self.is_success())
+
+    def features(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def _info(self, obs: Any, action: Any = None) -> dict[str, Any]:
+        info = super()._info(obs, action)
+        info["handover_state"] = self.handover_state(self.goal_lane)
+        return info
+
+
+class TownDriveStraight(TownOptionEnv):
+    """From anywhere on a feed lane to the handover point 3 m before the stop line."""
+
+    NAME, PAPER_ENV = "drive_straight", DriveStraightEnv
+    THROTTLE, STEER = DriveStraightEnv.THROTTLE, DriveStraightEnv.STEER
+    OBS_NAMES, OBS_BOUNDS = DriveStraightEnv.OBS_NAMES, DriveStraightEnv.OBS_BOUNDS
+    ROUTES = (("S.s", "S.n"), ("S.w", "U.e"), ("U.s", "U.n"), ("U.e", "S.s"))
+    HANDOVER_BEFORE = 3.0  # m, front bumper to the stop line
+    DX_TARGET = 0
+
+    def _lead_speed(self, ego_speed: float) -> float:
+        """6-12 m/s and at most 2 m/s slower than the ego: this agent cannot brake (its
+        lowest throttle settles at 4 m/s, drag slows it ~0.2 v m/s²), braking for a lead is
+        the program's and the shield's (property 2), so no start forces a collision."""
+        return float(self.np_random.uniform(max(6.0, ego_speed - 2.0), max(12.0, ego_speed)))
+
+    def _start(self, route: Route) -> tuple[Route, int, float]:
+        leg = int((self._options or {}).get("leg", 0))
+        lane = self.road.network.get_lane(route[leg])
+        return route, leg, float(self.np_random.uniform(0.0, lane.length - 10.0))
+
+    def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
+        """The next handover point: before the next stop line, or where the next lane
+        change starts, or the end of the route."""
+        for i in range(leg, len(route)):
+            lane = self.road.network.get_lane(route[i])
+            if route[i] in self.road.town.by_approach:
+                return route[i], (float(lane.length) - StopLine.LENGTH
+                                  - self.HANDOVER_BEFORE - TownEgo.LENGTH / 2)
+            if i + 1 < len(route) and route[i + 1][:2] == route[i][:2]:
+                return route[i], LANE_CHANGE_AT
+        last = self.road.network.get_lane(route[-1])
+        return route[-1], float(last.length) - 2 * TownEgo.LENGTH
+
+    def features(self) -> np.ndarray:
+        lane = self.road.network.get_lane(self.goal_lane)
+        target = lane.position(self.goal_s, 0.0)
+        _, lat, _ = self._lane_coordinates()
+        return np.array([float(np.linalg.norm(target - self.ego.position)), lat,
+                         self.ego.speed, route_lead_gap(self.road, self.ego)])
+
+    def reward_terms(self) -> dict[str, float]:
+        dx_t, lat, v, gap = self.features()
+        return straight_terms(lat, v, gap, dx_t, self.start_distance, self.failed(),
+                              self.is_success(), gap_term=safe_gap)
+
+
+class _TownTurn(TownOptionEnv):
+    """From the stop line (the program released the ego: its light is green, or no rival
+    at the unsignalised junction) to 2 m into the exit lane, settled."""
+
+    OBS_NAMES, OBS_BOUNDS = LeftTurnEnv.OBS_NAMES, LeftTurnEnv.OBS_BOUNDS
+    THROTTLE = LeftTurnEnv.THROTTLE
+    DX_TARGET = 1
+    #: m, front bumper to the stop line at the start: covers drive_straight's handover
+    START_BEFORE = (0.0, 3.0)
+    CROSS_PROBABILITY = 0.7
+    ENTER_TIME = 3.5  # s, the longest the ego takes from its start into the junction box
+
+    def _signal_start(self, cycle: float) -> float:
+        return float(self.np_random.uniform(0.0, 10.0))  # S.s green for 5-15 s more
+
+    def _start(self, route: Route) -> tuple[Route, int, float]:
+        approach = self.road.network.get_lane(route[1])
+        return route, 1, float(approach.length - StopLine.LENGTH - TownEgo.LENGTH / 2
+                               - self.np_random.uniform(*self.START_BEFORE))
+
+    def _build(self) -> None:
+        super()._build()
+        self._add_cross_traffic()
+
+    def _add_cross_traffic(self) -> None:
+        """A car on each other approach of the ego's junction with probability
+        CROSS_PROBABILITY, on a random movement. At `S` the split phases hold them at red;
+        at `U` they give way. The program releases the turn only when the ego goes first
+        (property 4), so a car is placed only where it can still stop comfortably once the
+        ego has entered the box (within ENTER_TIME); that is farther from the conflict than
+        the ego, which starts at its stop line, so none has priority."""
+        rng, town, planner = self.np_random, self.road.town, self.road.planner
+        junction, mine = town.by_connector[next_on_route(self.ego.route_plan, self.ego.leg)
+                                           or self.ego.lane_index]
+        for approach in junction.approaches:
+            if approach == mine.approach or rng.random() >= self.CROSS_PROBABILITY:
+                continue
+            moves = [m for m in junction.movements if m.approach == approach]
+            move = moves[int(rng.integers(len(moves)))]
+            lane = self.road.network.get_lane(approach)
+            speed = float(rng.uniform(5.0, 9.0))
+            nearest = speed * self.ENTER_TIME - speed**2 / (2 * GiveWayTraffic.COMFORT_ACC_MIN)
+            if nearest >= lane.length - 5.0:
+                continue
+            to_line = float(rng.uniform(nearest, lane.length - 5.0))
+            self.road.add(GiveWayTraffic, planner.route(approach, move.exit),
+                          float(lane.length) - StopLine.LENGTH - to_line, speed,
+                          target_speed=speed)
+
+    def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
+        """2 m into the exit lane after the next connector."""
+        connector = next(i for i in range(leg, len(route))
+                         if route[i] in self.road.town.by_connector)
+        return route[connector + 1], 2.0
+
+    def features(self) -> np.ndarray:
+        lat, d_angle, _ = self.handover_state(self.ego.lane_index)
+        exit_lane = self.road.network.get_lane(self.goal_lane)
+        dx_t = float(np.linalg.norm(exit_lane.position(5.0, 0.0) - self.ego.position))
+        return np.array([lat, dx_t, self.nearest_object(), self.ego.speed, d_angle])
+
+    def reward_terms(self) -> dict[str, float]:
+        lat, dx_t, dx_n, _, d_angle = self.features()
+        return turn_terms(lat, dx_t, dx_n, d_angle, self.start_distance, self.failed(),
+                          self.is_success())
+
+
+class TownLeftTurn(_TownTurn):
+    NAME, PAPER_ENV, STEER = "left_turn", LeftTurnEnv, LeftTurnEnv.STEER
+    ROUTES = (("S.s", "S.w"), ("U.s", "S.s"))
+
+
+class TownRightTurn(_TownTurn):
+    NAME, PAPER_ENV, STEER = "right_turn", RightTurnEnv, RightTurnEnv.STEER
+    ROUTES = (("S.s", "U.e"), ("U.s", "U.e"))
+
+
+class _TownLaneChange(TownOptionEnv):
+    """On the link's two-lane section behind a slow or stopped lead, into the neighbour
+    lane, closing gently enough for drive_straight. (Still solved by a constant action:
+    the lead rarely forces a sharper change; traffic in the target lane is next.)"""
+
+    LEAD_PROBABILITY = 1.0  # the reason to change lanes
+    LEAD_GAP = (10.0, 40.0)
+    LEAD_SPEED = (0.0, 5.0)
+
+    OBS_NAMES, OBS_BOUNDS = ChangeLeftLaneEnv.OBS_NAMES, ChangeLeftLaneEnv.OBS_BOUNDS
+    THROTTLE = ChangeLeftLaneEnv.THROTTLE
+    ROUTES = (("S.w", "U.e"), ("S.s", "U.n"), ("S.n", "U.s"))
+    DX_TARGET = 2
+    #: m along the two-lane section at the start: covers drive_straight's handover
+    START_S = (10.0, 50.0)
+    FROM_LANE: ClassVar[int]
+    TO_LANE: ClassVar[int]
+
+    def _start(self, route: Route) -> tuple[Route, int, float]:
+        """The route re-planned to enter the link in FROM_LANE and change to TO_LANE."""
+        planner = self.road.planner
+        start = planner.route(route[0], ("L.a", "L.b", self.FROM_LANE))
+        changed = start + planner.route(("L.a", "L.b", self.TO_LANE), route[-1])
+        return changed, len(start) - 1, float(self.np_random.uniform(*self.START_S))
+
+    def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
+        """Anywhere in the lane the route changes into next."""
+        change = next(i for i in range(leg, len(route) - 1)
+                      if route[i + 1][:2] == route[i][:2])
+        return route[change + 1], 0.0
+
+    def features(self) -> np.ndarray:
+        _, d_yaw, _ = self.handover_state(self.goal_lane)
+        lane = self.road.network.get_lane(self.goal_lane)
+        s = lane.local_coordinates(self.ego.position)[0]
+        dx_t = float(np.linalg.norm(lane.position(s + 30.0, 0.0) - self.ego.position))
+        return np.array([wrap_angle(self.ego.heading), d_yaw, dx_t, self.ego.speed])
+
+    def reward_terms(self) -> dict[str, float]:
+        _, d_yaw, _, _ = self.features()
+        return lane_change_terms(self.ego.lane_index == self.goal_lane,
+                                 self.ego.control.steer, d_yaw, self.failed(),
+                                 self.is_success())
+
+
+class TownChangeLeftLane(_TownLaneChange):
+    NAME, PAPER_ENV, STEER = "change_left_lane", ChangeLeftLaneEnv, ChangeLeftLaneEnv.STEER
+    FROM_LANE, TO_LANE = 1, 0
+
+
+class TownChangeRightLane(_TownLaneChange):
+    NAME, PAPER_ENV, STEER = "change_right_lane", ChangeRightLaneEnv, ChangeRightLaneEnv.STEER
+    FROM_LANE, TO_LANE = 0, 1
+
+
+#: The five option envs by manoeuvre name.
+TOWN_OPTIONS: dict[str, type[TownOptionEnv]] = {cls.NAME: cls for cls in (
+    TownDriveStraight, TownLeftTurn, TownRightTurn, TownChangeLeftLane, TownChangeRightLane)}

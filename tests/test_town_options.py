@@ -1,0 +1,154 @@
+"""Manoeuvres as options on the town: termination sets inside the followers' initiation
+sets, starts drawn from the initiation set, success only in the termination set."""
+
+from __future__ import annotations
+
+from importlib.resources import files
+
+import numpy as np
+import pytest
+
+from hprl.agents.catalog import NAMES
+from hprl.agents.envs import make_env
+from hprl.agents.rewards import C1, R_SUB_GOAL, safe_gap
+from hprl.agents.town.chains import CHAINS, run_chain
+from hprl.agents.town.learning import make_town_env
+from hprl.agents.town.manoeuvres import (
+    LANE_CHANGE_AT,
+    TOWN_OPTIONS,
+    TownChangeLeftLane,
+    TownChangeRightLane,
+    TownDriveStraight,
+    TownLeftTurn,
+    TownOptionEnv,
+    TownRightTurn,
+)
+from hprl.agents.town.options import FOLLOWERS, OPTIONS, handover_gaps
+from hprl.agents.town.priority import junction_signals
+from hprl.agents.town.reference import REFERENCE
+from hprl.agents.world import StopLine
+
+
+def test_every_termination_set_lies_in_each_followers_initiation_set() -> None:
+    assert set(OPTIONS) == set(FOLLOWERS) == set(TOWN_OPTIONS) == set(NAMES)
+    assert handover_gaps() == []
+    for name in NAMES:  # drive_straight can follow every manoeuvre
+        assert name == "drive_straight" or FOLLOWERS[name] == ("drive_straight",)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_starts_are_in_the_initiation_set_at_the_trigger_place(name: str) -> None:
+    env = TOWN_OPTIONS[name]()
+    assert env.observation_space.shape == env.PAPER_ENV().observation_space.shape
+    assert (env.action_space.low == env.PAPER_ENV().action_space.low).all()
+    leads = 0
+    for seed in range(12):
+        env.reset(seed=seed)
+        lat, heading, speed = env.handover_state(env.ego.lane_index)
+        assert env.sets.initiation.contains(lat, heading, speed), seed
+        assert not env.is_success()
+        leads += len(env.road.vehicles) > 1
+    if name == "drive_straight":
+        assert 0 < leads < 12  # with and without a lead
+
+
+def _run(env: TownOptionEnv, steer: float, seed: int) -> dict[str, object]:
+    env.reset(seed=seed)
+    info: dict[str, object] = {}
+    for _ in range(30):
+        _, _, terminated, _, info = env.step(np.array([0.45, steer]))
+        if terminated:
+            break
+    return info
+
+
+@pytest.mark.parametrize("name", ["change_left_lane", "change_right_lane"])
+def test_lane_change_succeeds_only_inside_the_termination_set(name: str) -> None:
+    env = TOWN_OPTIONS[name]()
+    gentle, steep = sorted((float(env.action_space.low[1]), float(env.action_space.high[1])),
+                           key=abs)
+    for seed in range(5):
+        info = _run(env, gentle, seed)  # least yaw: reaches the target lane closing gently
+        assert info["success"]
+        state = info["handover_state"]
+        assert isinstance(state, tuple)
+        assert env.sets.termination.contains(*state)
+        assert OPTIONS["drive_straight"].initiation.contains(*state)  # the handover
+        rewards = info["rewards"]
+        assert isinstance(rewards, dict) and rewards["r_sub_goal"] == R_SUB_GOAL
+        steep_info = _run(env, steep, seed)  # too steep for drive_straight to take over
+        assert not steep_info["success"]
+        rewards = steep_info["rewards"]
+        assert isinstance(rewards, dict) and rewards["r_c"] == -C1  # a failed handover
+
+
+def test_following_gap_reward_turns_negative_below_the_specs_safe_gap() -> None:
+    text = files("hprl.specs").joinpath("driving.ltl").read_text()
+    safe = float(next(line.split("=")[1].split()[0] for line in text.splitlines()
+                      if line.startswith("const SAFE_GAP_LON")))
+    assert safe_gap(safe) == 0.0
+    assert safe_gap(safe - 0.5) < 0.0 < safe_gap(safe + 0.5)
+    env = TOWN_OPTIONS["drive_straight"]()
+    for seed in range(20):
+        env.reset(seed=seed)
+        if len(env.road.vehicles) > 1:
+            break
+    lead = env.road.vehicles[1]
+    lane = env.road.network.get_lane(env.ego.lane_index)
+    s_ego = lane.local_coordinates(env.ego.position)[0]
+    for gap, sign in ((safe - 3.0, -1.0), (safe + 3.0, 1.0)):
+        lead.position = lane.position(s_ego + env.ego.LENGTH + gap, 0.0)
+        assert np.sign(env.reward_terms()["r_lon"]) == sign, gap
+
+
+def test_handover_places_lie_in_the_followers_start_ranges() -> None:
+    straight = TownDriveStraight.HANDOVER_BEFORE
+    for turn in (TownLeftTurn, TownRightTurn):
+        assert turn.START_BEFORE[0] <= straight <= turn.START_BEFORE[1]
+    for change in (TownChangeLeftLane, TownChangeRightLane):
+        assert change.START_S[0] <= LANE_CHANGE_AT <= change.START_S[1]
+
+
+@pytest.mark.parametrize("chain", ["change_left_lane>drive_straight",
+                                   "right_turn>drive_straight", "drive_straight>right_turn",
+                                   "drive_straight>change_right_lane>drive_straight"])
+def test_reference_controllers_hand_over_in_one_world(chain: str) -> None:
+    names, start = CHAINS[chain]
+    policies = [lambda env, obs, n=n: REFERENCE[n](env) for n in names]
+    results = [run_chain(names, policies, seed, start) for seed in range(1001, 1005)]
+    assert sum(r.success for r in results) >= 3, [r.completed for r in results]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_town_dqn_grid_includes_table_1_range_ends(name: str) -> None:
+    env = make_town_env(name, "dqn")
+    raw = env.unwrapped
+    assert isinstance(raw, TownOptionEnv)
+    low, high = raw.action_space.low, raw.action_space.high
+    actions = np.array([env.action(a) for a in range(int(env.action_space.n))])
+    assert actions.min(axis=0) == pytest.approx(low) and actions.max(axis=0) == (
+        pytest.approx(high))
+    env.reset(seed=0)
+    env.step(0)  # the corner (low throttle, low steer) drives the ego
+    assert raw.ego.control.throttle == pytest.approx(float(low[0]))
+    # the scene envs keep bin centres: the shipped DQN models were trained on them
+    shipped = make_env(name, "dqn")
+    assert shipped.action(0)[0] > shipped.unwrapped.action_space.low[0]
+
+
+@pytest.mark.parametrize("name", ["left_turn", "right_turn"])
+def test_turns_start_with_cross_traffic_the_ego_goes_before(name: str) -> None:
+    env = TOWN_OPTIONS[name]()
+    assert isinstance(env, TownLeftTurn | TownRightTurn)
+    crossing = 0
+    for seed in range(20):
+        env.reset(seed=seed)
+        in_junction, priority_ego, _ = junction_signals(env.road, env.ego)
+        assert not in_junction or priority_ego == 1, seed  # the program released it
+        for car in env.road.vehicles[1:]:
+            crossing += 1
+            lane = env.road.network.get_lane(car.lane_index)
+            to_line = lane.length - StopLine.LENGTH - lane.local_coordinates(car.position)[0]
+            # it can still stop comfortably after the ego has entered the junction
+            assert to_line >= car.speed * env.ENTER_TIME + car.speed**2 / 10.0 - 1e-6
+    assert crossing >= 20
