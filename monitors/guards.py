@@ -10,7 +10,7 @@ as code.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 
 import dd.bdd
 
@@ -75,6 +75,16 @@ class Guards:
 
     def disj(self, a: int, b: int) -> int:
         return int(self.bdd.apply("or", a, b))
+
+    def disj_all(self, items: Iterable[int]) -> int:
+        u = self.false
+        for v in items:
+            u = self.disj(u, v)
+        return u
+
+    def exist(self, names: list[str], u: int) -> int:
+        """∃ names . u (names as the manager's: `a<i>` for atom i)."""
+        return int(self.bdd.exist(names, u)) if names else u
 
     def cube(self, pos: int, neg: int) -> int:
         u = self.true

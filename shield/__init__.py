@@ -1,6 +1,15 @@
-"""hprl.shield: the safety shield around the manoeuvre agents (not built yet).
+"""hprl.shield: a safety shield synthesised from a spec's LTL safety properties.
 
-It will wrap the shipped agents with the shield generated from `specs/driving.ltl`: pass the
-agent's `hprl.agents.control.Control` through when safe, substitute the property's safe
-control when not.
+`Shield.from_spec(spec)` solves the safety game on the properties' monitor automata
+(`game`: the environment picks the observation letter, the shield the control letter;
+letters that cannot happen are excluded with z3, `atoms`) and runs it (`runtime`): the
+proposed control goes through when it keeps every monitor winning, else the closest
+repair does. `shielded(...)` wraps any policy. A spec that cannot be enforced is refused
+with a `ShieldError` naming the observations that force a violation.
 """
+
+from .atoms import ShieldError
+from .game import Game, solve
+from .runtime import Decision, Shield, shielded
+
+__all__ = ["Decision", "Game", "Shield", "ShieldError", "shielded", "solve"]

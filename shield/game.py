@@ -1,0 +1,216 @@
+"""Shield synthesis: the safety game on the properties' monitor automata.
+
+One round of the game is one control step. The environment picks an observation letter,
+then the shield picks a control letter; every property's minimal monitor (Automaton, on
+guards) reads the joint letter. The shield wins a play that never reaches `violated` in
+any monitor. The game is played on the product of the monitors — the shield's choice
+must keep all of them winning at once, since properties share control atoms (`e_stop`
+implies `e_stop_lon`) — restricted to letters that can happen (`atoms.feasible_letters`).
+
+The winning region is the greatest fixed point of "for every feasible observation there
+is a feasible control whose successor stays in the region", computed on guards: a state
+stays when ∀obs ∈ FO ∃ctrl ∈ FC: guard-into-region(obs, ctrl), i.e. when FO implies the
+existential projection of FC ∧ guard-into-region onto the observation atoms (BDDs). A
+spec whose initial state is not winning cannot be enforced; `ShieldError` names the
+observation letters that force a violation whatever the shield does.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+from hprl.ltl.spec import Spec
+from hprl.ltl.transform import FormulaClass, classify
+from hprl.monitors import Automaton, StateLimitError, Verdict, automaton_of
+from hprl.monitors.construction import DEFAULT_MAX_STATES
+from hprl.monitors.guards import Guards, guard_text
+
+from .atoms import Feasible, ShieldError, feasible_letters, split_atoms
+
+Joint = tuple[int, ...]  # one monitor state per property
+
+
+@dataclass(frozen=True)
+class Game:
+    """The solved game: states of the product reachable from the initial one, and for
+    each winning state and feasible observation letter the control letters allowed."""
+
+    properties: tuple[str, ...]
+    automata: tuple[Automaton, ...]
+    atoms: tuple[str, ...]  # all atoms; bit i of a joint letter is atoms[i]
+    obs: Feasible  # over the observation atoms (their own bit order)
+    ctrl: Feasible  # over the control atoms
+    initial: Joint
+    winning: frozenset[Joint]
+    own_winning: tuple[frozenset[int], ...]  # each property's own winning region
+    allowed: dict[tuple[Joint, int], tuple[int, ...]]  # (state, obs letter) -> ctrl letters
+    obs_bits: tuple[int, ...]  # where each observation atom sits in a joint letter
+    ctrl_bits: tuple[int, ...]
+    part_bits: tuple[tuple[int, ...], ...]  # where each monitor's atoms sit
+
+    def joint_letter(self, obs_letter: int, ctrl_letter: int) -> int:
+        return _spread(obs_letter, self.obs_bits) | _spread(ctrl_letter, self.ctrl_bits)
+
+    def step(self, state: Joint, letter: int) -> Joint:
+        """Every monitor's successor on a joint letter."""
+        return tuple(a.successor(s, _gather(letter, bits))
+                     for a, s, bits in zip(self.automata, state, self.part_bits, strict=True))
+
+
+def _spread(letter: int, bits: tuple[int, ...]) -> int:
+    """A player's letter (bit i = its atom i) as bits of the joint letter."""
+    return sum(1 << b for i, b in enumerate(bits) if letter >> i & 1)
+
+
+def _gather(letter: int, bits: tuple[int, ...]) -> int:
+    """A monitor's letter out of the joint letter."""
+    return sum(1 << i for i, b in enumerate(bits) if letter >> b & 1)
+
+
+def solve(spec: Spec, properties: list[str] | None = None,
+          max_states: int = DEFAULT_MAX_STATES) -> Game:
+    """Synthesise: refuse what cannot be shielded (with the reason), else the solved game."""
+    names = list(spec.properties) if properties is None else properties
+    for name in names:
+        if classify(spec.properties[name].formula) is not FormulaClass.SAFETY:
+            raise ShieldError(f"property {name!r} is not a safety property: a shield keeps "
+                              "bad prefixes from happening, so it cannot enforce it (it can "
+                              "still be monitored)")
+    split = split_atoms(spec, names)
+    try:
+        automata = tuple(automaton_of(spec.properties[n].formula, max_states) for n in names)
+    except StateLimitError as err:
+        raise ShieldError(f"{err}: a shield needs every property's whole automaton") from None
+    obs = feasible_letters(spec, split.observation, split.formulas)
+    ctrl = feasible_letters(spec, split.control, split.formulas)
+    atoms = tuple(sorted(split.formulas))
+    g = Guards(len(atoms))
+    index = {a: i for i, a in enumerate(atoms)}
+
+    def bdd_of(letters: tuple[int, ...], keys: tuple[str, ...]) -> int:
+        u = g.false
+        for letter in letters:
+            pos = sum(1 << index[k] for i, k in enumerate(keys) if letter >> i & 1)
+            neg = sum(1 << index[k] for i, k in enumerate(keys) if not letter >> i & 1)
+            u = g.disj(u, g.cube(pos, neg))
+        return u
+
+    fo, fc = bdd_of(obs.letters, obs.atoms), bdd_of(ctrl.letters, ctrl.atoms)
+    feasible = g.conj(fo, fc)
+    # each monitor's edges as BDDs over the joint atoms
+    edges = []
+    for a in automata:
+        local = [index[x] for x in a.atoms]
+        edges.append([[(g.disj_all(g.cube(_spread(p, tuple(local)), _spread(n, tuple(local)))
+                                   for p, n in guard), t) for guard, t in out]
+                      for out in a.edges])
+
+    def joint_edges(state: Joint) -> list[tuple[int, Joint]]:
+        partial: list[tuple[int, Joint]] = [(feasible, ())]
+        for i, s in enumerate(state):
+            nxt = []
+            for u, tup in partial:
+                for guard, t in edges[i][s]:
+                    w = g.conj(u, guard)
+                    if w != g.false:
+                        nxt.append((w, (*tup, t)))
+            partial = nxt
+        return partial
+
+    initial = tuple(a.initial for a in automata)
+    graph: dict[Joint, list[tuple[int, Joint]]] = {}
+    queue = deque([initial])
+    while queue:
+        s = queue.popleft()
+        if s in graph:
+            continue
+        if len(graph) >= max_states:
+            raise ShieldError(f"the product of the monitors has more than {max_states} "
+                              "reachable states")
+        graph[s] = joint_edges(s)
+        queue.extend(t for _, t in graph[s] if t not in graph)
+
+    def violated(s: Joint) -> bool:
+        return any(a.verdicts[x] is Verdict.VIOLATED for a, x in zip(automata, s, strict=True))
+
+    ctrl_vars = [f"a{index[k]}" for k in ctrl.atoms]
+    win = {s for s in graph if not violated(s)}
+    while True:
+        lost = set()
+        for s in win:
+            into = g.disj_all(u for u, t in graph[s] if t in win)
+            possible = g.exist(ctrl_vars, g.conj(fc, into))
+            if g.conj(fo, g.neg(possible)) != g.false:
+                lost.add(s)
+        if not lost:
+            break
+        win -= lost
+    bits = tuple(index[k] for k in obs.atoms)
+    cbits = tuple(index[k] for k in ctrl.atoms)
+    own = tuple(_own_winning(a, tuple(index[y] for y in a.atoms), obs, ctrl, bits, cbits)
+                for a in automata)
+    if initial not in win:
+        alone = [n for n, a, w in zip(names, automata, own, strict=True) if a.initial in w]
+        raise ShieldError(_unenforceable(spec, names, automata, graph, win, g, atoms, fo, fc,
+                                         ctrl_vars, initial, alone))
+    allowed: dict[tuple[Joint, int], tuple[int, ...]] = {}
+    for s in win:
+        for o in obs.letters:
+            ok = []
+            for c in ctrl.letters:
+                letter = _spread(o, bits) | _spread(c, cbits)
+                if tuple(a.successor(x, _gather(letter, tuple(index[y] for y in a.atoms)))
+                         for a, x in zip(automata, s, strict=True)) in win:
+                    ok.append(c)
+            allowed[(s, o)] = tuple(ok)
+    return Game(tuple(names), automata, atoms, obs, ctrl, initial, frozenset(win), own,
+                allowed, bits, cbits, tuple(tuple(index[y] for y in a.atoms) for a in automata))
+
+
+def _own_winning(a: Automaton, local: tuple[int, ...], obs: Feasible, ctrl: Feasible,
+                 bits: tuple[int, ...], cbits: tuple[int, ...]) -> frozenset[int]:
+    """One property's winning region on its own (what `interventions` are blamed on)."""
+    win = {s for s in range(a.num_states) if a.verdicts[s] is not Verdict.VIOLATED}
+    while True:
+        lost = {s for s in win if not all(
+            any(a.successor(s, _gather(_spread(o, bits) | _spread(c, cbits), local)) in win
+                for c in ctrl.letters) for o in obs.letters)}
+        if not lost:
+            return frozenset(win)
+        win -= lost
+
+
+def _unenforceable(spec: Spec, names: list[str], automata: tuple[Automaton, ...],
+                   graph: dict[Joint, list[tuple[int, Joint]]], win: set[Joint], g: Guards,
+                   atoms: tuple[str, ...], fo: int, fc: int, ctrl_vars: list[str],
+                   initial: Joint, alone: list[str]) -> str:
+    """Why the initial state loses: a play where the environment forces a violation."""
+
+    def forcing(s: Joint, safe: set[Joint]) -> int:
+        """The observations after which every feasible control leaves `safe`."""
+        into = g.disj_all(u for u, t in graph[s] if t in safe)
+        return g.conj(fo, g.neg(g.exist(ctrl_vars, g.conj(fc, into))))
+
+    # attractor layers of the violated states: rank k = forced into rank < k in one step
+    rank = {s: 0 for s in graph if any(
+        a.verdicts[x] is Verdict.VIOLATED for a, x in zip(automata, s, strict=True))}
+    layer = 0
+    while initial not in rank:
+        layer += 1
+        safe = set(graph) - set(rank)
+        new = [s for s in safe if forcing(s, safe) != g.false]
+        rank.update((s, layer) for s in new)
+    play, s = [], initial
+    while rank[s]:
+        safe = {t for t in graph if rank.get(t, layer + 1) >= rank[s]}
+        cube = g.cover(forcing(s, safe))[0]
+        play.append(guard_text((cube,), atoms))
+        s = min((t for u, t in graph[s] if g.conj(u, g.cube(*cube)) != g.false),
+                key=lambda t: rank.get(t, layer + 1))
+    lost = [n for n in names if n not in alone]
+    what = (", ".join(lost) if lost else
+            f"{', '.join(names)} together (each alone can be enforced)")
+    steps = "; then ".join(play) if play else "(nothing: violated before any step)"
+    return (f"{spec.file}: no shield can enforce {what}: the environment forces a violation "
+            f"whatever the controls: observe {steps}")

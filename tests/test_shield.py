@@ -1,0 +1,152 @@
+"""The synthesised shield: minimal interference, repairs, refusals, and — on random
+observations and random (also crashing) policies — no spec monitor ever violated."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from hprl.agents.control import Control
+from hprl.ltl import load_spec, parse_spec
+from hprl.monitors import SpecMonitor, Verdict
+from hprl.shield import Shield, ShieldError, shielded
+
+DRIVING = Path(__file__).resolve().parent.parent / "specs" / "driving.ltl"
+SPEC = load_spec(DRIVING)
+SHIELD = Shield.from_spec(SPEC)
+CALM = dict(light="green", speed=3.0, dist_lead=30.0, lat_gap=2.0, lane_change=False,
+            lane_change_away=False, in_junction=False, priority_ego=1, priority_other=0,
+            target_gap=20.0)
+GO = dict(throttle=0.5, brake=0.0, steer=0.1)
+STOP = dict(throttle=0.0, brake=1.0, steer=0.0)
+
+
+def fresh() -> Shield:
+    shield = Shield(SPEC, SHIELD.game)
+    shield.reset()
+    return shield
+
+
+def test_synthesis_of_the_shipped_spec() -> None:
+    t0 = time.process_time()
+    shield = Shield.from_spec(SPEC)
+    assert time.process_time() - t0 < 5  # bar 1 s; noisy CI
+    game = shield.game
+    assert game.initial in game.winning
+    assert game.ctrl.atoms == ("e_stop", "e_stop_lat", "e_stop_lon")
+    # e_stop is e_stop_lon && e_stop_lat: 4 of the 8 control letters can happen
+    assert len(game.ctrl.letters) == 4 and len(game.obs.letters) == 2 ** 8
+    assert game.ctrl.witness[0b111] == {"brake": 1.0, "throttle": 0.0, "steer": 0.0}
+
+
+def test_proposed_control_goes_through_untouched_when_safe() -> None:
+    shield = fresh()
+    for _ in range(5):
+        d = shield.step(CALM, GO)
+        assert d.control is GO and d.interventions == ()
+
+
+def test_red_light_stops_the_car_until_green() -> None:
+    shield = fresh()
+    shield.step(CALM, GO)
+    red = {**CALM, "light": "red"}
+    for _ in range(3):
+        d = shield.step(red, GO)
+        assert d.control == STOP and d.interventions == ("red_light",)
+    d = shield.step(CALM, GO)
+    assert d.control is GO
+
+
+def test_lateral_repair_changes_only_the_steering() -> None:
+    shield = fresh()
+    shield.step(CALM, GO)
+    d = shield.step({**CALM, "lat_gap": 0.5}, GO)  # a neighbour closer than 1 m
+    assert d.control == {**GO, "steer": 0.0} and d.interventions == ("lat_distance",)
+
+
+def test_dataclass_controls_keep_their_type() -> None:
+    shield = fresh()
+    d = shield.step({**CALM, "in_junction": True, "priority_other": 3},
+                    Control(throttle=0.5, brake=0.0, steer=0.2))
+    assert d.control == Control(throttle=0.0, brake=1.0, steer=0.0)
+    assert d.interventions == ("junction_priority",)
+
+
+observations = st.fixed_dictionaries({
+    "light": st.sampled_from(["red", "yellow", "green"]),
+    "speed": st.floats(0, 30),
+    "dist_lead": st.sampled_from([5.0, 14.99, 15.0, 40.0]),
+    "lat_gap": st.sampled_from([0.2, 0.99, 1.0, 3.0]),
+    "lane_change": st.booleans(),
+    "lane_change_away": st.booleans(),
+    "in_junction": st.booleans(),
+    "priority_ego": st.integers(0, 3),
+    "priority_other": st.integers(0, 3),
+    "target_gap": st.sampled_from([3.0, 8.99, 9.0, 30.0]),
+})
+controls = st.one_of(
+    st.fixed_dictionaries({"throttle": st.floats(0, 1), "brake": st.floats(0, 1),
+                           "steer": st.floats(-1, 1)}),
+    st.sampled_from([STOP, {**STOP, "steer": 0.3}, {**GO, "steer": 0.0}, GO]),
+    st.none(),  # the policy raises
+)
+
+
+@given(st.lists(st.tuples(observations, controls), min_size=1, max_size=40))
+def test_shielded_controls_never_violate_any_property(
+        run: list[tuple[dict[str, object], dict[str, float] | None]]) -> None:
+    shield = fresh()
+    monitor = SpecMonitor(SPEC)  # the spec's own monitors, stepping what was sent
+
+    def policy(x: tuple[dict[str, object], dict[str, float] | None]) -> dict[str, float]:
+        if x[1] is None:
+            raise RuntimeError("the network crashed")
+        return x[1]
+
+    act = shielded(shield, policy, observe=lambda x: x[0], stop=STOP)
+    for step in run:
+        sent = act(step)
+        verdicts = monitor.step({**step[0], **sent})
+        assert Verdict.VIOLATED not in verdicts.values(), (step, sent, verdicts)
+
+
+def spec(text: str) -> str:
+    return ("signal light : enum {red, green}\nsignal speed : float\n"
+            "control throttle : float\ncontrol brake : float\n"
+            "prop T_red := light == red\nprop stop := brake == 1.0 && throttle == 0.0\n" + text)
+
+
+@pytest.mark.parametrize("text,message", [
+    ("property p : G(T_red -> stop)\nproperty q : G(T_red -> throttle == 1.0)",
+     "no shield can enforce p, q together (each alone can be enforced): the environment "
+     "forces a violation whatever the controls: observe T_red"),
+    ("property p : G !T_red", "no shield can enforce p: the environment forces a violation "
+     "whatever the controls: observe T_red"),
+    ("property p : G(throttle < speed)", "property 'p': atom 'throttle < speed' reads "
+     "observations (speed) and controls (throttle)"),
+    ("property p : F stop", "property 'p' is not a safety property"),
+])
+def test_refusals(text: str, message: str) -> None:
+    with pytest.raises(ShieldError, match="^.*" + message.replace("(", r"\(").replace(")", r"\)")):
+        Shield.from_spec(parse_spec(spec(text), file="s.ltl"))
+
+
+def test_refusal_plays_the_forcing_observations() -> None:
+    text = spec("property p : G((!T_red & X T_red) -> X X !T_red)")
+    with pytest.raises(ShieldError) as err:
+        Shield.from_spec(parse_spec(text, file="s.ltl"))
+    assert str(err.value).endswith("observe !T_red; then T_red; then T_red")
+
+
+def test_bad_observations_and_controls_are_signal_errors() -> None:
+    from hprl.monitors import SignalError
+
+    shield = fresh()
+    with pytest.raises(SignalError, match="missing observation 'lat_gap'"):
+        shield.step({k: v for k, v in CALM.items() if k != "lat_gap"}, GO)
+    with pytest.raises(SignalError, match="control 'brake'"):
+        shield.step(CALM, {**GO, "brake": float("nan")})
