@@ -5,7 +5,8 @@
 letters that cannot happen are excluded with z3, `atoms`) and runs it (`runtime`): the
 proposed control goes through when it keeps every monitor winning, else the closest
 repair does. `shielded(...)` wraps any policy. A spec that cannot be enforced is refused
-with a `ShieldError` naming the observations that force a violation.
+with a `ShieldError` naming the observations that force a violation. `ShieldWrapper`
+(gymnasium) filters an env's actions.
 """
 
 from .atoms import ShieldError
@@ -13,3 +14,12 @@ from .game import Game, solve
 from .runtime import Decision, Shield, shielded
 
 __all__ = ["Decision", "Game", "Shield", "ShieldError", "shielded", "solve"]
+
+
+def __getattr__(name: str) -> object:
+    """`ShieldWrapper` loads gymnasium: only on first use."""
+    if name in ("ShieldWrapper", "as_control"):
+        from . import wrappers
+
+        return getattr(wrappers, name)
+    raise AttributeError(f"module 'hprl.shield' has no attribute {name!r}")

@@ -3,11 +3,11 @@
 `Shield.step(observation, proposed)` evaluates the observation atoms on the observation
 and the control atoms on the proposed control, looks up which control letters keep every
 monitor in the winning region, and returns the proposed object itself when its letter is
-one of them (minimal interference). Otherwise it picks the allowed letter closest to the
-proposed one (fewest atoms changed) and changes only the control variables that the
-changed atoms read, to the values of that letter's z3 witness; if the kept variables make
-the letter fall outside the allowed ones, every variable of the witness is used (the
-witness realises its letter exactly). Then every monitor steps on the letter sent.
+one of them (minimal interference). Otherwise, for each allowed letter, it changes only the
+control variables that the differing atoms read, to the values of that letter's z3
+witness (if the kept variables spoil the letter, every variable of the witness: the
+witness realises its letter exactly), and sends the repair that changes the fewest
+values. Then every monitor steps on the letter sent.
 """
 
 from __future__ import annotations
@@ -98,21 +98,31 @@ class Shield:
         control: Any = proposed
         blamed: tuple[str, ...] = ()
         if c not in allowed:
-            target = min(allowed, key=lambda x: ((x ^ c).bit_count(), x))
-            changed = {n for i, k in enumerate(game.ctrl.atoms) if (target ^ c) >> i & 1
-                       for n in self._reads[k]}
-            witness = game.ctrl.witness[target]
-            repaired = {**values, **{n: witness[n] for n in changed if n in witness}}
-            sent = self._letter(game.ctrl.atoms, {**observation, **repaired})
-            if sent not in allowed:
-                repaired = {**values, **witness}
-                sent = target
+            repaired, sent, changed = min(
+                (self._repair(observation, values, c, t, allowed) for t in allowed),
+                key=lambda r: (sum(r[0][n] != values.get(n) for n in r[2]),
+                               (r[1] ^ c).bit_count(), r[1]))
             blamed = self._blame(o, c, changed)
             control = _with_values(proposed, repaired)
             c = sent
         self.state = game.step(self.state, game.joint_letter(o, c))
         assert self.state in game.winning  # by construction of `allowed`
         return Decision(control, blamed)
+
+    def _repair(self, observation: Mapping[str, object], values: dict[str, object], c: int,
+                target: int, allowed: tuple[int, ...]
+                ) -> tuple[dict[str, object], int, set[str]]:
+        """Towards `target`: the variables the differing atoms read, set to the witness's
+        values (or, if what is kept spoils that, every variable of the witness)."""
+        witness = self.game.ctrl.witness[target]
+        changed = {n for i, k in enumerate(self.game.ctrl.atoms) if (target ^ c) >> i & 1
+                   for n in self._reads[k] if n in witness}
+        repaired = {**values, **{n: witness[n] for n in changed}}
+        sent = self._letter(self.game.ctrl.atoms, {**observation, **repaired})
+        if sent not in allowed:
+            changed = set(witness)
+            repaired, sent = {**values, **witness}, target
+        return repaired, sent, changed
 
     def _blame(self, o: int, c: int, changed: set[str]) -> tuple[str, ...]:
         """The properties the proposed control would have lost on their own; when only

@@ -150,3 +150,40 @@ def test_bad_observations_and_controls_are_signal_errors() -> None:
         shield.step({k: v for k, v in CALM.items() if k != "lat_gap"}, GO)
     with pytest.raises(SignalError, match="control 'brake'"):
         shield.step(CALM, {**GO, "brake": float("nan")})
+
+
+def test_wrapper_keeps_a_reckless_driver_within_the_spec() -> None:
+    """A real drive_straight scene with a stopped car 30 m ahead and a policy that floors
+    it: through the shield no property is ever violated, the car stops short of the
+    obstacle, and the interventions are reported."""
+    from hprl.agents import Perception, make_env
+    from hprl.agents.envs import ManoeuvreEnv
+    from hprl.agents.world import Traffic
+    from hprl.shield import ShieldWrapper
+
+    env = make_env("drive_straight", config={"duration": 30})
+    perceive = Perception(env)
+    wrapped = ShieldWrapper(env, fresh(), observe=perceive)
+    wrapped.reset(seed=3)
+    base = env.unwrapped
+    assert isinstance(base, ManoeuvreEnv)
+    ego = base.ego
+    base.road.vehicles = [ego]
+    ahead = Traffic(base.road, [0.0, 0.0], speed=0.0)
+    base.place(ahead, ego.lane_index, ego.lane.local_coordinates(ego.position)[0] + 30.0)
+    ahead.target_speed = 0.0
+    base.road.vehicles.append(ahead)
+    monitor = SpecMonitor(SPEC)
+    reasons: set[str] = set()
+    for _ in range(60):
+        row = {k: v for k, v in perceive().items() if k in SPEC.observations}
+        _, _, terminated, truncated, info = wrapped.step([1.0, 0.0])
+        reasons.update(info["shield"]["interventions"])
+        sent = info["shield"]["sent"]
+        verdicts = monitor.step({**row, "throttle": sent.throttle, "brake": sent.brake,
+                                 "steer": sent.steer})
+        assert Verdict.VIOLATED not in verdicts.values(), (row, sent)
+        assert not info.get("crashed"), row
+        if terminated or truncated:
+            break
+    assert wrapped.interventions > 0 and "lon_distance" in reasons
