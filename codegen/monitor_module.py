@@ -1,26 +1,18 @@
 """Standalone Python monitor modules from a spec (`hprl-ltl compile`).
 
-The module holds each property's minimal automaton as a flat transition tuple and a class
-whose `step(<signals>)` evaluates the property's atoms inline and takes one table lookup,
-so it runs without hprl at a few million steps per second. Spec text never reaches the
-output as code: names are checked against an identifier regex and Python's keywords,
-numbers are printed from their parsed values, strings and formulas go through `repr`.
-The output depends only on the spec (no time stamps), so it is byte-for-byte reproducible.
+The module holds each property's minimal automaton and a class whose `step(<signals>)`
+evaluates the property's atoms inline: up to 8 atoms one lookup in a flat transition
+tuple, above that the state's decision diagram as nested conditionals. It runs without
+hprl at a few million steps per second. The output depends only on the spec (no time
+stamps), so it is byte-for-byte reproducible.
 """
 
 from __future__ import annotations
 
-import math
-import os
 import re
-import shutil
-import tempfile
 from pathlib import Path
 
-from hprl.ltl.errors import HprlError, quoted
-from hprl.ltl.formula import BinOp, Cmp, Op
 from hprl.ltl.interpret import Interpreter
-from hprl.ltl.names import name_problem
 from hprl.ltl.spec import Spec
 from hprl.monitors import (
     DEFAULT_MAX_STATES,
@@ -32,21 +24,9 @@ from hprl.monitors import (
 from hprl.monitors.automaton import DENSE_ATOMS
 from hprl.monitors.signals import signals_used
 
+from .emit import CodegenError, identifier, source_of
+
 _PY_TYPE = {"bool": "bool", "int": "int", "float": "float", "enum": "str"}
-
-
-class CodegenError(HprlError, ValueError):
-    """A spec that cannot be turned into a safe module (e.g. a name Python cannot hold)."""
-
-
-def identifier(name: str) -> str:
-    """`name` if it is safe to emit as a Python identifier here; else CodegenError.
-    The rule is the spec checker's (`hprl.ltl.names`), so a checked spec always passes."""
-    problem = name_problem(name)
-    if problem:
-        raise CodegenError(f"{quoted(name)} cannot be used as a name in generated Python: "
-                           f"it {problem}")
-    return name
 
 
 def module_name(spec: Spec) -> str:
@@ -55,58 +35,6 @@ def module_name(spec: Spec) -> str:
     if not stem[0].isalpha():
         stem = f"spec_{stem}"
     return f"{stem}_monitor"
-
-
-class PythonSource:
-    """The source back end of `ltl.interpret`: Python expressions over the step's signal
-    parameters. Names pass `identifier()`, numbers are printed from their values."""
-
-    def number(self, value: int | float) -> str:
-        if isinstance(value, float) and not math.isfinite(value):
-            raise CodegenError(f"{value} cannot be written as a Python literal")
-        return repr(value)
-
-    def signal(self, name: str) -> str:
-        return identifier(name)
-
-    def member(self, name: str) -> str:
-        return repr(identifier(name))  # an enum member: its name as a string literal
-
-    def negate(self, a: str) -> str:
-        return f"(-{a})"
-
-    def absolute(self, a: str) -> str:
-        return f"abs({a})"
-
-    def arith(self, op: str, a: str, b: str, e: BinOp) -> str:
-        if op not in ("+", "-", "*", "/"):
-            raise CodegenError(f"unknown operator {op!r} in {e}")
-        return f"({a} {op} {b})"
-
-    def compare(self, op: str, a: str, b: str) -> str:
-        if op not in Cmp.OPS:
-            raise CodegenError(f"unknown comparison {op!r}")
-        return f"({a} {op} {b})"
-
-    def truth(self, value: bool) -> str:
-        return repr(value)
-
-    def logic(self, op: Op, args: list[str]) -> str:
-        if op is Op.NOT:
-            return f"(not {args[0]})"
-        a, b = args
-        if op is Op.AND:
-            return f"({a} and {b})"
-        if op is Op.OR:
-            return f"({a} or {b})"
-        if op is Op.IMPLIES:
-            return f"((not {a}) or {b})"
-        return f"({a} == {b})"  # EQUIV
-
-
-def source_of(spec: Spec) -> Interpreter[str]:
-    """The walk that prints a spec's atoms as Python source."""
-    return Interpreter(PythonSource(), spec.signals, spec.consts, spec.props)
 
 
 def _tuple(items: list[str], indent: str = "    ", width: int = 96) -> str:
@@ -253,25 +181,3 @@ def monitors() -> dict[str, object]:
     for name, auto in automata.items():
         files[f"{mod}.{name}.dot"] = auto.to_dot(name)
     return files
-
-
-def write(spec: Spec, out_dir: str | Path, max_states: int = DEFAULT_MAX_STATES) -> list[Path]:
-    """Generate into a temporary directory next to `out_dir`, then move into place, so a
-    failure leaves no partial output. Returns the written paths."""
-    files = generate(spec, max_states)  # every error happens before anything touches the disk
-    out = Path(out_dir)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    try:
-        for fname, text in files.items():
-            (tmp / fname).write_text(text, encoding="utf-8")
-        if not out.exists():
-            os.rename(tmp, out)
-        else:
-            for fname in files:
-                os.replace(tmp / fname, out / fname)
-            tmp.rmdir()
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return [out / fname for fname in files]

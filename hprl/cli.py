@@ -158,14 +158,17 @@ def compile(
     spec: SpecArg,
     out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path("."),
     max_states: MaxStates = None,
+    shield: Annotated[bool, typer.Option(
+        "--shield", metavar="", help="Also synthesise the shield and write it as a "
+        "Nagini-annotated module, <spec>_shield.py (prove it with hprl-verify).")] = False,
 ) -> None:
     """Generate a standalone Python monitor module (and a DOT file per property)."""
     loaded = _with_properties(spec, load_spec_or_exit(spec), "compile")
-    for path in _write_module(loaded, out, _state_limit(max_states)):
+    for path in _write_module(loaded, out, _state_limit(max_states), shield):
         typer.echo(str(path))
 
 
-def _write_module(spec: Spec, out: Path, max_states: int) -> list[Path]:
+def _write_module(spec: Spec, out: Path, max_states: int, shield: bool = False) -> list[Path]:
     """`hprl.codegen.write`, with output errors naming the output, and the `.dot` files an
     earlier run wrote for properties the spec no longer has removed."""
     from hprl.codegen import CodegenError, write
@@ -174,7 +177,7 @@ def _write_module(spec: Spec, out: Path, max_states: int) -> list[Path]:
     if out.exists() and not out.is_dir():
         raise _fail(f"{out}: error: output directory is an existing file")
     try:
-        paths = write(spec, out, max_states)
+        paths = write(spec, out, max_states, shield)
     except CodegenError as err:
         raise _fail(f"{spec.file}: error: {err}") from None
     except OSError as err:

@@ -23,34 +23,16 @@ from typing import Any
 import z3
 
 from hprl.ltl.errors import HprlError
-from hprl.ltl.formula import BinOp, Formula, Op, expr_names
+from hprl.ltl.formula import BinOp, Formula, Op
 from hprl.ltl.interpret import Interpreter
 from hprl.ltl.spec import Signal, Spec
+from hprl.monitors.signals import signals_used
 
 MAX_PLAYER_ATOMS = 16  # feasible letters are enumerated: 2^16 at most per player
 
 
 class ShieldError(HprlError, ValueError):
     """A spec a shield cannot be built for; the message says why (and for what)."""
-
-
-def names_read(spec: Spec, f: Formula) -> set[str]:
-    """The signals (observations and controls) an atom or formula reads, props inlined."""
-    out: set[str] = set()
-    todo = [f]
-    while todo:
-        g = todo.pop()
-        for a in g.atoms():
-            atom = a.atom
-            if isinstance(atom, str):
-                if atom in spec.props:
-                    todo.append(spec.props[atom].formula)
-                elif atom in spec.signals:
-                    out.add(atom)
-            elif atom is not None:
-                out.update(n for n in (*expr_names(atom.left), *expr_names(atom.right))
-                           if n in spec.signals)
-    return out
 
 
 @dataclass(frozen=True)
@@ -70,7 +52,7 @@ def split_atoms(spec: Spec, properties: list[str]) -> AtomSplit:
     obs: list[str] = []
     ctrl: list[str] = []
     for key, atom in sorted(formulas.items()):
-        read = names_read(spec, atom)
+        read = signals_used(spec, [atom])
         kinds = {spec.signals[n].is_control for n in read}
         if kinds == {True, False}:
             owner = next(p for p in properties if any(
@@ -93,31 +75,33 @@ class _Z3:
     """The z3 back end of `ltl.interpret`: signals as z3 constants of their type (floats
     are reals: NaN and infinities are not values of a signal), enum members as indices."""
 
-    def __init__(self, spec: Spec) -> None:
+    def __init__(self, spec: Spec, ctx: Any) -> None:
         self.spec = spec
+        self.ctx = ctx
         self.vars: dict[str, Any] = {}
         self.domain: list[Any] = []
         for name, sig in spec.signals.items():
             kind = sig.type.kind
             if kind == "bool":
-                v = z3.Bool(name)
+                v = z3.Bool(name, ctx)
             elif kind == "float":
-                v = z3.Real(name)
+                v = z3.Real(name, ctx)
             else:
-                v = z3.Int(name)
+                v = z3.Int(name, ctx)
             if kind == "enum":
                 self.domain.append(z3.And(v >= 0, v < len(sig.type.members)))
             self.vars[name] = v
         self._member = {m: i for s in spec.signals.values() for i, m in enumerate(s.type.members)}
 
     def number(self, value: int | float) -> Any:
-        return z3.IntVal(value) if isinstance(value, int) else z3.RealVal(Fraction(value))
+        return (z3.IntVal(value, self.ctx) if isinstance(value, int)
+                else z3.RealVal(Fraction(value), self.ctx))
 
     def signal(self, name: str) -> Any:
         return self.vars[name]
 
     def member(self, name: str) -> Any:
-        return z3.IntVal(self._member[name])
+        return z3.IntVal(self._member[name], self.ctx)
 
     def negate(self, a: Any) -> Any:
         return -a
@@ -133,7 +117,7 @@ class _Z3:
                 ">": a > b}[op]
 
     def truth(self, value: bool) -> Any:
-        return z3.BoolVal(value)
+        return z3.BoolVal(value, self.ctx)
 
     def logic(self, op: Op, args: list[Any]) -> Any:
         if op is Op.NOT:
@@ -161,15 +145,17 @@ class Feasible:
 def feasible_letters(spec: Spec, atoms: tuple[str, ...],
                      formulas: Mapping[str, Formula]) -> Feasible:
     """Every realisable letter of these atoms, with a witness (z3 AllSAT, blocking each
-    letter found); witnesses prefer round values (z3 models)."""
-    back = _Z3(spec)
+    letter found). A fresh z3 context each time: the same spec gives the same witnesses,
+    so the generated shield is reproducible byte for byte."""
+    ctx = z3.Context()
+    back = _Z3(spec, ctx)
     walk = Interpreter(back, spec.signals, spec.consts, spec.props)
-    truth = [z3.Bool(f"atom{i}") for i in range(len(atoms))]
-    solver = z3.Solver()
+    truth = [z3.Bool(f"atom{i}", ctx) for i in range(len(atoms))]
+    solver = z3.Solver(ctx=ctx)
     solver.add(*back.domain)
     for t, key in zip(truth, atoms, strict=True):
         solver.add(t == walk.formula(formulas[key]))
-    read = sorted({n for key in atoms for n in names_read(spec, formulas[key])})
+    read = signals_used(spec, [formulas[key] for key in atoms])
     letters: list[int] = []
     witness: dict[int, dict[str, object]] = {}
     while solver.check() == z3.sat:
@@ -181,7 +167,7 @@ def feasible_letters(spec: Spec, atoms: tuple[str, ...],
                                                                  model_completion=True))
                            for n in read}
         solver.add(z3.Or([t != model.eval(t, model_completion=True) for t in truth])
-                   if truth else z3.BoolVal(False))
+                   if truth else z3.BoolVal(False, ctx))
     return Feasible(atoms, tuple(sorted(letters)), witness)
 
 

@@ -33,8 +33,8 @@ Joint = tuple[int, ...]  # one monitor state per property
 
 @dataclass(frozen=True)
 class Game:
-    """The solved game: states of the product reachable from the initial one, and for
-    each winning state and feasible observation letter the control letters allowed."""
+    """The solved game: the monitors, the players' feasible letters (with witnesses), the
+    initial state of the product and its winning region (states reachable from it)."""
 
     properties: tuple[str, ...]
     automata: tuple[Automaton, ...]
@@ -43,19 +43,6 @@ class Game:
     ctrl: Feasible  # over the control atoms
     initial: Joint
     winning: frozenset[Joint]
-    own_winning: tuple[frozenset[int], ...]  # each property's own winning region
-    allowed: dict[tuple[Joint, int], tuple[int, ...]]  # (state, obs letter) -> ctrl letters
-    obs_bits: tuple[int, ...]  # where each observation atom sits in a joint letter
-    ctrl_bits: tuple[int, ...]
-    part_bits: tuple[tuple[int, ...], ...]  # where each monitor's atoms sit
-
-    def joint_letter(self, obs_letter: int, ctrl_letter: int) -> int:
-        return _spread(obs_letter, self.obs_bits) | _spread(ctrl_letter, self.ctrl_bits)
-
-    def step(self, state: Joint, letter: int) -> Joint:
-        """Every monitor's successor on a joint letter."""
-        return tuple(a.successor(s, _gather(letter, bits))
-                     for a, s, bits in zip(self.automata, state, self.part_bits, strict=True))
 
 
 def _spread(letter: int, bits: tuple[int, ...]) -> int:
@@ -148,29 +135,19 @@ def solve(spec: Spec, properties: list[str] | None = None,
         win -= lost
     bits = tuple(index[k] for k in obs.atoms)
     cbits = tuple(index[k] for k in ctrl.atoms)
-    own = tuple(_own_winning(a, tuple(index[y] for y in a.atoms), obs, ctrl, bits, cbits)
-                for a in automata)
     if initial not in win:
-        alone = [n for n, a, w in zip(names, automata, own, strict=True) if a.initial in w]
+        alone = [n for n, a in zip(names, automata, strict=True)
+                 if a.initial in _own_winning(a, tuple(index[y] for y in a.atoms), obs, ctrl,
+                                              bits, cbits)]
         raise ShieldError(_unenforceable(spec, names, automata, graph, win, g, atoms, fo, fc,
                                          ctrl_vars, initial, alone))
-    allowed: dict[tuple[Joint, int], tuple[int, ...]] = {}
-    for s in win:
-        for o in obs.letters:
-            ok = []
-            for c in ctrl.letters:
-                letter = _spread(o, bits) | _spread(c, cbits)
-                if tuple(a.successor(x, _gather(letter, tuple(index[y] for y in a.atoms)))
-                         for a, x in zip(automata, s, strict=True)) in win:
-                    ok.append(c)
-            allowed[(s, o)] = tuple(ok)
-    return Game(tuple(names), automata, atoms, obs, ctrl, initial, frozenset(win), own,
-                allowed, bits, cbits, tuple(tuple(index[y] for y in a.atoms) for a in automata))
+    return Game(tuple(names), automata, atoms, obs, ctrl, initial, frozenset(win))
 
 
 def _own_winning(a: Automaton, local: tuple[int, ...], obs: Feasible, ctrl: Feasible,
                  bits: tuple[int, ...], cbits: tuple[int, ...]) -> frozenset[int]:
-    """One property's winning region on its own (what `interventions` are blamed on)."""
+    """One property's winning region on its own: whether a refused spec's properties are
+    enforceable one by one."""
     win = {s for s in range(a.num_states) if a.verdicts[s] is not Verdict.VIOLATED}
     while True:
         lost = {s for s in win if not all(

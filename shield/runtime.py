@@ -1,144 +1,113 @@
-"""The runtime shield: each control step, let the proposed control through or repair it.
+"""The runtime shield: the generated, Nagini-proved module itself, run each control step.
 
-`Shield.step(observation, proposed)` evaluates the observation atoms on the observation
-and the control atoms on the proposed control, looks up which control letters keep every
-monitor in the winning region, and returns the proposed object itself when its letter is
-one of them (minimal interference). Otherwise, for each allowed letter, it changes only the
-control variables that the differing atoms read, to the values of that letter's z3
-witness (if the kept variables spoil the letter, every variable of the witness: the
-witness realises its letter exactly), and sends the repair that changes the fewest
-values. Then every monitor steps on the letter sent.
+`Shield.from_spec(spec)` synthesises the game, generates the shield module's source
+(`hprl.codegen.shield_module`, the text `hprl-ltl compile --shield` writes and
+`hprl-verify` proves) and runs exactly that text: `step(observation, proposed)` converts
+the inputs to the module's `Observation`/`Control`, calls its `check_functional_safety`
+and returns the proposed object itself when the module returned it (minimal
+interference), else the repair, as an object of the proposed type. Outside Nagini's venv
+the module's contract calls are given a meaning by `hprl.shield.contracts`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Any, TypeVar
 
+from hprl.codegen.shield_module import generate_shield
 from hprl.ltl.spec import Spec
-from hprl.monitors.automaton import pack
-from hprl.monitors.signals import AtomEvaluator, SignalError, check_value
+from hprl.monitors.signals import SignalError, check_value
 
-from .atoms import ShieldError, names_read
-from .game import Game, Joint, solve
+from . import contracts
+from .game import Game, solve
 
 C = TypeVar("C")
 
 
 @dataclass(frozen=True)
 class Decision:
-    """What one step sent: the control, and the properties it was repaired for (empty:
-    the proposed control went through unchanged)."""
+    """What one step sent: the control, and the properties whose monitors the repair
+    moved (empty: the proposed control went through unchanged)."""
 
     control: Any
     interventions: tuple[str, ...]
 
 
-class Shield:
-    """Keeps every monitored property of a spec from being violated, whatever the agent
-    proposes; built by `Shield.from_spec` (synthesis) from a solved `Game`."""
+def load_source(source: str, name: str) -> ModuleType:
+    """Run a generated module's text as a fresh module (no file, no import path)."""
+    contracts.install()
+    digest = hashlib.sha256(source.encode("utf-8")).hexdigest()
+    module = ModuleType(f"hprl_generated_{name}_{digest[:12]}")
+    module.__file__ = f"<generated {name}.py sha256 {digest}>"
+    sys.modules[module.__name__] = module  # dataclasses look their module up
+    exec(compile(source, module.__file__, "exec"), module.__dict__)
+    return module
 
-    def __init__(self, spec: Spec, game: Game) -> None:
+
+class Shield:
+    """Keeps every shielded property of a spec from being violated, whatever the agent
+    proposes, by running the generated shield module of `Shield.from_spec`."""
+
+    def __init__(self, spec: Spec, game: Game, source: str) -> None:
         self.spec = spec
         self.game = game
-        self._evaluator = AtomEvaluator(spec)
-        self._reads = {key: names_read(spec, f) for key, f in
-                       ((k, self._atom(k)) for k in game.ctrl.atoms)}
-        self._obs_signals = sorted({n for k in game.obs.atoms
-                                    for n in names_read(spec, self._atom(k))})
-        self.state: Joint = game.initial
-        for letter, values in game.ctrl.witness.items():  # the witnesses must be exact
-            if self._letter(game.ctrl.atoms, values) != letter:
-                raise ShieldError(f"z3's witness {dict(values)} for control letter {letter} "
-                                  "does not evaluate to it in floating point")
+        self.source = source
+        self.sha256 = hashlib.sha256(source.encode("utf-8")).hexdigest()
+        self.module = load_source(source, "shield")
+        self._members = {n: {m: i for i, m in enumerate(s.type.members)}
+                         for n, s in spec.observations.items() if s.type.kind == "enum"}
+        self._next = [(p, getattr(self.module, f"next_{p}")) for p in game.properties]
+        self.reset()
 
     @classmethod
     def from_spec(cls, spec: Spec, properties: list[str] | None = None) -> Shield:
         """Synthesise the shield of `spec` (every property, or those named)."""
-        return cls(spec, solve(spec, properties))
-
-    def _atom(self, key: str) -> Any:
-        return next(a for p in self.spec.properties.values() for a in p.formula.atoms()
-                    if a.atom_key == key)
-
-    def _letter(self, atoms: tuple[str, ...], env: Mapping[str, object]) -> int:
-        return int(pack(self._evaluator.values(atoms, env)))
+        game = solve(spec, properties)
+        return cls(spec, game, generate_shield(spec, game))
 
     def reset(self) -> None:
-        self.state = self.game.initial
+        self.state = self.module.State(*self.game.initial)
 
-    def allowed(self, observation: Mapping[str, object]) -> tuple[int, ...]:
-        """The control letters that keep every monitor winning after this observation."""
-        return self.game.allowed[(self.state, self._observe(observation))]
-
-    def _observe(self, observation: Mapping[str, object]) -> int:
-        for name in self._obs_signals:
+    def _observation(self, observation: Mapping[str, object]) -> Any:
+        fields = {}
+        for name, sig in self.spec.observations.items():
             if name not in observation:
                 raise SignalError(f"missing observation {name!r}")
-            problem = check_value(self.spec.signals[name], observation[name])
+            value = observation[name]
+            problem = check_value(sig, value)
             if problem:
                 raise SignalError(f"observation {name!r}: {problem}")
-        return self._letter(self.game.obs.atoms, observation)
+            fields[name] = self._members[name][str(value)] if name in self._members else value
+        return self.module.Observation(**fields)
 
     def step(self, observation: Mapping[str, object], proposed: C) -> Decision:
-        """One control step: the control to send and why it differs, if it does."""
-        game = self.game
-        o = self._observe(observation)
+        """One control step: the control to send and which monitors it had to move."""
+        o = self._observation(observation)
         values = _values_of(proposed)
-        for name in self.spec.controls:
-            if name in values:
-                problem = check_value(self.spec.signals[name], values[name])
-                if problem:
-                    raise SignalError(f"control {name!r}: {problem}")
-        allowed = game.allowed[(self.state, o)]
-        env = {**observation, **values}
-        c = self._letter(game.ctrl.atoms, env)
-        control: Any = proposed
-        blamed: tuple[str, ...] = ()
-        if c not in allowed:
-            repaired, sent, changed = min(
-                (self._repair(observation, values, c, t, allowed) for t in allowed),
-                key=lambda r: (sum(r[0][n] != values.get(n) for n in r[2]),
-                               (r[1] ^ c).bit_count(), r[1]))
-            blamed = self._blame(o, c, changed)
-            control = _with_values(proposed, repaired)
-            c = sent
-        self.state = game.step(self.state, game.joint_letter(o, c))
-        assert self.state in game.winning  # by construction of `allowed`
-        return Decision(control, blamed)
-
-    def _repair(self, observation: Mapping[str, object], values: dict[str, object], c: int,
-                target: int, allowed: tuple[int, ...]
-                ) -> tuple[dict[str, object], int, set[str]]:
-        """Towards `target`: the variables the differing atoms read, set to the witness's
-        values (or, if what is kept spoils that, every variable of the witness)."""
-        witness = self.game.ctrl.witness[target]
-        changed = {n for i, k in enumerate(self.game.ctrl.atoms) if (target ^ c) >> i & 1
-                   for n in self._reads[k] if n in witness}
-        repaired = {**values, **{n: witness[n] for n in changed}}
-        sent = self._letter(self.game.ctrl.atoms, {**observation, **repaired})
-        if sent not in allowed:
-            changed = set(witness)
-            repaired, sent = {**values, **witness}, target
-        return repaired, sent, changed
-
-    def _blame(self, o: int, c: int, changed: set[str]) -> tuple[str, ...]:
-        """The properties the proposed control would have lost on their own; when only
-        their combination loses, those whose atoms read a changed control."""
-        game = self.game
-        nxt = game.step(self.state, game.joint_letter(o, c))
-        own = tuple(name for name, s, w in zip(game.properties, nxt, game.own_winning,
-                                                strict=True) if s not in w)
-        if own:
-            return own
-        return tuple(name for name, a in zip(game.properties, game.automata, strict=True)
-                     if any(self._reads.get(k, set()) & changed for k in a.atoms))
+        for name, sig in self.spec.controls.items():
+            if name not in values:
+                raise SignalError(f"missing control {name!r}")
+            problem = check_value(sig, values[name])
+            if problem:
+                raise SignalError(f"control {name!r}: {problem}")
+        c = self.module.Control(**{n: values[n] for n in self.spec.controls})
+        before = self.state
+        self.state, sent = self.module.check_functional_safety(before, o, c)
+        if sent is c:
+            return Decision(proposed, ())
+        moved = tuple(p for p, step in self._next
+                      if step(getattr(before, p), o, c) != getattr(self.state, p))
+        repaired = {**values, **{n: getattr(sent, n) for n in self.spec.controls}}
+        return Decision(_with_values(proposed, repaired), moved)
 
     def __repr__(self) -> str:
         return (f"<Shield {self.spec.file}: {len(self.game.properties)} properties, "
-                f"{len(self.game.winning)} winning states>")
+                f"{len(self.game.winning)} winning states, module sha256 {self.sha256[:12]}>")
 
 
 def _values_of(control: object) -> dict[str, object]:

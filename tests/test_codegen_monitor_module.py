@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from hprl.cli import ltl_app
 from hprl.codegen import CodegenError, generate, write
-from hprl.codegen.monitor_module import identifier
+from hprl.codegen.emit import identifier
 from hprl.ltl import load_spec, parse_spec
 from hprl.ltl.parser import MAX_NESTING
 from hprl.monitors import SpecMonitor

@@ -26,7 +26,7 @@ STOP = dict(throttle=0.0, brake=1.0, steer=0.0)
 
 
 def fresh() -> Shield:
-    shield = Shield(SPEC, SHIELD.game)
+    shield = Shield(SPEC, SHIELD.game, SHIELD.source)
     shield.reset()
     return shield
 
@@ -187,3 +187,36 @@ def test_wrapper_keeps_a_reckless_driver_within_the_spec() -> None:
         if terminated or truncated:
             break
     assert wrapped.interventions > 0 and "lon_distance" in reasons
+
+
+def test_what_runs_is_what_was_proved() -> None:
+    """The shield runs the text of proofs/generated/driving_shield.py, byte for byte, and
+    regenerating proofs/ from the shipped spec changes nothing."""
+    from hprl.codegen import generate_all
+
+    proved = DRIVING.parent.parent / "proofs" / "generated"
+    assert SHIELD.source == (proved / "driving_shield.py").read_text(encoding="utf-8")
+    for name, text in generate_all(SPEC, shield=True).items():
+        assert (proved / name).read_text(encoding="utf-8") == text, name
+
+
+def test_generated_transitions_are_the_automata() -> None:
+    """Every monitor transition of the module equals its automaton on every state and
+    every feasible pair of observation and control letters (z3's witnesses as inputs)."""
+    game, module = SHIELD.game, SHIELD.module
+    members = {n: {m: i for i, m in enumerate(s.type.members)}
+               for n, s in SPEC.observations.items()}
+    for o_letter, o_values in game.obs.witness.items():
+        o = module.Observation(**{n: members[n].get(o_values.get(n, v), o_values.get(n, v))
+                                  if members.get(n) else o_values.get(n, v)
+                                  for n, v in CALM.items()})
+        for c_letter, c_values in game.ctrl.witness.items():
+            c = module.Control(**{**GO, **c_values})
+            joint = {**dict(zip(game.obs.atoms, (bool(o_letter >> i & 1) for i in
+                                                 range(len(game.obs.atoms))), strict=True)),
+                     **dict(zip(game.ctrl.atoms, (bool(c_letter >> i & 1) for i in
+                                                  range(len(game.ctrl.atoms))), strict=True))}
+            for name, auto in zip(game.properties, game.automata, strict=True):
+                step = getattr(module, f"next_{name}")
+                for s in range(auto.num_states):
+                    assert step(s, o, c) == auto.successor(s, auto.encode(joint)), (name, s)
