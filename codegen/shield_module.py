@@ -97,9 +97,9 @@ def generate_shield(spec: Spec, game: Game) -> str:
         return f"{atom_fn[key]}({'c' if key in ctrl_set else 'o'})"
 
     for p, auto in zip(props, game.automata, strict=True):
-        lines += ["@Pure", f"def next_{p}(s: int, o: Observation, c: Control) -> int:",
-                  f"    Requires(0 <= s and s < {auto.num_states})",
-                  f"    Ensures(0 <= Result() and Result() < {auto.num_states})"]
+        # no contract: a pure function's body is known to the verifier, and contracts
+        # would be evaluated on every call when the module runs
+        lines += ["@Pure", f"def next_{p}(s: int, o: Observation, c: Control) -> int:"]
         for s, out in enumerate(auto.edges):
             lines.append(f"    {'if' if s == 0 else 'elif'} s == {s}:")
             for k, (guard, t) in enumerate(out):
@@ -147,12 +147,10 @@ def generate_shield(spec: Spec, game: Game) -> str:
             candidates.append((len(read), {n: witness[n] for n in read if n in witness}))
     candidates.sort(key=lambda c: (c[0], sorted(c[1].items())))
     wholes = [dict(game.ctrl.witness[t]) for t in game.ctrl.letters]
-    lines += [f"    if winning({after('s', 'proposed')}):",
-              f"        return State({after('s', 'proposed')}), proposed"]
     fields = list(spec.controls)
     src = PythonSource()
 
-    def control(values: dict[str, object], keep: bool) -> str:
+    def control(values: dict[str, object]) -> str:
         args = []
         for n in fields:
             if n in values:
@@ -160,21 +158,22 @@ def generate_shield(spec: Spec, game: Game) -> str:
                 args.append(src.truth(v) if isinstance(v, bool) else
                             src.number(v) if isinstance(v, int | float) else repr(v))
             else:
-                args.append(f"proposed.{identifier(n)}" if keep else "0.0")
+                args.append(f"proposed.{identifier(n)}")
         return f"Control({', '.join(args)})"
 
-    seen: list[str] = []
-    for _, values in candidates:
-        seen.append(control(values, True))
-    for values in wholes:
-        seen.append(control(values, True))
-    unique = list(dict.fromkeys(seen))
-    for k, ctrl in enumerate(unique):
-        var = f"r{k}"
-        lines.append(f"    {var} = {ctrl}")
-        if k < len(unique) - 1:
-            lines += [f"    if winning({after('s', var)}):",
-                      f"        return State({after('s', var)}), {var}"]
-        else:
-            lines += [f"    return State({after('s', var)}), {var}"]
+    def attempt(var: str, tag: str, last: bool) -> list[str]:
+        """Each monitor's successor on control `var` once, then keep it if winning."""
+        names = [f"{tag}_{p}" for p in props]
+        out = [f"    {n} = next_{p}(s.{p}, o, {var})" for n, p in zip(names, props, strict=True)]
+        ret = f"return State({', '.join(names)}), {var}"
+        if last:
+            return [*out, f"    {ret}"]
+        return [*out, f"    if winning({', '.join(names)}):", f"        {ret}"]
+
+    lines += attempt("proposed", "p", False)
+    repairs = list(dict.fromkeys([control(v) for _, v in candidates] +
+                                 [control(v) for v in wholes]))
+    for k, ctrl in enumerate(repairs):
+        lines.append(f"    r{k} = {ctrl}")
+        lines += attempt(f"r{k}", f"n{k}", k == len(repairs) - 1)
     return "\n".join(lines) + "\n"

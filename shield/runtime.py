@@ -62,6 +62,8 @@ class Shield:
         self._members = {n: {m: i for i, m in enumerate(s.type.members)}
                          for n, s in spec.observations.items() if s.type.kind == "enum"}
         self._next = [(p, getattr(self.module, f"next_{p}")) for p in game.properties]
+        self._observed = tuple(spec.observations.items())
+        self._controls = tuple(spec.controls.items())
         self.reset()
 
     @classmethod
@@ -75,7 +77,7 @@ class Shield:
 
     def _observation(self, observation: Mapping[str, object]) -> Any:
         fields = {}
-        for name, sig in self.spec.observations.items():
+        for name, sig in self._observed:
             if name not in observation:
                 raise SignalError(f"missing observation {name!r}")
             value = observation[name]
@@ -89,20 +91,20 @@ class Shield:
         """One control step: the control to send and which monitors it had to move."""
         o = self._observation(observation)
         values = _values_of(proposed)
-        for name, sig in self.spec.controls.items():
+        for name, sig in self._controls:
             if name not in values:
                 raise SignalError(f"missing control {name!r}")
             problem = check_value(sig, values[name])
             if problem:
                 raise SignalError(f"control {name!r}: {problem}")
-        c = self.module.Control(**{n: values[n] for n in self.spec.controls})
+        c = self.module.Control(**{n: values[n] for n, _ in self._controls})
         before = self.state
         self.state, sent = self.module.check_functional_safety(before, o, c)
         if sent is c:
             return Decision(proposed, ())
         moved = tuple(p for p, step in self._next
                       if step(getattr(before, p), o, c) != getattr(self.state, p))
-        repaired = {**values, **{n: getattr(sent, n) for n in self.spec.controls}}
+        repaired = {**values, **{n: getattr(sent, n) for n, _ in self._controls}}
         return Decision(_with_values(proposed, repaired), moved)
 
     def __repr__(self) -> str:

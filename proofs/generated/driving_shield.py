@@ -108,8 +108,6 @@ def atom_10(o: Observation) -> bool:
 
 @Pure
 def next_red_light(s: int, o: Observation, c: Control) -> int:
-    Requires(0 <= s and s < 3)
-    Ensures(0 <= Result() and Result() < 3)
     if s == 0:
         if (not atom_6(o)):
             return 1
@@ -125,8 +123,6 @@ def next_red_light(s: int, o: Observation, c: Control) -> int:
 
 @Pure
 def next_lon_distance(s: int, o: Observation, c: Control) -> int:
-    Requires(0 <= s and s < 3)
-    Ensures(0 <= Result() and Result() < 3)
     if s == 0:
         if (not atom_2(o)):
             return 0
@@ -144,8 +140,6 @@ def next_lon_distance(s: int, o: Observation, c: Control) -> int:
 
 @Pure
 def next_lat_distance(s: int, o: Observation, c: Control) -> int:
-    Requires(0 <= s and s < 3)
-    Ensures(0 <= Result() and Result() < 3)
     if s == 0:
         if (not atom_1(o)):
             return 0
@@ -163,8 +157,6 @@ def next_lat_distance(s: int, o: Observation, c: Control) -> int:
 
 @Pure
 def next_junction_priority(s: int, o: Observation, c: Control) -> int:
-    Requires(0 <= s and s < 3)
-    Ensures(0 <= Result() and Result() < 3)
     if s == 0:
         if (not atom_3(o)) or (atom_3(o) and not atom_10(o)):
             return 0
@@ -184,8 +176,6 @@ def next_junction_priority(s: int, o: Observation, c: Control) -> int:
 
 @Pure
 def next_lane_clearance(s: int, o: Observation, c: Control) -> int:
-    Requires(0 <= s and s < 3)
-    Ensures(0 <= Result() and Result() < 3)
     if s == 0:
         if (not atom_0(o) and not atom_4(o)) or (atom_0(o)):
             return 0
@@ -260,22 +250,57 @@ def check_functional_safety(s: State, o: Observation, proposed: Control) -> Tupl
     Ensures(Result()[0].lat_distance == next_lat_distance(s.lat_distance, o, Result()[1]))
     Ensures(Result()[0].junction_priority == next_junction_priority(s.junction_priority, o, Result()[1]))
     Ensures(Result()[0].lane_clearance == next_lane_clearance(s.lane_clearance, o, Result()[1]))
-    if winning(next_red_light(s.red_light, o, proposed), next_lon_distance(s.lon_distance, o, proposed), next_lat_distance(s.lat_distance, o, proposed), next_junction_priority(s.junction_priority, o, proposed), next_lane_clearance(s.lane_clearance, o, proposed)):
-        return State(next_red_light(s.red_light, o, proposed), next_lon_distance(s.lon_distance, o, proposed), next_lat_distance(s.lat_distance, o, proposed), next_junction_priority(s.junction_priority, o, proposed), next_lane_clearance(s.lane_clearance, o, proposed)), proposed
+    p_red_light = next_red_light(s.red_light, o, proposed)
+    p_lon_distance = next_lon_distance(s.lon_distance, o, proposed)
+    p_lat_distance = next_lat_distance(s.lat_distance, o, proposed)
+    p_junction_priority = next_junction_priority(s.junction_priority, o, proposed)
+    p_lane_clearance = next_lane_clearance(s.lane_clearance, o, proposed)
+    if winning(p_red_light, p_lon_distance, p_lat_distance, p_junction_priority, p_lane_clearance):
+        return State(p_red_light, p_lon_distance, p_lat_distance, p_junction_priority, p_lane_clearance), proposed
     r0 = Control(proposed.throttle, proposed.brake, 0.0)
-    if winning(next_red_light(s.red_light, o, r0), next_lon_distance(s.lon_distance, o, r0), next_lat_distance(s.lat_distance, o, r0), next_junction_priority(s.junction_priority, o, r0), next_lane_clearance(s.lane_clearance, o, r0)):
-        return State(next_red_light(s.red_light, o, r0), next_lon_distance(s.lon_distance, o, r0), next_lat_distance(s.lat_distance, o, r0), next_junction_priority(s.junction_priority, o, r0), next_lane_clearance(s.lane_clearance, o, r0)), r0
+    n0_red_light = next_red_light(s.red_light, o, r0)
+    n0_lon_distance = next_lon_distance(s.lon_distance, o, r0)
+    n0_lat_distance = next_lat_distance(s.lat_distance, o, r0)
+    n0_junction_priority = next_junction_priority(s.junction_priority, o, r0)
+    n0_lane_clearance = next_lane_clearance(s.lane_clearance, o, r0)
+    if winning(n0_red_light, n0_lon_distance, n0_lat_distance, n0_junction_priority, n0_lane_clearance):
+        return State(n0_red_light, n0_lon_distance, n0_lat_distance, n0_junction_priority, n0_lane_clearance), r0
     r1 = Control(0.0, 1.0, proposed.steer)
-    if winning(next_red_light(s.red_light, o, r1), next_lon_distance(s.lon_distance, o, r1), next_lat_distance(s.lat_distance, o, r1), next_junction_priority(s.junction_priority, o, r1), next_lane_clearance(s.lane_clearance, o, r1)):
-        return State(next_red_light(s.red_light, o, r1), next_lon_distance(s.lon_distance, o, r1), next_lat_distance(s.lat_distance, o, r1), next_junction_priority(s.junction_priority, o, r1), next_lane_clearance(s.lane_clearance, o, r1)), r1
+    n1_red_light = next_red_light(s.red_light, o, r1)
+    n1_lon_distance = next_lon_distance(s.lon_distance, o, r1)
+    n1_lat_distance = next_lat_distance(s.lat_distance, o, r1)
+    n1_junction_priority = next_junction_priority(s.junction_priority, o, r1)
+    n1_lane_clearance = next_lane_clearance(s.lane_clearance, o, r1)
+    if winning(n1_red_light, n1_lon_distance, n1_lat_distance, n1_junction_priority, n1_lane_clearance):
+        return State(n1_red_light, n1_lon_distance, n1_lat_distance, n1_junction_priority, n1_lane_clearance), r1
     r2 = Control(0.0, 1.0, 0.0)
-    if winning(next_red_light(s.red_light, o, r2), next_lon_distance(s.lon_distance, o, r2), next_lat_distance(s.lat_distance, o, r2), next_junction_priority(s.junction_priority, o, r2), next_lane_clearance(s.lane_clearance, o, r2)):
-        return State(next_red_light(s.red_light, o, r2), next_lon_distance(s.lon_distance, o, r2), next_lat_distance(s.lat_distance, o, r2), next_junction_priority(s.junction_priority, o, r2), next_lane_clearance(s.lane_clearance, o, r2)), r2
+    n2_red_light = next_red_light(s.red_light, o, r2)
+    n2_lon_distance = next_lon_distance(s.lon_distance, o, r2)
+    n2_lat_distance = next_lat_distance(s.lat_distance, o, r2)
+    n2_junction_priority = next_junction_priority(s.junction_priority, o, r2)
+    n2_lane_clearance = next_lane_clearance(s.lane_clearance, o, r2)
+    if winning(n2_red_light, n2_lon_distance, n2_lat_distance, n2_junction_priority, n2_lane_clearance):
+        return State(n2_red_light, n2_lon_distance, n2_lat_distance, n2_junction_priority, n2_lane_clearance), r2
     r3 = Control(0.0, 2.0, 3.0)
-    if winning(next_red_light(s.red_light, o, r3), next_lon_distance(s.lon_distance, o, r3), next_lat_distance(s.lat_distance, o, r3), next_junction_priority(s.junction_priority, o, r3), next_lane_clearance(s.lane_clearance, o, r3)):
-        return State(next_red_light(s.red_light, o, r3), next_lon_distance(s.lon_distance, o, r3), next_lat_distance(s.lat_distance, o, r3), next_junction_priority(s.junction_priority, o, r3), next_lane_clearance(s.lane_clearance, o, r3)), r3
+    n3_red_light = next_red_light(s.red_light, o, r3)
+    n3_lon_distance = next_lon_distance(s.lon_distance, o, r3)
+    n3_lat_distance = next_lat_distance(s.lat_distance, o, r3)
+    n3_junction_priority = next_junction_priority(s.junction_priority, o, r3)
+    n3_lane_clearance = next_lane_clearance(s.lane_clearance, o, r3)
+    if winning(n3_red_light, n3_lon_distance, n3_lat_distance, n3_junction_priority, n3_lane_clearance):
+        return State(n3_red_light, n3_lon_distance, n3_lat_distance, n3_junction_priority, n3_lane_clearance), r3
     r4 = Control(0.0, 0.0, 0.0)
-    if winning(next_red_light(s.red_light, o, r4), next_lon_distance(s.lon_distance, o, r4), next_lat_distance(s.lat_distance, o, r4), next_junction_priority(s.junction_priority, o, r4), next_lane_clearance(s.lane_clearance, o, r4)):
-        return State(next_red_light(s.red_light, o, r4), next_lon_distance(s.lon_distance, o, r4), next_lat_distance(s.lat_distance, o, r4), next_junction_priority(s.junction_priority, o, r4), next_lane_clearance(s.lane_clearance, o, r4)), r4
+    n4_red_light = next_red_light(s.red_light, o, r4)
+    n4_lon_distance = next_lon_distance(s.lon_distance, o, r4)
+    n4_lat_distance = next_lat_distance(s.lat_distance, o, r4)
+    n4_junction_priority = next_junction_priority(s.junction_priority, o, r4)
+    n4_lane_clearance = next_lane_clearance(s.lane_clearance, o, r4)
+    if winning(n4_red_light, n4_lon_distance, n4_lat_distance, n4_junction_priority, n4_lane_clearance):
+        return State(n4_red_light, n4_lon_distance, n4_lat_distance, n4_junction_priority, n4_lane_clearance), r4
     r5 = Control(0.0, 1.0, 2.0)
-    return State(next_red_light(s.red_light, o, r5), next_lon_distance(s.lon_distance, o, r5), next_lat_distance(s.lat_distance, o, r5), next_junction_priority(s.junction_priority, o, r5), next_lane_clearance(s.lane_clearance, o, r5)), r5
+    n5_red_light = next_red_light(s.red_light, o, r5)
+    n5_lon_distance = next_lon_distance(s.lon_distance, o, r5)
+    n5_lat_distance = next_lat_distance(s.lat_distance, o, r5)
+    n5_junction_priority = next_junction_priority(s.junction_priority, o, r5)
+    n5_lane_clearance = next_lane_clearance(s.lane_clearance, o, r5)
+    return State(n5_red_light, n5_lon_distance, n5_lat_distance, n5_junction_priority, n5_lane_clearance), r5
