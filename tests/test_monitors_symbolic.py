@@ -3,7 +3,6 @@ partitions, decision diagrams, state limits, on-the-fly and product monitors, 64
 
 from __future__ import annotations
 
-import importlib.util
 import pickle
 import random
 import time
@@ -34,6 +33,7 @@ from hprl.monitors.product import Product, components
 from hprl.monitors.trace import run_letters
 
 from monitor_reference import dense_monitor
+from test_codegen_monitor_module import load
 from test_monitors_differential import FUTURE, WITH_PAST, random_formula
 
 V, S, P = Verdict.VIOLATED, Verdict.SATISFIED, Verdict.PENDING
@@ -185,14 +185,6 @@ def test_step_rejects_what_is_not_a_bool_or_a_letter() -> None:
         compile_monitor(None)  # type: ignore[arg-type]
 
 
-def _load(path: Path) -> object:
-    spec = importlib.util.spec_from_file_location(path.stem, path)
-    assert spec and spec.loader
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_generated_module_with_many_atoms_agrees(tmp_path: Path) -> None:
     names = [f"s{i}" for i in range(12)]
     text = "".join(f"signal {n} : bool\n" for n in names) + "signal x : float\n"
@@ -200,7 +192,7 @@ def test_generated_module_with_many_atoms_agrees(tmp_path: Path) -> None:
              "(s5 & (s6 S s7) & !s8 & (s9 | s10) & Y s11)))\n")
     spec = parse_spec(text, file=str(tmp_path / "wide.ltl"))
     write(spec, tmp_path / "gen")
-    mod = _load(tmp_path / "gen" / "wide_monitor.py")
+    mod = load(tmp_path / "gen" / "wide_monitor.py")
     gen, ref = mod.wide(), SpecMonitor(spec)  # type: ignore[attr-defined]
     assert "nested conditionals" in (tmp_path / "gen" / "wide_monitor.py").read_text()
     rng = random.Random(4)
