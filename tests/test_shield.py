@@ -220,3 +220,31 @@ def test_generated_transitions_are_the_automata() -> None:
                 step = getattr(module, f"next_{name}")
                 for s in range(auto.num_states):
                     assert step(s, o, c) == auto.successor(s, auto.encode(joint)), (name, s)
+
+
+def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() -> None:
+    """z3 over the generated module's own text and each formula's bounded semantics: the
+    shipped shield survives 8 steps of arbitrary inputs; with the full stop weakened to
+    brake 0.9 a red light breaks it."""
+    from hprl.shield.bmc import bmc
+
+    assert bmc(SPEC, SHIELD.game.properties, SHIELD.source, k=8) is None
+    weak = SHIELD.source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
+    assert weak != SHIELD.source
+    cex = bmc(SPEC, SHIELD.game.properties, weak, k=8)
+    assert cex is not None and cex.property == "red_light"
+    assert any(o["light"] == "red" for o, _ in cex.steps)
+    # replayed through the weakened module, the spec's own monitor sees the violation
+    from hprl.shield.runtime import load_source
+
+    module = load_source(weak, "weak")
+    members = {"red": 0, "yellow": 1, "green": 2}
+    state = module.State(*SHIELD.game.initial)
+    monitor = SpecMonitor(SPEC)
+    verdicts = {}
+    for o, c in cex.steps:
+        obs = module.Observation(**{**o, "light": members[str(o["light"])]})
+        state, sent = module.check_functional_safety(state, obs, module.Control(**c))
+        verdicts = monitor.step({**o, "throttle": sent.throttle, "brake": sent.brake,
+                                 "steer": sent.steer})
+    assert verdicts["red_light"] is Verdict.VIOLATED
