@@ -89,7 +89,7 @@ class _Module:
         if isinstance(e, ast.BoolOp):
             parts = [self._expr(v, env) for v in e.values]
             return z3.And(*parts) if isinstance(e.op, ast.And) else z3.Or(*parts)
-        if isinstance(e, ast.UnaryOp):
+        if isinstance(e, ast.UnaryOp) and isinstance(e.op, ast.Not | ast.USub):
             v = self._expr(e.operand, env)
             return z3.Not(v) if isinstance(e.op, ast.Not) else -v
         if isinstance(e, ast.BinOp):
@@ -100,7 +100,8 @@ class _Module:
                 return a - b
             if isinstance(e.op, ast.Mult):
                 return a * b
-            return a / b
+            if isinstance(e.op, ast.Div):
+                return a / b
         if isinstance(e, ast.Compare) and len(e.ops) == 1:
             a, b = self._expr(e.left, env), self._expr(e.comparators[0], env)
             cmp = {ast.Lt: a < b, ast.LtE: a <= b, ast.Gt: a > b, ast.GtE: a >= b,
