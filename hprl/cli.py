@@ -219,10 +219,11 @@ def demo(
     ),
     episodes: Annotated[int, typer.Option(min=1, help="Episodes per shipped agent.")] = 3,
 ) -> None:
-    """The main job on shipped defaults: spec, monitors, example trace, every agent.
+    """The main job on shipped defaults: spec, monitors, shield, example trace, agents.
 
-    Checks and compiles the shipped driving spec, monitors the shipped example trace, and
-    loads and runs every shipped agent for a few seeded episodes.
+    Checks the shipped driving spec and compiles its monitors and shield, monitors the
+    shipped example trace, runs every shipped agent for a few seeded episodes, then again
+    behind the shield with the spec's monitors watching.
     """
     from hprl.agents.catalog import ALGO_NAMES, NAMES
     from hprl.agents.models import ModelError, load_model
@@ -234,8 +235,8 @@ def demo(
     spec = load_spec_or_exit(spec_path)
     _print_summary(spec_path, spec)
 
-    typer.echo(f"== 2. generating standalone monitors into {out}")
-    for path in _write_module(spec, out, _state_limit(None)):
+    typer.echo(f"== 2. generating standalone monitors and the shield into {out}")
+    for path in _write_module(spec, out, _state_limit(None), shield=True):
         typer.echo(f"  {path}")
 
     trace = default_trace_path()
@@ -258,6 +259,22 @@ def demo(
             typer.echo(
                 f"  {agent:<18} {algo:<5} success {r.success_rate:6.1%}  "
                 f"collisions {r.collision_rate:6.1%}  mean return {r.mean_return:8.2f}"
+            )
+
+    from hprl.agents.shielded import run_shielded
+    from hprl.shield import Shield
+
+    shield = Shield.from_spec(spec)
+    typer.echo(f"== 5. every shipped agent behind the shield ({shield.sha256[:12]}, the "
+               f"module written in step 2), the spec's monitors watching")
+    for agent in NAMES:
+        for algo in ALGO_NAMES:
+            s = run_shielded(load_model(agent, algo), agent, algo, spec, shield, episodes,
+                             10_000)
+            typer.echo(
+                f"  {agent:<18} {algo:<5} success {s.success_rate:6.1%}  "
+                f"collisions {s.collision_rate:6.1%}  shield changed {s.interventions:4d} of "
+                f"{s.steps:4d} controls, violations {s.violations}"
             )
 
 

@@ -248,3 +248,12 @@ def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() ->
         verdicts = monitor.step({**o, "throttle": sent.throttle, "brake": sent.brake,
                                  "steer": sent.steer})
     assert verdicts["red_light"] is Verdict.VIOLATED
+
+
+def test_a_shipped_agent_drives_behind_the_shield() -> None:
+    from hprl.agents.models import load_model
+    from hprl.agents.shielded import run_shielded
+
+    r = run_shielded(load_model("drive_straight", "ddpg"), "drive_straight", "ddpg", SPEC,
+                     fresh(), episodes=1, first_seed=10_000)
+    assert r.steps > 50 and r.violations == 0 and r.collision_rate == 0.0
