@@ -15,7 +15,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from hprl.ltl.spec import Spec
 from hprl.monitors import SpecMonitor, Verdict
-from hprl.shield import Shield, ShieldWrapper
+from hprl.shield import Shield
+from hprl.shield.wrappers import ShieldWrapper
 
 from .envs import SPECS, learner_view, make_env
 from .perception import Perception
