@@ -15,34 +15,36 @@ from .emit import CodegenError, write_files
 from .monitor_module import generate, module_name
 
 
-def generate_all(spec: Spec, max_states: int = DEFAULT_MAX_STATES,
-                 shield: bool = False) -> dict[str, str]:
+def generate_all(spec: Spec, max_states: int = DEFAULT_MAX_STATES, shield: bool = False,
+                 contracts: bool = False) -> dict[str, str]:
     """File name -> content: the monitor module, a DOT file per property and, with
-    `shield`, the shield module `<spec stem>_shield.py` (synthesised first: a spec that
-    cannot be shielded is a `CodegenError` with the reason)."""
+    `shield`, the shield module `<spec stem>_shield.py`, with `contracts` the contract
+    stubs `<spec stem>_contracts.py` (both synthesise first: a spec that cannot be
+    shielded is a `CodegenError` with the reason)."""
     files = generate(spec, max_states)
-    if shield:
+    if shield or contracts:
         from hprl.shield import ShieldError, solve
+        from hprl.shield.game import own_regions
 
-        from .shield_module import generate_shield
+        from .shield_module import generate_contracts, generate_shield
 
         try:
             game = solve(spec, max_states=max_states)
         except ShieldError as err:
             raise CodegenError(f"no shield: {err}") from None
-        files[f"{shield_module_name(spec)}.py"] = generate_shield(spec, game)
+        stem = module_name(spec).removesuffix("_monitor")
+        if shield:
+            files[f"{stem}_shield.py"] = generate_shield(spec, game)
+        if contracts:
+            files[f"{stem}_contracts.py"] = generate_contracts(spec, game, own_regions(game))
     return files
 
 
-def shield_module_name(spec: Spec) -> str:
-    return module_name(spec).removesuffix("_monitor") + "_shield"
-
-
 def write(spec: Spec, out_dir: str | Path, max_states: int = DEFAULT_MAX_STATES,
-          shield: bool = False) -> list[Path]:
+          shield: bool = False, contracts: bool = False) -> list[Path]:
     """Generate (every error happens before anything touches the disk), then write
     atomically. Returns the written paths."""
-    return write_files(generate_all(spec, max_states, shield), out_dir)
+    return write_files(generate_all(spec, max_states, shield, contracts), out_dir)
 
 
-__all__ = ["CodegenError", "generate", "generate_all", "shield_module_name", "write"]
+__all__ = ["CodegenError", "generate", "generate_all", "write"]

@@ -161,14 +161,18 @@ def compile(
     shield: Annotated[bool, typer.Option(
         "--shield", metavar="", help="Also synthesise the shield and write it as a "
         "Nagini-annotated module, <spec>_shield.py (prove it with hprl-verify).")] = False,
+    contracts: Annotated[bool, typer.Option(
+        "--contracts", metavar="", help="Also write the per-property Nagini contract stubs "
+        "a hand-written controller is proved against, <spec>_contracts.py.")] = False,
 ) -> None:
     """Generate a standalone Python monitor module (and a DOT file per property)."""
     loaded = _with_properties(spec, load_spec_or_exit(spec), "compile")
-    for path in _write_module(loaded, out, _state_limit(max_states), shield):
+    for path in _write_module(loaded, out, _state_limit(max_states), shield, contracts):
         typer.echo(str(path))
 
 
-def _write_module(spec: Spec, out: Path, max_states: int, shield: bool = False) -> list[Path]:
+def _write_module(spec: Spec, out: Path, max_states: int, shield: bool = False,
+                  contracts: bool = False) -> list[Path]:
     """`hprl.codegen.write`, with output errors naming the output, and the `.dot` files an
     earlier run wrote for properties the spec no longer has removed."""
     from hprl.codegen import CodegenError, write
@@ -177,7 +181,7 @@ def _write_module(spec: Spec, out: Path, max_states: int, shield: bool = False) 
     if out.exists() and not out.is_dir():
         raise _fail(f"{out}: error: output directory is an existing file")
     try:
-        paths = write(spec, out, max_states, shield)
+        paths = write(spec, out, max_states, shield, contracts)
     except CodegenError as err:
         raise _fail(f"{spec.file}: error: {err}") from None
     except OSError as err:

@@ -144,6 +144,15 @@ def solve(spec: Spec, properties: list[str] | None = None,
     return Game(tuple(names), automata, atoms, obs, ctrl, initial, frozenset(win))
 
 
+def own_regions(game: Game) -> list[frozenset[int]]:
+    """Each property's winning region on its own (its contract stub's `winning_<p>`)."""
+    index = {x: i for i, x in enumerate(game.atoms)}
+    bits = tuple(index[k] for k in game.obs.atoms)
+    cbits = tuple(index[k] for k in game.ctrl.atoms)
+    return [_own_winning(a, tuple(index[y] for y in a.atoms), game.obs, game.ctrl, bits, cbits)
+            for a in game.automata]
+
+
 def _own_winning(a: Automaton, local: tuple[int, ...], obs: Feasible, ctrl: Feasible,
                  bits: tuple[int, ...], cbits: tuple[int, ...]) -> frozenset[int]:
     """One property's winning region on its own: whether a refused spec's properties are
