@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck clean
+.PHONY: demo test lint typecheck nagini clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -26,8 +26,13 @@ typecheck: $(STAMP)
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation --target build/typecheck .
 	cd build/typecheck && ../../$(BIN)/mypy --config-file ../../pyproject.toml -p hprl
 
-test: lint typecheck
+# Nagini 1.3.1 in its own venv (.venv-nagini/, needs Python 3.12+ and Java): the proof
+# tests and `hprl-verify` use it; a no-op once it is there (docs/verify.md).
+nagini: $(STAMP)
+	$(BIN)/hprl-verify --provision
+
+test: lint typecheck nagini
 	$(BIN)/pytest
 
 clean:
-	rm -rf build $(VENV)
+	rm -rf build $(VENV) .venv-nagini .hprl-verify

@@ -8,7 +8,6 @@ them so `--help` stays fast.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -19,6 +18,7 @@ from hprl.agents import cli as agents_cli
 from hprl.ltl import SpecError, classify, load_spec, normal_form
 from hprl.ltl.errors import quoted
 from hprl.ltl.spec import Spec
+from hprl.nagini_env import NaginiInstall, find_python
 
 from .defaults import default_spec_path, default_trace_path
 
@@ -268,15 +268,82 @@ def main() -> None:
     app()
 
 
-def verify_main(argv: list[str] | None = None) -> None:
-    """Entry point of `hprl-verify` (Nagini over proofs/): not implemented yet."""
-    args = sys.argv[1:] if argv is None else argv
-    if args[:1] in (["-h"], ["--help"]):
-        typer.echo("Usage: hprl-verify [PROOFS_DIR]\n\nRun Nagini over the shield's proofs "
-                   "(not implemented yet: exits 2).")
-        raise SystemExit(0)
-    if args[:1] == ["--version"]:
-        typer.echo(f"hprl {__version__}")
-        raise SystemExit(0)
-    typer.echo("hprl-verify: not implemented yet (see the verification issue)", err=True)
-    raise SystemExit(2)
+verify_app = typer.Typer(
+    name="hprl-verify",
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings=_HELP,
+)
+
+
+@verify_app.command()
+def verify(
+    paths: Annotated[list[Path] | None, typer.Argument(
+        metavar="PATH...", show_default=False,
+        help="Files or folders; every .py under them that imports nagini_contracts is "
+        "verified. Default: proofs/.")] = None,
+    as_json: Annotated[bool, typer.Option(
+        "--json", metavar="", help="One JSON object per module, then a summary.")] = False,
+    junit: Annotated[Path | None, typer.Option(
+        "--junit", metavar="FILE", help="Also write a JUnit XML report.")] = None,
+    python: Annotated[str | None, typer.Option(
+        "--python", metavar="PY", help="Python 3.12+ to build Nagini's venv with "
+        "(default: found on PATH or under pyenv).")] = None,
+    nagini: Annotated[Path | None, typer.Option(
+        "--nagini", metavar="PATH", help="Use this Nagini install (a venv, or its python) "
+        "instead of provisioning .venv-nagini/.")] = None,
+    cache_dir: Annotated[Path | None, typer.Option(
+        "--cache-dir", metavar="DIR", help="Result cache (default .hprl-verify/ at the "
+        "checkout's root, or $HPRL_VERIFY_CACHE).")] = None,
+    jobs: Annotated[int, typer.Option(min=1, max=16, help="Modules Viper verifies at once.")]
+    = 2,
+    timeout: Annotated[float, typer.Option(
+        min=1, help="Seconds to wait for the verifier's start and for each module.")] = 600,
+    provision: Annotated[bool, typer.Option(
+        "--provision", metavar="", help="Only make sure Nagini's venv exists, then exit.")]
+    = False,
+    version: VersionOpt = False,
+) -> None:
+    """Verify Nagini-annotated modules; write a proof certificate for each proved one.
+
+    Exit 0 when every module is proved, 1 when any assertion or contract fails or a module
+    does not translate, 2 on a set-up error or bad arguments.
+    """
+    from hprl.nagini_env import VerifySetupError, default_venv, existing, provisioned
+    from hprl.verify import ModuleResult, run
+    from hprl.verify_report import json_lines, progress_lines, summary_line, write_junit
+
+    def say(line: str) -> None:
+        typer.echo(line, err=True)
+
+    def install() -> NaginiInstall:
+        if nagini is not None:
+            return existing(nagini)
+        return provisioned(default_venv(), python, say)
+
+    def progress(result: ModuleResult, done: int, total: int) -> None:
+        for line in progress_lines(result, done, total):
+            typer.echo(line, err=as_json)
+
+    try:
+        if python is not None:
+            find_python(python)  # a bad --python is an error even when the venv exists
+        if provision:
+            install()
+            return
+        report = run(paths or [Path("proofs")], install, cache_dir=cache_dir, jobs=jobs,
+                     timeout=timeout, progress=progress, echo=say)
+    except VerifySetupError as err:
+        raise _fail(str(err)) from None
+    if as_json:
+        for line in json_lines(report):
+            typer.echo(line)
+    typer.echo(summary_line(report), err=as_json)
+    if junit is not None:
+        write_junit(report, junit)
+    raise typer.Exit(0 if report.ok else 1)
+
+
+def verify_main() -> None:
+    """Entry point of `hprl-verify`."""
+    verify_app()

@@ -1,0 +1,79 @@
+"""How `hprl-verify` shows a run: a progress line per module, JSON lines, JUnit XML."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from hprl.verify import ModuleResult, Report, Status
+
+
+def progress_lines(result: ModuleResult, done: int, total: int) -> list[str]:
+    """`[k/n] path: proved|FAILED|TRANSLATION ERROR ...`, then each failure as
+    `file:line:col: error: message reason (code)`."""
+    failed = sum(o.status == "failed" for o in result.obligations)
+    what = {Status.PROVED: f"proved ({len(result.obligations)} obligations)",
+            Status.FAILED: f"FAILED ({failed} of {len(result.obligations)} obligations)",
+            Status.TRANSLATION_ERROR: "TRANSLATION ERROR (not verified)",
+            Status.VERIFIER_ERROR: "VERIFIER ERROR (not verified)"}[result.status]
+    when = "cached" if result.cached else f"{result.seconds:.1f} s"
+    return [f"[{done}/{total}] {result.path}: {what}, {when}",
+            *(f"  {e.render()}" for e in result.errors)]
+
+
+def summary_line(report: Report) -> str:
+    s = report.summary()
+    parts = [f"{s[st.value]} {st.value.replace('_', ' ')}" for st in Status
+             if s[st.value] or st is Status.PROVED]
+    started = (f", verifier start {report.startup_seconds:.1f} s" if report.verifier_started
+               else ", no verifier started")
+    return (f"hprl-verify: {', '.join(parts)}; {s['modules']} module(s), {s['cached']} cached, "
+            f"in {report.seconds:.2f} s{started} (Nagini {report.nagini})")
+
+
+def json_lines(report: Report) -> list[str]:
+    """One object per module, then `{"summary": {...}}`."""
+    return [*(json.dumps(r.to_json()) for r in report.results),
+            json.dumps({"summary": report.summary()})]
+
+
+def write_junit(report: Report, path: Path) -> None:
+    """A testsuite per run, a testcase per obligation (named `kind at line N`) plus one
+    per translation or verifier error; written whole, then moved into place."""
+    suite = ET.Element("testsuite", name="hprl-verify", time=f"{report.seconds:.3f}")
+    cases = failures = errors = 0
+    for result in report.results:
+        classname = result.path
+        if result.status in (Status.TRANSLATION_ERROR, Status.VERIFIER_ERROR):
+            case = ET.SubElement(suite, "testcase", classname=classname,
+                                 name=result.status.value.replace("_", " "),
+                                 time=f"{result.seconds:.3f}")
+            ET.SubElement(case, "error", message=result.errors[0].render(),
+                          type=result.status.value).text = "\n".join(
+                              e.render() for e in result.errors)
+            cases, errors = cases + 1, errors + 1
+            continue
+        if not result.obligations:  # nothing to list: the module itself is the case
+            ET.SubElement(suite, "testcase", classname=classname, name="module",
+                          time=f"{result.seconds:.3f}")
+            cases += 1
+        for ob in result.obligations:
+            case = ET.SubElement(suite, "testcase", classname=classname,
+                                 name=f"{ob.kind} at line {ob.line}", time="0")
+            cases += 1
+            if ob.status == "failed":
+                failures += 1
+                ET.SubElement(case, "failure", type="verification",
+                              message=f"{result.path}:{ob.line}: {ob.reason}")
+            elif ob.status == "unreported":
+                ET.SubElement(case, "skipped",
+                              message="not reported: Viper stops a path at its first failure")
+    suite.set("tests", str(cases))
+    suite.set("failures", str(failures))
+    suite.set("errors", str(errors))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    part = path.with_name(f".{path.name}.{os.getpid()}.part")
+    ET.ElementTree(suite).write(part, encoding="utf-8", xml_declaration=True)
+    part.replace(path)
