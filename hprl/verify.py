@@ -329,7 +329,6 @@ class _Verifier:
     """The long-lived `nagini_server.py` process: requests in, results out as they finish."""
 
     def __init__(self, install: NaginiInstall, jobs: int, log: Path, timeout: float) -> None:
-        check_java()
         log.parent.mkdir(parents=True, exist_ok=True)
         self.log = log
         self.cwd = log.parent  # mypy (inside Nagini) writes its caches into the cwd
@@ -422,6 +421,7 @@ def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
         else:
             todo[index] = (module, key)
     if todo:
+        check_java()
         echo(f"hprl-verify: starting Nagini {nagini.version} for {len(todo)} module(s) "
              f"({total - len(todo)} cached; the JVM takes ~25 s to start)...")
         verifier = _Verifier(nagini, jobs, cache.parent / "nagini-server.log", timeout)

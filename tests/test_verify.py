@@ -1,0 +1,199 @@
+"""`hprl-verify` with real Nagini 1.3.1 and a real JVM: one cold verifier run over
+tests/data/verify (shared by the tests of this file), one more for a changed module.
+
+The data: limits.py (a @Pure clamp with Requires/Ensures), control.py (a frozen Control
+dataclass and an emergency stop proved against limits' contract), control_bug.py (the same
+with the throttle not zeroed: its postcondition on line 18 fails) and typo.py (a type error:
+Nagini refuses it before verifying).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import pytest
+
+from hprl.nagini_env import default_venv, provisioned
+from hprl.verify import (
+    Module,
+    Status,
+    cache_key,
+    certificate_path,
+    certificate_problem,
+    certified,
+    dependencies,
+    discover,
+    run,
+)
+
+DATA = Path(__file__).resolve().parent / "data" / "verify"
+BIN = Path(sys.executable).parent
+BUG_LINE = 18  # control_bug.py: Ensures(Result().throttle == 0.0)
+BUG_REASON = "Assertion Result().throttle == 0.0 might not hold."
+
+
+def hprl_verify(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(BIN / "hprl-verify"), *args], capture_output=True, text=True,
+                          timeout=600, check=False, env=env)
+
+
+@dataclass(frozen=True)
+class FirstRun:
+    tree: Path
+    cache: Path
+    junit: Path
+    out: subprocess.CompletedProcess[str]
+    modules: dict[str, dict]  # by file name, from --json
+    summary: dict
+
+
+@pytest.fixture(scope="module")
+def first(tmp_path_factory: pytest.TempPathFactory) -> FirstRun:
+    """The one cold run: every data module, --json and --junit, a fresh cache."""
+    base = tmp_path_factory.mktemp("verify")
+    tree, cache, junit = base / "tree", base / "cache", base / "report.xml"
+    shutil.copytree(DATA, tree)
+    out = hprl_verify(str(tree), "--json", "--junit", str(junit), "--cache-dir", str(cache))
+    records = [json.loads(line) for line in out.stdout.splitlines()]
+    modules = {Path(r["path"]).name: r for r in records if "path" in r}
+    return FirstRun(tree, cache, junit, out, modules, records[-1]["summary"])
+
+
+def test_failing_module_exits_1_with_file_line_and_reason(first: FirstRun) -> None:
+    assert first.out.returncode == 1, first.out.stderr
+    bug = first.modules["control_bug.py"]
+    path = str(first.tree / "control_bug.py")
+    assert bug["status"] == "failed"
+    [error] = bug["errors"]
+    assert (error["file"], error["line"], error["reason"]) == (path, BUG_LINE, BUG_REASON)
+    assert error["code"] == "postcondition.violated:assertion.false"
+    failed = [o for o in bug["obligations"] if o["status"] == "failed"]
+    assert failed == [{"kind": "postcondition", "line": BUG_LINE, "status": "failed",
+                       "reason": BUG_REASON}]
+    # the progress lines (stderr under --json) name it the way an editor jumps to it
+    assert f"{path}:{BUG_LINE}:13: error: Postcondition of emergency_stop might not hold. " \
+           f"{BUG_REASON}" in first.out.stderr
+    assert f"{path}: FAILED (1 of 3 obligations)" in first.out.stderr
+
+
+def test_proved_modules_list_each_obligation_and_get_a_certificate(first: FirstRun) -> None:
+    lines = {name: [(o["kind"], o["line"], o["status"]) for o in first.modules[name]["obligations"]]
+             for name in ("control.py", "limits.py")}
+    assert lines == {
+        "control.py": [("postcondition", 18, "proved"), ("postcondition", 19, "proved"),
+                       ("assert", 21, "proved")],
+        "limits.py": [("postcondition", 12, "proved"), ("postcondition", 13, "proved")],
+    }
+    assert all(first.modules[n]["status"] == "proved" for n in lines)
+    assert certified(first.tree / "control.py") and certified(first.tree / "limits.py")
+    cert = json.loads(certificate_path(first.tree / "control.py").read_text())
+    assert cert["nagini"] == "1.3.1" and cert["options"]["float_encoding"] == "real"
+    assert list(cert["imports"]) == ["limits.py"]
+    for name in ("control_bug.py", "typo.py"):
+        assert not certified(first.tree / name)
+        assert not certificate_path(first.tree / name).exists()
+
+
+def test_translation_errors_are_told_apart_from_failures(first: FirstRun) -> None:
+    typo = first.modules["typo.py"]
+    assert typo["status"] == "translation_error"
+    [error] = typo["errors"]
+    assert (error["line"], error["code"]) == (8, "type.error")
+    assert "Incompatible return value type" in error["message"]
+    assert f"{first.tree / 'typo.py'}: TRANSLATION ERROR" in first.out.stderr
+    s = first.summary
+    assert (s["modules"], s["proved"], s["failed"], s["translation_error"], s["cached"]) == \
+        (4, 2, 1, 1, 0)
+    assert s["verifier_started"] and s["nagini"] == "1.3.1"
+
+
+def test_junit_report(first: FirstRun) -> None:
+    suite = ET.parse(first.junit).getroot()
+    assert (suite.tag, suite.get("failures"), suite.get("errors")) == ("testsuite", "1", "1")
+    cases = suite.findall("testcase")
+    assert suite.get("tests") == str(len(cases)) == "9"  # 3 + 3 + 2 obligations, 1 error
+    [failure] = [c for c in cases if c.find("failure") is not None]
+    assert failure.get("classname") == str(first.tree / "control_bug.py")
+    assert failure.get("name") == f"postcondition at line {BUG_LINE}"
+    assert BUG_REASON in (failure.find("failure").get("message") or "")  # type: ignore[union-attr]
+    [error] = [c for c in cases if c.find("error") is not None]
+    assert error.get("classname") == str(first.tree / "typo.py")
+
+
+def test_unchanged_rerun_answers_from_the_cache_without_a_jvm(first: FirstRun) -> None:
+    start = time.perf_counter()
+    report = run([first.tree], lambda: provisioned(default_venv(), None, print),
+                 cache_dir=first.cache)
+    assert time.perf_counter() - start < 1.0
+    assert not report.verifier_started
+    assert all(r.cached for r in report.results)
+    assert [r.status for r in report.results] == [
+        Status.PROVED, Status.FAILED, Status.PROVED, Status.TRANSLATION_ERROR]
+    out = hprl_verify(str(first.tree / "control.py"), "--cache-dir", str(first.cache))
+    assert out.returncode == 0, out.stderr
+    assert "proved (3 obligations), cached" in out.stdout
+    assert "no verifier started" in out.stdout
+
+
+def test_an_import_is_part_of_the_key(first: FirstRun, tmp_path: Path) -> None:
+    shutil.copytree(first.tree, tmp_path / "t")
+    [control] = [m for m in discover([tmp_path / "t" / "control.py"])]
+
+    def key(module: Module) -> str:
+        return cache_key(module, dependencies(module), "1.3.1")
+
+    before = key(control)
+    assert certified(control.path)
+    limits = tmp_path / "t" / "limits.py"
+    limits.write_text(limits.read_text().replace("MAX_BRAKE = 1.0", "MAX_BRAKE = 0.9"))
+    assert key(control) != before
+    assert "imported module limits.py changed" in (certificate_problem(control.path) or "")
+    control.path.write_text(control.path.read_text() + "\n")
+    assert "the module changed" in (certificate_problem(control.path) or "")
+
+
+def test_changed_module_is_verified_again(first: FirstRun, tmp_path: Path) -> None:
+    for name in ("control.py", "limits.py"):
+        shutil.copy(first.tree / name, tmp_path / name)
+    control = tmp_path / "control.py"
+    control.write_text(control.read_text() + "# changed\n")
+    out = hprl_verify(str(tmp_path), "--json", "--cache-dir", str(first.cache))
+    assert out.returncode == 0, out.stderr
+    records = {Path(r["path"]).name: r for r in map(json.loads, out.stdout.splitlines())
+               if "path" in r}
+    assert (records["control.py"]["cached"], records["limits.py"]["cached"]) == (False, True)
+    assert records["control.py"]["status"] == "proved"
+    assert certified(control)
+
+
+def test_set_up_errors_are_one_line_exit_2(tmp_path: Path) -> None:
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    (plain / "x.py").write_text("x = 1\n")
+    fresh = tmp_path / "fresh"
+    fresh.mkdir()
+    shutil.copy(DATA / "limits.py", fresh / "limits.py")
+    (fresh / "limits.py").write_text((fresh / "limits.py").read_text() + "# not cached\n")
+    no_java = {**os.environ, "PATH": str(tmp_path / "empty-bin")}
+    cases = [
+        ((str(plain), "--python", "/nonexistent"), None,
+         "--python /nonexistent: error: not a Python interpreter that runs"),
+        ((str(tmp_path / "missing"),), None,
+         f"{tmp_path / 'missing'}: error: no such file or directory"),
+        ((str(plain),), None, f"{plain}: error: no Nagini-annotated module (a .py file that "
+                              f"imports nagini_contracts) found"),
+        ((str(fresh), "--cache-dir", str(tmp_path / "cache")), no_java,
+         "error: Java not found on PATH (Nagini's Viper backends need Java 11+): install a "
+         "JDK, e.g. `apt-get install openjdk-17-jre-headless`"),
+    ]
+    for args, env, message in cases:
+        out = hprl_verify(*args, env=env)
+        assert (out.returncode, out.stdout, out.stderr) == (2, "", message + "\n"), args
