@@ -21,6 +21,7 @@ from hprl.ltl.errors import HprlError
 
 REQUIREMENTS = Path(__file__).with_name("nagini-requirements.txt")
 SERVER = Path(__file__).with_name("nagini_server.py")
+NAGINI_VERSION = "1.3.1"  # as pinned in nagini-requirements.txt
 MIN_PYTHON = (3, 12)  # nagini 1.3.1's requires-python
 _STAMP = ".hprl-provisioned"  # written last: a venv without it is half-built, rebuilt
 _PYTHON_NAMES = ("python3.12", "python3.13", "python3.14", "python3")  # 3.12: as measured
@@ -121,6 +122,9 @@ def existing(nagini: Path) -> NaginiInstall:
     if version is None:
         raise VerifySetupError(f"--nagini {nagini}: error: no Nagini install there (expected a "
                                f"venv with nagini installed, or its bin/python)")
+    if version != NAGINI_VERSION:  # the server drives 1.3.1's service API
+        raise VerifySetupError(f"--nagini {nagini}: error: has Nagini {version}; hprl-verify "
+                               f"needs {NAGINI_VERSION}")
     return NaginiInstall(python, version)
 
 

@@ -28,9 +28,8 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-from hprl.nagini_env import SERVER, NaginiInstall, VerifySetupError, check_java
+from hprl.nagini_env import NAGINI_VERSION, SERVER, NaginiInstall, VerifySetupError, check_java
 
-NAGINI_VERSION = "1.3.1"  # the version certificates must name (hprl/nagini-requirements.txt)
 OPTIONS: dict[str, Any] = {"float_encoding": "real", "number_of_errors_to_report": 0,
                            "backend": "silicon"}  # what nagini_server.py runs with
 CERTIFICATE_DIR = "__proofs__"

@@ -72,16 +72,19 @@ def test_failing_module_exits_1_with_file_line_and_reason(first: FirstRun) -> No
     bug = first.modules["control_bug.py"]
     path = str(first.tree / "control_bug.py")
     assert bug["status"] == "failed"
-    [error] = bug["errors"]
+    error = bug["errors"][0]
     assert (error["file"], error["line"], error["reason"]) == (path, BUG_LINE, BUG_REASON)
     assert error["code"] == "postcondition.violated:assertion.false"
     failed = [o for o in bug["obligations"] if o["status"] == "failed"]
-    assert failed == [{"kind": "postcondition", "line": BUG_LINE, "status": "failed",
-                       "reason": BUG_REASON}]
+    assert failed == [
+        {"kind": "postcondition", "line": BUG_LINE, "status": "failed", "reason": BUG_REASON},
+        # both branches of gentle_stop: every error is reported, not one per method
+        *({"kind": "assert", "line": n, "status": "failed",
+           "reason": "Assertion stop.brake == 1.0 might not hold."} for n in (30, 33))]
     # the progress lines (stderr under --json) name it the way an editor jumps to it
     assert f"{path}:{BUG_LINE}:13: error: Postcondition of emergency_stop might not hold. " \
            f"{BUG_REASON}" in first.out.stderr
-    assert f"{path}: FAILED (1 of 3 obligations)" in first.out.stderr
+    assert f"{path}: FAILED (3 of 5 obligations)" in first.out.stderr
 
 
 def test_proved_modules_list_each_obligation_and_get_a_certificate(first: FirstRun) -> None:
@@ -117,10 +120,10 @@ def test_translation_errors_are_told_apart_from_failures(first: FirstRun) -> Non
 
 def test_junit_report(first: FirstRun) -> None:
     suite = ET.parse(first.junit).getroot()
-    assert (suite.tag, suite.get("failures"), suite.get("errors")) == ("testsuite", "1", "1")
+    assert (suite.tag, suite.get("failures"), suite.get("errors")) == ("testsuite", "3", "1")
     cases = suite.findall("testcase")
-    assert suite.get("tests") == str(len(cases)) == "9"  # 3 + 3 + 2 obligations, 1 error
-    [failure] = [c for c in cases if c.find("failure") is not None]
+    assert suite.get("tests") == str(len(cases)) == "11"  # 3 + 5 + 2 obligations, 1 error
+    failure = next(c for c in cases if c.find("failure") is not None)
     assert failure.get("classname") == str(first.tree / "control_bug.py")
     assert failure.get("name") == f"postcondition at line {BUG_LINE}"
     assert BUG_REASON in (failure.find("failure").get("message") or "")  # type: ignore[union-attr]
@@ -137,10 +140,14 @@ def test_unchanged_rerun_answers_from_the_cache_without_a_jvm(first: FirstRun) -
     assert all(r.cached for r in report.results)
     assert [r.status for r in report.results] == [
         Status.PROVED, Status.FAILED, Status.PROVED, Status.TRANSLATION_ERROR]
-    out = hprl_verify(str(first.tree / "control.py"), "--cache-dir", str(first.cache))
+    out = hprl_verify(str(first.tree / "control.py"), "--cache-dir", str(first.cache),
+                      "--nagini", str(default_venv()))
     assert out.returncode == 0, out.stderr
     assert "proved (3 obligations), cached" in out.stdout
     assert "no verifier started" in out.stdout
+    out = hprl_verify(str(first.tree / "typo.py"), "--cache-dir", str(first.cache))
+    assert out.returncode == 1, out.stderr  # a translation error alone fails the run
+    assert "TRANSLATION ERROR (not verified), cached" in out.stdout
 
 
 def test_an_import_is_part_of_the_key(first: FirstRun, tmp_path: Path) -> None:
@@ -194,6 +201,9 @@ def test_set_up_errors_are_one_line_exit_2(tmp_path: Path) -> None:
          "error: Java not found on PATH (Nagini's Viper backends need Java 11+): install a "
          "JDK, e.g. `apt-get install openjdk-17-jre-headless`"),
     ]
+    cases.append(((str(fresh), "--nagini", str(plain)), None,
+                  f"--nagini {plain}: error: no Nagini install there (expected a venv with "
+                  f"nagini installed, or its bin/python)"))
     for args, env, message in cases:
         out = hprl_verify(*args, env=env)
         assert (out.returncode, out.stdout, out.stderr) == (2, "", message + "\n"), args

@@ -20,3 +20,15 @@ def emergency_stop(proposed: Control) -> Control:
     stop = Control(proposed.throttle, clamp_brake(5.0))  # seeded bug
     Assert(stop.brake <= 1.0)
     return stop
+
+
+def gentle_stop(wet: bool) -> Control:
+    """Seeded bug on both branches (lines 30 and 33): Viper reports both only when every
+    error is reported, not the first of the method."""
+    if wet:
+        stop = Control(0.0, 0.5)
+        Assert(stop.brake == 1.0)
+    else:
+        stop = Control(0.0, 0.8)
+        Assert(stop.brake == 1.0)
+    return stop

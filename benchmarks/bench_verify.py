@@ -1,0 +1,84 @@
+"""hprl-verify: a cold run over a folder of annotated modules, the unchanged re-run (the
+cache, no JVM) and a run with one module changed (one that no other imports), each as a
+user runs the command.
+
+    .venv/bin/python benchmarks/bench_verify.py [DIR]
+
+DIR defaults to proofs/ when it holds annotated modules, else to the provable modules of
+tests/data/verify plus two variants of control.py (four modules). It works on a copy, with
+a fresh cache; prints wall seconds and the ratios against the cold run of the same run.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from hprl.nagini_env import VerifySetupError
+from hprl.verify import dependencies, discover
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+
+
+def _tree(given: str | None, into: Path) -> Path:
+    if given is not None:
+        shutil.copytree(given, into)
+        return into
+    try:
+        discover([ROOT / "proofs"])
+        shutil.copytree(ROOT / "proofs", into, ignore=shutil.ignore_patterns("__proofs__"))
+        return into
+    except VerifySetupError:
+        pass
+    into.mkdir()
+    data = ROOT / "tests" / "data" / "verify"
+    for name in ("limits.py", "control.py"):
+        shutil.copy(data / name, into / name)
+    control = (data / "control.py").read_text()
+    for k in (1, 2):  # the same proof obligations, a different module to verify
+        (into / f"control_{k}.py").write_text(control.replace("5.0", f"{k + 1}.5"))
+    return into
+
+
+def _timed(tree: Path, cache: Path) -> tuple[float, dict[str, object]]:
+    start = time.perf_counter()
+    out = subprocess.run([str(BIN / "hprl-verify"), str(tree), "--json", "--cache-dir",
+                          str(cache)], capture_output=True, text=True, check=False)
+    seconds = time.perf_counter() - start
+    if out.returncode != 0:
+        sys.exit(f"hprl-verify failed (exit {out.returncode}):\n{out.stdout}{out.stderr}")
+    summary: dict[str, object] = json.loads(out.stdout.splitlines()[-1])["summary"]
+    return seconds, summary
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = _tree(sys.argv[1] if len(sys.argv) > 1 else None, Path(tmp) / "tree")
+        cache = Path(tmp) / "cache"
+        modules = discover([tree])
+        cold, s_cold = _timed(tree, cache)
+        rerun, s_rerun = _timed(tree, cache)
+        imported = {(m.path.parent / d).resolve() for m in modules for d in dependencies(m)}
+        changed = next(m.path for m in reversed(modules) if m.path.resolve() not in imported)
+        changed.write_text(changed.read_text() + "# changed\n")
+        one, s_one = _timed(tree, cache)
+    source = sys.argv[1] if len(sys.argv) > 1 else "the default set"
+    print(f"{len(modules)} annotated modules, a copy of {source}")
+    print(f"cold run           {cold:7.2f} s  (verifier start {s_cold['startup_seconds']} s)")
+    print(f"unchanged re-run   {rerun:7.2f} s  (verifier started: {s_rerun['verifier_started']},"
+          f" cached {s_rerun['cached']}/{len(modules)})")
+    print(f"one module changed {one:7.2f} s  ({changed.name})")
+    print(f"                               (verifier start {s_one['startup_seconds']} s, "
+          f"cached {s_one['cached']}/{len(modules)})")
+    print(f"ratio re-run / cold       {rerun / cold:.4f}  ({cold / rerun:.0f}x faster)")
+    print(f"ratio one-changed / cold  {one / cold:.3f}")
+
+
+if __name__ == "__main__":
+    main()
