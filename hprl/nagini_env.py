@@ -94,11 +94,14 @@ def find_python(given: str | None) -> Path:
 
 
 def check_java() -> None:
-    """Nagini's Viper backends run on a JVM: say how to get one before starting it."""
-    if shutil.which("java") is None:
+    """Nagini's Viper backends run on a JVM, which JPype finds through $JAVA_HOME or the
+    `java` on PATH: say how to get one before starting it."""
+    java_home = os.environ.get("JAVA_HOME")
+    if shutil.which("java") is None and not (java_home and
+                                             (Path(java_home) / "bin" / "java").is_file()):
         raise VerifySetupError(
-            "error: Java not found on PATH (Nagini's Viper backends need Java 11+): install a "
-            "JDK, e.g. `apt-get install openjdk-17-jre-headless`")
+            "error: Java not found on PATH or in $JAVA_HOME (Nagini's Viper backends need "
+            "Java 11+): install a JDK, e.g. `apt-get install openjdk-17-jre-headless`")
 
 
 def _requirements_digest() -> str:

@@ -189,7 +189,8 @@ def test_set_up_errors_are_one_line_exit_2(tmp_path: Path) -> None:
     fresh.mkdir()
     shutil.copy(DATA / "limits.py", fresh / "limits.py")
     (fresh / "limits.py").write_text((fresh / "limits.py").read_text() + "# not cached\n")
-    no_java = {**os.environ, "PATH": str(tmp_path / "empty-bin")}
+    no_java = {**{k: v for k, v in os.environ.items() if k != "JAVA_HOME"},
+               "PATH": str(tmp_path / "empty-bin")}
     cases = [
         ((str(plain), "--python", "/nonexistent"), None,
          "--python /nonexistent: error: not a Python interpreter that runs"),
@@ -198,9 +199,16 @@ def test_set_up_errors_are_one_line_exit_2(tmp_path: Path) -> None:
         ((str(plain),), None, f"{plain}: error: no Nagini-annotated module (a .py file that "
                               f"imports nagini_contracts) found"),
         ((str(fresh), "--cache-dir", str(tmp_path / "cache")), no_java,
-         "error: Java not found on PATH (Nagini's Viper backends need Java 11+): install a "
-         "JDK, e.g. `apt-get install openjdk-17-jre-headless`"),
+         "error: Java not found on PATH or in $JAVA_HOME (Nagini's Viper backends need "
+         "Java 11+): install a JDK, e.g. `apt-get install openjdk-17-jre-headless`"),
     ]
+    no_python = {**os.environ, "PATH": str(tmp_path / "empty-bin"),
+                 "PYENV_ROOT": str(tmp_path / "no-pyenv"),
+                 "HPRL_NAGINI_VENV": str(tmp_path / "venv")}  # not provisioned yet
+    cases.append(((str(fresh),), no_python,
+                  f"error: Nagini 1.3.1 needs Python 3.12+, found none on PATH or under "
+                  f"{tmp_path / 'no-pyenv' / 'versions'}: install one (e.g. `pyenv install "
+                  f"3.12`) or pass --python PY"))
     cases.append(((str(fresh), "--nagini", str(plain)), None,
                   f"--nagini {plain}: error: no Nagini install there (expected a venv with "
                   f"nagini installed, or its bin/python)"))
