@@ -201,8 +201,9 @@ def _imported_files(module: Module) -> set[Path]:
                 wanted.append(((here, *module.roots), alias.name.split(".")))
         elif isinstance(node, ast.ImportFrom):
             base: tuple[Path, ...] = (here, *module.roots)
-            if node.level:
-                base = (here.parents[node.level - 2] if node.level > 1 else here,)
+            if node.level:  # `from .. import x`: the folder above, if there is one
+                above = (here, *here.parents)
+                base = (above[node.level - 1],) if node.level <= len(above) else ()
             parts = node.module.split(".") if node.module else []
             wanted.append((base, parts))
             wanted.extend((base, [*parts, a.name]) for a in node.names)

@@ -167,6 +167,19 @@ def test_an_import_is_part_of_the_key(first: FirstRun, tmp_path: Path) -> None:
     assert "the module changed" in (certificate_problem(control.path) or "")
 
 
+def test_dependencies_follow_imports_transitively(tmp_path: Path) -> None:
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "__init__.py").write_text("")
+    (tmp_path / "pkg" / "b.py").write_text("from . import c\n")
+    (tmp_path / "pkg" / "c.py").write_text("X = 1\n")
+    top = tmp_path / "top.py"
+    top.write_text("import nagini_contracts.contracts\nfrom pkg.b import y\n"
+                   "from ........................................ import z\n")
+    [module] = discover([tmp_path])  # the only annotated one
+    assert module.path == top
+    assert sorted(dependencies(module)) == ["pkg/__init__.py", "pkg/b.py", "pkg/c.py"]
+
+
 def test_changed_module_is_verified_again(first: FirstRun, tmp_path: Path) -> None:
     for name in ("control.py", "limits.py"):
         shutil.copy(first.tree / name, tmp_path / name)
