@@ -16,6 +16,7 @@ import hashlib
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from types import ModuleType
 from typing import Any, TypeVar
 
@@ -24,6 +25,7 @@ from hprl.ltl.spec import Spec
 from hprl.monitors.signals import SignalError, check_value
 
 from . import contracts
+from .atoms import ShieldError
 from .game import Game, solve
 
 C = TypeVar("C")
@@ -71,6 +73,21 @@ class Shield:
         """Synthesise the shield of `spec` (every property, or those named)."""
         game = solve(spec, properties)
         return cls(spec, game, generate_shield(spec, game))
+
+    @classmethod
+    def load(cls, path: Path, spec: Spec, require_proof: bool = True) -> Shield:
+        """Run a proved shield file: it must be the text this spec generates and, with
+        `require_proof`, carry a passing `hprl-verify` certificate for that text."""
+        from hprl.verify import certificate_problem
+
+        game = solve(spec)
+        source = path.read_text(encoding="utf-8")
+        if source != generate_shield(spec, game):
+            raise ShieldError(f"{path}: not the shield {spec.file} generates (regenerate it "
+                              "with `hprl-ltl compile --shield`)")
+        if require_proof and (problem := certificate_problem(path)):
+            raise ShieldError(f"{path}: no passing proof: {problem} (run `hprl-verify`)")
+        return cls(spec, game, source)
 
     def reset(self) -> None:
         self.state = self.module.State(*self.game.initial)
