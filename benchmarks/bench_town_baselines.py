@@ -13,7 +13,6 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hprl.agents.envs import SPECS
 from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
 
 Policy = Callable[[np.random.Generator], np.ndarray]
@@ -44,7 +43,7 @@ def main() -> None:
     print(f"{'town option env':<18} {'random %':>9} {'return':>8} {'best const %':>13} "
           f"{'return':>8}  (throttle, steer)")
     for name, cls in TOWN_OPTIONS.items():
-        env, limit = cls(), SPECS[name][1]
+        env, limit = cls(), cls.TIME_LIMIT
         low, high = env.action_space.low, env.action_space.high  # type: ignore[attr-defined]
         random = score(env, lambda rng, lo=low, hi=high: rng.uniform(lo, hi), args.episodes,
                        limit)

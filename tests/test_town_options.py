@@ -52,11 +52,13 @@ def test_starts_are_in_the_initiation_set_at_the_trigger_place(name: str) -> Non
         assert 0 < leads < 12  # with and without a lead
 
 
-def _run(env: TownOptionEnv, steer: float, seed: int) -> dict[str, object]:
+def _run(env: TownOptionEnv, steer: float | None, seed: int) -> dict[str, object]:
+    """An episode at a constant steer, or under the reference controller (None)."""
     env.reset(seed=seed)
     info: dict[str, object] = {}
-    for _ in range(30):
-        _, _, terminated, _, info = env.step(np.array([0.45, steer]))
+    for _ in range(env.TIME_LIMIT):
+        action = REFERENCE[env.NAME](env) if steer is None else np.array([0.45, steer])
+        _, _, terminated, _, info = env.step(action)
         if terminated:
             break
     return info
@@ -65,10 +67,9 @@ def _run(env: TownOptionEnv, steer: float, seed: int) -> dict[str, object]:
 @pytest.mark.parametrize("name", ["change_left_lane", "change_right_lane"])
 def test_lane_change_succeeds_only_inside_the_termination_set(name: str) -> None:
     env = TOWN_OPTIONS[name]()
-    gentle, steep = sorted((float(env.action_space.low[1]), float(env.action_space.high[1])),
-                           key=abs)
+    steep = max(float(env.action_space.low[1]), float(env.action_space.high[1]), key=abs)
     for seed in range(5):
-        info = _run(env, gentle, seed)  # least yaw: reaches the target lane closing gently
+        info = _run(env, None, seed)  # sharp, then the least yaw: arrives closing gently
         assert info["success"]
         state = info["handover_state"]
         assert isinstance(state, tuple)

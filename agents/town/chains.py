@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from hprl.agents.envs import SPECS
 from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
 
 Policy = Callable[[TownOptionEnv, np.ndarray], np.ndarray]
@@ -33,7 +32,7 @@ class ChainResult:
 
 def run_option(env: TownOptionEnv, policy: Policy, obs: np.ndarray) -> bool:
     """Step `env` under `policy` until its option terminates or times out; success?"""
-    for _ in range(SPECS[env.NAME][1]):
+    for _ in range(env.TIME_LIMIT):
         obs, _, terminated, _, info = env.step(policy(env, obs))
         if terminated:
             return bool(info["success"])

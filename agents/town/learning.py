@@ -21,7 +21,7 @@ def town_env_id(name: str) -> str:
 
 for _name, _cls in TOWN_OPTIONS.items():
     if town_env_id(_name) not in gym.registry:
-        gym.register(town_env_id(_name), entry_point=_cls, max_episode_steps=SPECS[_name][1])
+        gym.register(town_env_id(_name), entry_point=_cls, max_episode_steps=_cls.TIME_LIMIT)
 
 
 def make_town_env(name: str, algo: str | None = None,

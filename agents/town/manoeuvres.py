@@ -16,7 +16,10 @@ from typing import Any, ClassVar, cast
 import numpy as np
 from highway_env.road.road import LaneIndex
 
+from hprl.agents.control import EMERGENCY_STOP, MAX_BRAKE_DECEL, Control
 from hprl.agents.envs import (
+    CAP,
+    SPECS,
     ChangeLeftLaneEnv,
     ChangeRightLaneEnv,
     DriveStraightEnv,
@@ -24,18 +27,28 @@ from hprl.agents.envs import (
     ManoeuvreEnv,
     RightTurnEnv,
 )
-from hprl.agents.rewards import lane_change_terms, safe_gap, straight_terms, turn_terms
+from hprl.agents.perception import target_gap
+from hprl.agents.rewards import (
+    lane_change_terms,
+    safe_gap,
+    spec_const,
+    straight_terms,
+    turn_terms,
+)
 from hprl.agents.town.env import TownEnv
 from hprl.agents.town.options import OPTIONS, OptionSets
 from hprl.agents.town.perception import route_lead_gap
+from hprl.agents.town.priority import own_light
 from hprl.agents.town.routes import Route
 from hprl.agents.town.tracking import next_on_route
-from hprl.agents.town.traffic import GiveWayTraffic
+from hprl.agents.town.traffic import BrakingTraffic, GiveWayTraffic
 from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
 from hprl.agents.world import StopLine, wrap_angle
 
 #: m along the two-lane section where drive_straight hands over to a planned lane change
 LANE_CHANGE_AT = 30.0
+#: m, free target-lane gap a tight-lead start gets: C_EPS plus a car length of slack (ours)
+C_EPS_ROOM = 14.0
 
 
 class TownOptionEnv(TownEnv):
@@ -43,6 +56,8 @@ class TownOptionEnv(TownEnv):
 
     NAME: ClassVar[str]
     PAPER_ENV: ClassVar[type[ManoeuvreEnv]]
+    #: policy steps an episode may last (the scene env's limit unless a scene needs more)
+    TIME_LIMIT: ClassVar[int]
     LEAD_PROBABILITY: ClassVar[float] = 0.5
     LEAD_GAP: ClassVar[tuple[float, float]] = (10.0, 40.0)  # m, bumper gap at the start
     #: lead speed range [m/s]; None: the ego's start speed
@@ -79,11 +94,15 @@ class TownOptionEnv(TownEnv):
         self.ego = self.vehicle = self.road.add(TownEgo, route, s, speed, lat, heading, leg)
         if rng.random() < self.LEAD_PROBABILITY:
             lane = self.road.network.get_lane(route[leg])
-            gap = float(rng.uniform(*self.LEAD_GAP)) + self.ego.LENGTH
+            gap = float(rng.uniform(*self._lead_gap_range())) + self.ego.LENGTH
             v = self._lead_speed(speed)
             if s + gap < lane.length:
-                self.road.add(TownTraffic, route, s + gap, v, leg=leg, target_speed=v)
+                self._add_lead(route, leg, s + gap, v)
         self._aim()
+
+    def _add_lead(self, route: Route, leg: int, s: float, speed: float) -> None:
+        """The lead placed at the start, at `s` on `route[leg]`."""
+        self.road.add(TownTraffic, route, s, speed, leg=leg, target_speed=speed)
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -115,6 +134,10 @@ class TownOptionEnv(TownEnv):
     def _signal_start(self, cycle: float) -> float:
         return float(self.np_random.uniform(0.0, cycle))
 
+    def _lead_gap_range(self) -> tuple[float, float]:
+        """Bumper gap range of the lead placed at the start [m]."""
+        return self.LEAD_GAP
+
     def _lead_speed(self, ego_speed: float) -> float:
         """Speed of the lead placed at the start [m/s]."""
         if self.LEAD_SPEED is None:
@@ -137,17 +160,43 @@ class TownOptionEnv(TownEnv):
         return bool(self.ego.lane_index == self.goal_lane
                     and lane.local_coordinates(self.ego.position)[0] >= self.goal_s)
 
-    def is_success(self) -> bool:
+    def program_takes_over(self) -> bool:
+        """Whether the program must take the ego back now (only options with a
+        `to_program` set: drive_straight's braking cases)."""
+        return False
+
+    def program_can_stop(self) -> bool:
+        """Whether the program's emergency stop can still stop in time."""
+        return True
+
+    def reached_sub_goal(self) -> bool:
+        """The sub-goal reached inside the termination set (the next option takes over)."""
         return bool(self._goal_reached() and not self.ego.crashed
                     and self.sets.termination.contains(*self.handover_state(self.goal_lane)))
 
+    def handed_back(self) -> bool:
+        """Handed back to the program in a state it can stop from and resume from."""
+        box = self.sets.to_program
+        return bool(box is not None and self.program_takes_over() and not self.ego.crashed
+                    and self.program_can_stop()
+                    and box.contains(*self.handover_state(self.ego.lane_index)))
+
+    def is_success(self) -> bool:
+        """The option terminated in its termination set: the sub-goal, or (drive_straight)
+        a safe hand-back to the program."""
+        return self.reached_sub_goal() or self.handed_back()
+
     def _is_terminated(self) -> bool:
-        return super()._is_terminated() or self._goal_reached()
+        return (super()._is_terminated() or self._goal_reached()
+                or (self.sets.to_program is not None and self.program_takes_over()))
 
     def failed(self) -> bool:
-        """Also a failed handover: the goal reached outside the termination set (the next
-        option cannot take over from there), so it pays r_c as a collision does."""
-        return super().failed() or (self._goal_reached() and not self.is_success())
+        """Also a failed handover: the goal reached, or the ego handed back to the program,
+        outside the termination set (what follows cannot take over from there), so it pays
+        r_c as a collision does."""
+        ended = self._goal_reached() or (self.sets.to_program is not None
+                                         and self.program_takes_over())
+        return super().failed() or (ended and not self.is_success())
 
     def features(self) -> np.ndarray:
         raise NotImplementedError
@@ -155,11 +204,19 @@ class TownOptionEnv(TownEnv):
     def _info(self, obs: Any, action: Any = None) -> dict[str, Any]:
         info = super()._info(obs, action)
         info["handover_state"] = self.handover_state(self.goal_lane)
+        info["to_program"] = self.handed_back()
         return info
 
 
 class TownDriveStraight(TownOptionEnv):
-    """From anywhere on a feed lane to the handover point 3 m before the stop line."""
+    """From anywhere on a feed lane to the handover point 3 m before the stop line, or
+    back to the program where it must brake (this agent cannot: Table 1's throttle is
+    0.2-1 and there is no brake): a lead within SAFE_GAP_LON (property 2), or a red light,
+    or a yellow one it can still stop for, within RED_HANDOVER of the stop line
+    (property 1). The hand-back succeeds if the program's emergency stop (full brake,
+    8 m/s²) can stop short of the lead's position / the stop line, in a lane state
+    drive_straight can resume from after the stop; otherwise it pays r_c. It earns no
+    sub-goal bonus: rushing a lead is not progress."""
 
     NAME, PAPER_ENV = "drive_straight", DriveStraightEnv
     THROTTLE, STEER = DriveStraightEnv.THROTTLE, DriveStraightEnv.STEER
@@ -167,17 +224,71 @@ class TownDriveStraight(TownOptionEnv):
     ROUTES = (("S.s", "S.n"), ("S.w", "U.e"), ("U.s", "U.n"), ("U.e", "S.s"))
     HANDOVER_BEFORE = 3.0  # m, front bumper to the stop line
     DX_TARGET = 0
+    TIME_LIMIT = SPECS["drive_straight"][1]
+    LEAD_GAP = (2.0, 30.0)  # m, start bumper gap above SAFE_GAP_LON (initiation: D_lon)
+    #: m, front bumper to a red stop line where the program takes over (ours: the e-stop
+    #: distance at 15 m/s, 14 m, plus a policy step at 15 m/s and a margin)
+    RED_HANDOVER = 25.0
+    STOP_MARGIN = 1.0  # m, left to the lead after the program's emergency stop (ours)
+    BRAKE_PROBABILITY = 0.5  # the lead brakes during the episode
+    BRAKE_AT = (1.0, 8.0)  # s after the start
+    BRAKE_TO = (0.0, 0.5)  # × its speed
+
+    def _add_lead(self, route: Route, leg: int, s: float, speed: float) -> None:
+        """A lead that keeps its speed or, with BRAKE_PROBABILITY, brakes."""
+        rng = self.np_random
+        if rng.random() >= self.BRAKE_PROBABILITY:
+            super()._add_lead(route, leg, s, speed)
+            return
+        self.road.add(BrakingTraffic, route, s, speed, leg=leg, target_speed=speed,
+                      brake_at=self.road.signals.time + float(rng.uniform(*self.BRAKE_AT)),
+                      brake_to=float(speed * rng.uniform(*self.BRAKE_TO)))
+
+    def _lead_gap_range(self) -> tuple[float, float]:
+        safe = spec_const("SAFE_GAP_LON")
+        return safe + self.LEAD_GAP[0], safe + self.LEAD_GAP[1]
 
     def _lead_speed(self, ego_speed: float) -> float:
-        """6-12 m/s and at most 2 m/s slower than the ego: this agent cannot brake (its
-        lowest throttle settles at 4 m/s, drag slows it ~0.2 v m/s²), braking for a lead is
-        the program's and the shield's (property 2), so no start forces a collision."""
+        """6-12 m/s and at most 2 m/s slower than the ego at the start (it may brake later:
+        then the program takes over)."""
         return float(self.np_random.uniform(max(6.0, ego_speed - 2.0), max(12.0, ego_speed)))
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
+        """Anywhere on the start lane, but not where a red light would hand the ego back
+        at once (the program does not trigger drive_straight there)."""
         leg = int((self._options or {}).get("leg", 0))
         lane = self.road.network.get_lane(route[leg])
-        return route, leg, float(self.np_random.uniform(0.0, lane.length - 10.0))
+        end = float(lane.length) - 10.0
+        if route[leg] in self.road.town.by_approach:
+            end = min(end, float(lane.length) - StopLine.LENGTH - self.RED_HANDOVER - 5.0)
+        return route, leg, float(self.np_random.uniform(0.0, max(end, 0.0)))
+
+    def stop_line_ahead(self) -> float:
+        """Front bumper to the stop line of the goal lane while the ego's own light there
+        is red, or yellow and it can still stop [m]; CAP otherwise."""
+        if (self.ego.lane_index != self.goal_lane
+                or self.goal_lane not in self.road.town.by_approach):
+            return CAP
+        light = own_light(self.road, self.ego)
+        lane = self.road.network.get_lane(self.goal_lane)
+        line = float(lane.length - StopLine.LENGTH - self.ego.LENGTH / 2
+                     - lane.local_coordinates(self.ego.position)[0])
+        if light == "red" or (light == "yellow" and self._stop_distance() <= line):
+            return line
+        return CAP
+
+    def _stop_distance(self) -> float:
+        """m the program's emergency stop needs from the ego's speed."""
+        return float(self.ego.speed) ** 2 / (2 * MAX_BRAKE_DECEL)
+
+    def program_takes_over(self) -> bool:
+        gap = route_lead_gap(self.road, self.ego)
+        return bool(gap < spec_const("SAFE_GAP_LON")
+                    or self.stop_line_ahead() <= self.RED_HANDOVER)
+
+    def program_can_stop(self) -> bool:
+        gap = route_lead_gap(self.road, self.ego) - self.STOP_MARGIN
+        return self._stop_distance() <= min(gap, self.stop_line_ahead())
 
     def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
         """The next handover point: before the next stop line, or where the next lane
@@ -202,7 +313,7 @@ class TownDriveStraight(TownOptionEnv):
     def reward_terms(self) -> dict[str, float]:
         dx_t, lat, v, gap = self.features()
         return straight_terms(lat, v, gap, dx_t, self.start_distance, self.failed(),
-                              self.is_success(), gap_term=safe_gap)
+                              self.reached_sub_goal(), gap_term=safe_gap)
 
 
 class _TownTurn(TownOptionEnv):
@@ -216,6 +327,7 @@ class _TownTurn(TownOptionEnv):
     START_BEFORE = (0.0, 3.0)
     CROSS_PROBABILITY = 0.7
     ENTER_TIME = 3.5  # s, the longest the ego takes from its start into the junction box
+    TIME_LIMIT = SPECS["left_turn"][1]
 
     def _signal_start(self, cycle: float) -> float:
         return float(self.np_random.uniform(0.0, 10.0))  # S.s green for 5-15 s more
@@ -284,12 +396,30 @@ class TownRightTurn(_TownTurn):
 
 class _TownLaneChange(TownOptionEnv):
     """On the link's two-lane section behind a slow or stopped lead, into the neighbour
-    lane, closing gently enough for drive_straight. (Still solved by a constant action:
-    the lead rarely forces a sharper change; traffic in the target lane is next.)"""
+    lane, closing gently enough for drive_straight, with traffic in the target lane.
+
+    A lane change can only steer towards its target, so its yaw only grows: the gentlest
+    change (constant minimum steer) needs ~15 m of travel to clear the lead, and a
+    constant steer sharp enough for less arrives too steep for drive_straight. With
+    probability TIGHT_PROBABILITY the lead is stopped TIGHT_GAP ahead, which only a
+    steer that starts sharp and eases off (feedback on the yaw) clears inside the
+    termination set. Target-lane traffic is a pair of cars with a free gap of
+    TARGET_GAP between them beside the ego, below and above the spec's C_EPS: while the
+    target gap is below C_EPS the shield holds the ego at a stop (property 5, applied in
+    the loop: the program's emergency stop through `Control`). A moving ego held behind
+    a tight lead could not clear it after braking, so tight starts are either queued (the
+    ego at rest behind the lead, any pair) or get a pair the ego fits beside."""
 
     LEAD_PROBABILITY = 1.0  # the reason to change lanes
-    LEAD_GAP = (10.0, 40.0)
+    TIME_LIMIT = 50  # 10 s: 6 s of the scene env plus up to 4 s held by the shield
+    LEAD_GAP = (15.0, 40.0)
     LEAD_SPEED = (0.0, 5.0)
+    TIGHT_PROBABILITY = 0.9
+    TIGHT_GAP = (7.0, 7.8)  # m, bumper gap to a stopped lead (ours, simulated)
+    #: a tight start with the ego queued at rest behind the lead (any target gap)
+    QUEUED_PROBABILITY = 0.5
+    PAIR_PROBABILITY = 0.8
+    TARGET_GAP = (4.0, 20.0)  # m, free length between the pair (C_EPS = 9 m)
 
     OBS_NAMES, OBS_BOUNDS = ChangeLeftLaneEnv.OBS_NAMES, ChangeLeftLaneEnv.OBS_BOUNDS
     THROTTLE = ChangeLeftLaneEnv.THROTTLE
@@ -299,6 +429,60 @@ class _TownLaneChange(TownOptionEnv):
     START_S = (10.0, 50.0)
     FROM_LANE: ClassVar[int]
     TO_LANE: ClassVar[int]
+    tight: bool  # this start's lead is a tight one
+    holds: int  # policy steps the shield held the ego
+
+    def _lead_gap_range(self) -> tuple[float, float]:
+        self.tight = bool(self.np_random.random() < self.TIGHT_PROBABILITY)
+        return self.TIGHT_GAP if self.tight else self.LEAD_GAP
+
+    def _lead_speed(self, ego_speed: float) -> float:
+        return 0.0 if self.tight else super()._lead_speed(ego_speed)
+
+    def _build(self) -> None:
+        super()._build()
+        self.holds = 0
+        rng = self.np_random
+        if rng.random() >= self.PAIR_PROBABILITY:
+            return
+        queued = self.tight and rng.random() < self.QUEUED_PROBABILITY
+        if queued:  # stopped behind the lead: a hold costs no room
+            self.ego.speed = 0.0
+        fits = self.tight and not queued
+        free = float(rng.uniform(C_EPS_ROOM, self.TARGET_GAP[1]) if fits
+                     else rng.uniform(*self.TARGET_GAP))
+        target = self.road.network.get_lane(self.goal_lane)
+        s_ego = float(target.local_coordinates(self.ego.position)[0])
+        if fits:  # the ego's front half at the gap's centre, the pair its speed
+            speed = float(np.clip(self.ego.speed + rng.uniform(-1.0, 1.0), 3.0, 10.0))
+            centre = s_ego + float(rng.uniform(0.0, 2.0))
+        else:  # anywhere beside the gap, the pair at 6-10 m/s (a held ego is passed)
+            speed = float(rng.uniform(6.0, 10.0))
+            centre = s_ego + float(rng.uniform(-0.5, 0.5)) * free
+        length = self.ego.LENGTH
+        route = self.road.planner.route(self.goal_lane, self.ego.route_plan[-1])
+        for s in (centre - free / 2 - length / 2, centre + free / 2 + length / 2):
+            if 0.0 <= s < target.length:
+                self.road.add(TownTraffic, route, s, speed, target_speed=speed)
+
+    def shield_holds(self) -> bool:
+        """Property 5 in the loop: the target gap is below C_EPS before the ego is in."""
+        if self.ego.lane_index == self.goal_lane:
+            return False
+        others = [v for v in self.road.vehicles if v is not self.ego]
+        return target_gap(self.ego, self.road.network.get_lane(self.goal_lane),
+                          others) < spec_const("C_EPS")
+
+    def _simulate(self, action: np.ndarray | Control | None = None) -> None:
+        if action is not None and self.shield_holds():
+            self.holds += 1
+            action = EMERGENCY_STOP
+        super()._simulate(action)
+
+    def _info(self, obs: Any, action: Any = None) -> dict[str, Any]:
+        info = super()._info(obs, action)
+        info["shield_holds"] = self.holds
+        return info
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
         """The route re-planned to enter the link in FROM_LANE and change to TO_LANE."""

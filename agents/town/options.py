@@ -66,6 +66,12 @@ def mirrored(lat: float, heading_error: float, speed: float) -> tuple[float, flo
 class OptionSets:
     initiation: StateBox
     termination: StateBox
+    #: Where the option may also end by handing the ego back to the program (None: never).
+    #: drive_straight does when the program must brake (a lead within SAFE_GAP_LON, or a
+    #: red or yellow light close ahead): braking is the program's and the shield's
+    #: (emergency stop through `Control`), and after the stop the program resumes
+    #: drive_straight, so the state must lie in drive_straight's initiation set.
+    to_program: StateBox | None = None
 
 
 _STRAIGHT_IN = StateBox(offset=(0.0, 2.0), closing=(-0.2, 0.35), speed=(0.0, 15.0))
@@ -75,7 +81,7 @@ _TURNED = StateBox(offset=(0.0, 1.5), closing=(-0.2, 0.35), speed=(0.0, 15.0))
 _CHANGED = StateBox(offset=(0.0, 2.0), closing=(0.0, 0.35), speed=(0.0, 15.0))
 
 OPTIONS: dict[str, OptionSets] = {
-    "drive_straight": OptionSets(_STRAIGHT_IN, _TRIGGER),
+    "drive_straight": OptionSets(_STRAIGHT_IN, _TRIGGER, to_program=_STRAIGHT_IN),
     "left_turn": OptionSets(_TRIGGER, _TURNED),
     "right_turn": OptionSets(_TRIGGER, _TURNED),
     "change_left_lane": OptionSets(_TRIGGER, _CHANGED),
@@ -92,8 +98,16 @@ FOLLOWERS: dict[str, tuple[str, ...]] = {
 }
 
 
+#: The option the program resumes after it has taken over (braked) from another.
+RESUMES = "drive_straight"
+
+
 def handover_gaps() -> list[tuple[str, str]]:
     """(option, follower) pairs whose termination set is not inside the follower's
-    initiation set."""
-    return [(name, nxt) for name, nexts in FOLLOWERS.items() for nxt in nexts
+    initiation set; ("name", "program") where a hand-back to the program is not inside
+    the initiation set of the option the program resumes."""
+    gaps = [(name, nxt) for name, nexts in FOLLOWERS.items() for nxt in nexts
             if not OPTIONS[name].termination.within(OPTIONS[nxt].initiation)]
+    return gaps + [(name, "program") for name, sets in OPTIONS.items()
+                   if sets.to_program is not None
+                   and not sets.to_program.within(OPTIONS[RESUMES].initiation)]

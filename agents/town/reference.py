@@ -43,11 +43,19 @@ def turn(feed_forward: float) -> Controller:
     return control
 
 
+#: rad of yaw towards the target lane up to which a lane change steers sharply (ours)
+SHARP_UNTIL = 0.12
+
+
 def lane_change(env: TownOptionEnv) -> np.ndarray:
-    """The least steer towards the target (the least yaw on arrival)."""
+    """Sharpest steer towards the target until the yaw reaches SHARP_UNTIL, then the
+    least: the shortest way into the target lane that still arrives gently enough for
+    drive_straight (steer cannot turn back, so the yaw only grows)."""
     low, high = env.action_space.low, env.action_space.high
-    gentle = low[1] if abs(low[1]) < abs(high[1]) else high[1]
-    return _clip(env, 0.45, float(gentle))
+    side = 1.0 if high[1] > 0 else -1.0  # right steer and heading are positive
+    gentle, sharp = sorted((float(low[1]), float(high[1])), key=abs)
+    _, heading_error, _ = env.handover_state(env.ego.lane_index)
+    return _clip(env, 0.5, sharp if side * heading_error < SHARP_UNTIL else gentle)
 
 
 REFERENCE: dict[str, Controller] = {

@@ -52,3 +52,18 @@ class GiveWayTraffic(TownTraffic):
             self._lines[index] = StopLine(self.road, lane.position(stop_s, 0.0),
                                           float(lane.heading_at(stop_s)))
         return self._lines[index]
+
+
+class BrakingTraffic(TownTraffic):
+    """`TownTraffic` that slows to `brake_to` m/s from world time `brake_at` s on (IDM
+    brakes at up to its ACC_MAX, 6 m/s²): a lead the ego cannot follow blindly."""
+
+    def __init__(self, *args: Any, brake_at: float = 0.0, brake_to: float = 0.0,
+                 **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.brake_at, self.brake_to = brake_at, brake_to
+
+    def act(self, action: dict[str, float] | str | None = None) -> None:
+        if self.road.signals.time >= self.brake_at:
+            self.target_speed = self.brake_to
+        super().act(action)

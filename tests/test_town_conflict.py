@@ -1,0 +1,184 @@
+"""Scenes with real conflict in the town option envs (issue 10, item 5): target-lane traffic
+with gaps below and above C_EPS (the shield holds the ego while below), stopped leads a
+constant steer cannot clear, braking leads, and drive_straight handing the ego back to the
+program where it must brake."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hprl.agents.perception import target_gap
+from hprl.agents.rewards import C1, spec_const
+from hprl.agents.town.manoeuvres import (
+    TownChangeLeftLane,
+    TownChangeRightLane,
+    TownDriveStraight,
+    TownOptionEnv,
+)
+from hprl.agents.town.options import OPTIONS, handover_gaps
+from hprl.agents.town.perception import route_lead_gap
+from hprl.agents.town.priority import own_light
+from hprl.agents.town.reference import REFERENCE
+from hprl.agents.town.traffic import BrakingTraffic
+from hprl.agents.world import StopLine
+
+LANE_CHANGES = (TownChangeLeftLane, TownChangeRightLane)
+
+
+def _episode(env: TownOptionEnv, policy: object, seed: int) -> dict[str, object]:
+    env.reset(seed=seed)
+    info: dict[str, object] = {}
+    for _ in range(env.TIME_LIMIT):
+        action = policy(env) if callable(policy) else np.asarray(policy)
+        _, _, terminated, _, info = env.step(action)
+        if terminated:
+            break
+    return info
+
+
+def _gap_now(env: TownChangeLeftLane | TownChangeRightLane) -> float:
+    others = [v for v in env.road.vehicles if v is not env.ego]
+    return target_gap(env.ego, env.road.network.get_lane(env.goal_lane), others)
+
+
+@pytest.mark.parametrize("cls", LANE_CHANGES)
+def test_target_lane_gaps_fall_below_and_above_c_eps(cls: type[TownChangeLeftLane]) -> None:
+    env, c_eps = cls(), spec_const("C_EPS")
+    gaps = []
+    for seed in range(40):
+        env.reset(seed=seed)
+        if len(env.road.vehicles) > 2:  # the lead and a target-lane pair
+            gaps.append(_gap_now(env))
+    assert any(g < c_eps for g in gaps) and any(c_eps <= g < 40.0 for g in gaps), gaps
+
+
+@pytest.mark.parametrize("cls", LANE_CHANGES)
+def test_the_shield_holds_the_ego_while_the_target_gap_is_below_c_eps(
+        cls: type[TownChangeLeftLane]) -> None:
+    env, c_eps = cls(), spec_const("C_EPS")
+    seed = next(s for s in range(200) if (env.reset(seed=s), _gap_now(env) < c_eps)[1])
+    env.reset(seed=seed)
+    _, heading_error, _ = env.handover_state(env.ego.lane_index)
+    sharp = env.action_space.high if env.action_space.high[1] > 0 else env.action_space.low
+    held = 0
+    while _gap_now(env) < c_eps and held < 10:
+        _, _, _, _, info = env.step(np.array([1.0, float(sharp[1])]))
+        held += 1
+        assert env.ego.control.brake == 1.0 and env.ego.control.steer == 0.0
+        assert info["shield_holds"] == held
+    assert held > 0
+    # not a degree of the agent's sharp steer got through while held
+    assert env.handover_state(env.ego.lane_index)[1] == pytest.approx(heading_error, abs=1e-6)
+
+
+@pytest.mark.parametrize("cls", LANE_CHANGES)
+def test_a_tight_lead_defeats_a_constant_steer_that_the_reference_clears(
+        cls: type[TownChangeLeftLane]) -> None:
+    env = cls()
+    low, high = env.action_space.low, env.action_space.high
+    gentle, sharp = sorted((float(low[1]), float(high[1])), key=abs)
+    tight = cleared = hit = 0
+    for seed in range(1000, 1012):
+        env.reset(seed=seed)
+        if not env.tight:
+            continue
+        tight += 1
+        lead = env.road.vehicles[1]
+        assert lead.speed == 0.0
+        assert route_lead_gap(env.road, env.ego) <= env.TIGHT_GAP[1] + 1e-6
+        reference = _episode(env, REFERENCE[env.NAME], seed)
+        cleared += bool(reference["success"])
+        hit += not _episode(env, [0.45, gentle], seed)["success"]  # hits the lead
+        steep = _episode(env, [0.45, sharp], seed)  # clears it, far too steep to hand over
+        assert not steep["success"]
+        rewards = steep["rewards"]
+        assert isinstance(rewards, dict) and rewards["r_c"] == -C1
+    assert tight >= 6 and cleared >= tight - 1 and hit >= 0.75 * tight, (tight, cleared, hit)
+
+
+def test_drive_straight_leads_may_brake_and_start_beyond_the_safe_gap() -> None:
+    env, safe = TownDriveStraight(), spec_const("SAFE_GAP_LON")
+    braking = 0
+    for seed in range(30):
+        env.reset(seed=seed)
+        if len(env.road.vehicles) > 1:
+            assert route_lead_gap(env.road, env.ego) >= safe + env.LEAD_GAP[0] - 1e-6
+        assert not env.program_takes_over()  # the program triggered it where it may drive
+        for lead in env.road.vehicles[1:]:
+            if isinstance(lead, BrakingTraffic):
+                braking += 1
+                before = lead.speed
+                env.road.signals.time = lead.brake_at
+                for _ in range(20):
+                    env.step(np.array([0.2, 0.0]))
+                assert lead.speed < before - 2.0 or env.ego.crashed or env.program_takes_over()
+    assert braking >= 3
+
+
+def _put_ego(env: TownDriveStraight, s: float, speed: float) -> None:
+    env.place(env.ego, env.goal_lane, s, speed=speed)
+
+
+def test_drive_straight_hands_back_to_the_program_within_the_safe_gap() -> None:
+    env, safe = TownDriveStraight(), spec_const("SAFE_GAP_LON")
+    seed = next(s for s in range(50) if (env.reset(seed=s), len(env.road.vehicles) > 1)[1])
+    for speed, expect in ((6.0, True), (15.0, False)):  # the e-stop needs 2.3 m / 14 m
+        env.reset(seed=seed)
+        lead = env.road.vehicles[1]
+        lane = env.road.network.get_lane(lead.lane_index)
+        s_lead = float(lane.local_coordinates(lead.position)[0])
+        lead.speed = lead.target_speed = 0.0
+        env.place(env.ego, lead.lane_index, s_lead - env.ego.LENGTH - (safe + 0.3),
+                  speed=speed)
+        _, _, terminated, _, info = env.step(np.array([0.2, 0.0]))
+        assert terminated and route_lead_gap(env.road, env.ego) < safe
+        assert info["to_program"] is expect and info["success"] is expect
+        rewards = info["rewards"]
+        assert isinstance(rewards, dict)
+        assert rewards["r_sub_goal"] == 0.0  # no bonus for running up to a lead
+        assert rewards["r_c"] == (0.0 if expect else -C1)
+
+
+def test_drive_straight_hands_back_before_a_red_stop_line() -> None:
+    env = TownDriveStraight()
+    for seed in range(100):
+        env.reset(seed=seed)
+        if env.road.signals.light_for(env.goal_lane) and len(env.road.vehicles) == 1:
+            break
+    light = env.road.signals.light_for(env.goal_lane)
+    assert light is not None
+    red = next(t for t in np.arange(0.0, 90.0, 0.5) if light.state(float(t)) == "red")
+    env.road.signals.time = float(red)
+    env.road.signals.update(0.0)
+    lane = env.road.network.get_lane(env.goal_lane)
+    line = float(lane.length) - StopLine.LENGTH
+    # farther than RED_HANDOVER: drives on; then within it and able to stop: handed back
+    _put_ego(env, line - env.ego.LENGTH / 2 - env.RED_HANDOVER - 8.0, 6.0)
+    assert own_light(env.road, env.ego) == "red" and not env.program_takes_over()
+    info: dict[str, object] = {}
+    for _ in range(20):
+        _, _, terminated, _, info = env.step(np.array([0.3, 0.0]))
+        if terminated:
+            break
+    assert terminated and info["to_program"] and info["success"]
+    assert 0.0 < env.stop_line_ahead() <= env.RED_HANDOVER
+    assert info["red_light_crossings"] == 0
+
+
+def test_a_hand_back_must_be_a_state_drive_straight_resumes_from() -> None:
+    assert handover_gaps() == []
+    box = OPTIONS["drive_straight"].to_program
+    assert box is not None and box.within(OPTIONS["drive_straight"].initiation)
+    env = TownDriveStraight()
+    seed = next(s for s in range(50) if (env.reset(seed=s), len(env.road.vehicles) > 1)[1])
+    env.reset(seed=seed)
+    lead = env.road.vehicles[1]
+    lane = env.road.network.get_lane(lead.lane_index)
+    s_lead = float(lane.local_coordinates(lead.position)[0])
+    lead.speed = lead.target_speed = 0.0
+    # slow and within the gap, but 2.5 m off the lane centre: the program could stop it,
+    # drive_straight could not resume
+    env.place(env.ego, lead.lane_index, s_lead - env.ego.LENGTH - 14.0, lat=2.5, speed=4.0)
+    assert env.program_takes_over() and env.program_can_stop() and not env.is_success()
+    assert env.failed()
