@@ -5,6 +5,9 @@ One list serves the envs, the shipped models and the command line.
 
 #: The paper's five manoeuvres (Section 4.1), in canonical order.
 NAMES = ("drive_straight", "left_turn", "right_turn", "change_left_lane", "change_right_lane")
+#: Where an agent trains and is evaluated: the shipped per-manoeuvre scene envs, or the
+#: town's option envs (`hprl.agents.town`).
+SCENE_NAMES = ("scenes", "town")
 #: The two learners of Table 1.
 ALGO_NAMES = ("dqn", "ddpg")
 #: Seeds are 0 .. MAX_SEED: SB3's `set_random_seed` seeds numpy's legacy 32-bit generator.

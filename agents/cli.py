@@ -13,7 +13,7 @@ from typing import Annotated
 
 import typer
 
-from hprl.agents.catalog import ALGO_NAMES, NAMES, seed_problem
+from hprl.agents.catalog import ALGO_NAMES, NAMES, SCENE_NAMES, seed_problem
 
 app = typer.Typer(help="Train and evaluate the manoeuvre agents.", no_args_is_help=True,
                   pretty_exceptions_enable=False,
@@ -24,11 +24,18 @@ def _fail(message: str) -> typer.Exit:
     return typer.Exit(code=2)
 
 
-def _check(agent: str, algo: str) -> None:
+def _check(agent: str, algo: str, scene: str = "scenes") -> None:
     if agent not in NAMES:
         raise _fail(f"unknown agent {agent!r}; expected one of: {', '.join(NAMES)}")
     if algo not in ALGO_NAMES:
         raise _fail(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
+    if scene not in SCENE_NAMES:
+        raise _fail(f"unknown scene {scene!r}; expected one of: {', '.join(SCENE_NAMES)}")
+
+
+def _stem(agent: str, algo: str, scene: str) -> str:
+    """File stem of a model: AGENT_ALGO, or town_AGENT_ALGO for the town."""
+    return f"{'town_' if scene == 'town' else ''}{agent}_{algo}"
 
 
 def _check_seeds(option: str, first: int, count: int = 1) -> None:
@@ -37,12 +44,12 @@ def _check_seeds(option: str, first: int, count: int = 1) -> None:
         raise _fail(f"{option}: {problem}")
 
 
-def _target(agent: str, algo: str, out: Path | None, force: bool) -> Path:
-    """Where `train` saves: `--out` as given, `.zip` added as SB3 does, `DIR/AGENT_ALGO.zip`
+def _target(stem: str, out: Path | None, force: bool) -> Path:
+    """Where `train` saves: `--out` as given, `.zip` added as SB3 does, `DIR/STEM.zip`
     for an existing directory. An existing model is overwritten only with `--force`."""
-    target = out or Path("runs/models") / f"{agent}_{algo}.zip"
+    target = out or Path("runs/models") / f"{stem}.zip"
     if target.is_dir():
-        target = target / f"{agent}_{algo}.zip"
+        target = target / f"{stem}.zip"
     elif target.suffix != ".zip":
         target = target.with_name(target.name + ".zip")
     if target.exists() and not force:
@@ -69,25 +76,33 @@ def train(
              "(default runs/models/AGENT_ALGO.zip)")] = None,
     force: Annotated[bool, typer.Option(
         "--force", metavar="", help="Overwrite an existing model")] = False,
+    scene: Annotated[str, typer.Option(
+        help="scenes (the per-manoeuvre scene envs) or town (the town's option envs; "
+             "default file names get a town_ prefix)")] = "scenes",
 ) -> None:
-    """Train one agent; TensorBoard logs and the episode monitor go under runs/AGENT_ALGO/."""
-    _check(agent, algo)
+    """Train one agent; TensorBoard logs and the episode monitor go under runs/STEM/
+    (STEM: AGENT_ALGO, or town_AGENT_ALGO)."""
+    _check(agent, algo, scene)
     _check_seeds("--seed", seed)
-    target = _target(agent, algo, out, force)
+    stem = _stem(agent, algo, scene)
+    target = _target(stem, out, force)
     from hprl.agents.training import train as run_training
 
     try:
-        wall = run_training(agent, algo, steps, seed, target, Path("runs") / f"{agent}_{algo}",
-                            progress_bar=True)
+        wall = run_training(agent, algo, steps, seed, target, Path("runs") / stem,
+                            progress_bar=True, scene=scene)
     except OSError as err:
         raise _fail(f"cannot write {err.filename or target}: {err.strerror or err}") from None
+    where = " --scene town" if scene == "town" else ""
     typer.echo(f"saved {target} ({steps} steps, seed {seed}, {wall:.0f} s); evaluate it with\n"
-               f"  hprl eval {agent} --algo {algo} --model {target}")
+               f"  hprl eval {agent} --algo {algo}{where} --model {target}")
 
 
 @app.command("eval")
 def evaluate(
-    agent: Annotated[str, typer.Argument(metavar="AGENT", help="Manoeuvre: " + ", ".join(NAMES))],
+    agent: Annotated[str | None, typer.Argument(
+        metavar="[AGENT]", help="Manoeuvre: " + ", ".join(NAMES) + " (not with --chain)")
+    ] = None,
     algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
     episodes: Annotated[int, typer.Option(min=1, help="Seeded episodes")] = 100,
     first_seed: Annotated[int, typer.Option(help="Seed of the first episode")] = 1000,
@@ -95,9 +110,27 @@ def evaluate(
         help="Model .zip (default: the shipped one)")] = None,
     as_json: Annotated[bool, typer.Option(
         "--json", metavar="", help="Print one JSON object")] = False,
+    scene: Annotated[str, typer.Option(
+        help="scenes or town (default model: agents/models/town_AGENT_ALGO.zip)")] = "scenes",
+    chain: Annotated[str | None, typer.Option(
+        metavar="A,B,...", help="A handover chain of the town (needs --scene town), e.g. "
+                                "change_left_lane,drive_straight")] = None,
+    model_dir: Annotated[Path | None, typer.Option(
+        help="With --chain: folder of town_AGENT_ALGO.zip models (default: the shipped "
+             "ones)")] = None,
 ) -> None:
-    """Evaluate a trained agent: success rate, collision rate and mean return."""
-    _check(agent, algo)
+    """Evaluate a trained agent (success rate, collision rate and mean return), or with
+    --chain the agents of a handover chain run one after another in one town world."""
+    if chain is not None:
+        if agent is not None or model is not None:
+            raise _fail("--chain names its agents: give no AGENT and no --model")
+        _evaluate_chain(chain, algo, episodes, first_seed, scene, model_dir, as_json)
+        return
+    if agent is None:
+        raise _fail("missing AGENT (or --chain A,B,...)")
+    if model_dir is not None:
+        raise _fail("--model-dir goes with --chain; use --model for one agent")
+    _check(agent, algo, scene)
     _check_seeds("--first-seed", first_seed, episodes)
     if model is not None and model.is_dir():
         raise _fail(f"--model {model}: is a directory, not a model file")
@@ -105,13 +138,48 @@ def evaluate(
     from hprl.agents.training import evaluate as run_eval
 
     try:
-        loaded = load_model(agent, algo, model)
+        loaded = load_model(agent, algo, model, scene)
     except ModelError as exc:
         raise _fail(str(exc)) from exc
-    result = run_eval(loaded, agent, algo, episodes, first_seed)
+    result = run_eval(loaded, agent, algo, episodes, first_seed, scene)
     if as_json:
         typer.echo(json.dumps(result.as_dict()))
     else:
         typer.echo(f"{agent} {algo}: {episodes} episodes from seed {first_seed}: success "
                    f"{result.success_rate:.1%}, collisions {result.collision_rate:.1%}, "
                    f"mean return {result.mean_return:.2f}")
+
+
+def _evaluate_chain(chain: str, algo: str, episodes: int, first_seed: int, scene: str,
+                    model_dir: Path | None, as_json: bool) -> None:
+    names = [name.strip() for name in chain.split(",")]
+    for name in names:
+        _check(name, algo, scene)
+    if scene != "town":
+        raise _fail("--chain runs on the town's option envs: pass --scene town")
+    _check_seeds("--first-seed", first_seed, episodes)
+    if model_dir is not None and not model_dir.is_dir():
+        raise _fail(f"--model-dir {model_dir}: not a directory")
+    from hprl.agents.models import ModelError, load_model, model_path
+    from hprl.agents.town.chains import chain_start, evaluate_chain, learner_policy
+
+    try:
+        chain_start(names)
+    except KeyError as exc:
+        raise _fail(str(exc.args[0])) from None
+    policies = []
+    for name in names:
+        path = (model_path(name, algo, scene) if model_dir is None
+                else model_dir / f"{_stem(name, algo, scene)}.zip")
+        try:
+            policies.append(learner_policy(load_model(name, algo, path, scene), name, algo))
+        except ModelError as exc:
+            raise _fail(str(exc)) from exc
+    stats = evaluate_chain(names, policies, episodes, first_seed)
+    if as_json:
+        typer.echo(json.dumps({"chain": names, "algo": algo, "episodes": episodes,
+                               "first_seed": first_seed, "success_rate": stats.success_rate,
+                               "completed": stats.completed}))
+    else:
+        typer.echo(f"{' > '.join(names)} {algo}: {episodes} episodes from seed {first_seed}: "
+                   f"success {stats.success_rate:.1%}, options completed: {stats.completed}")

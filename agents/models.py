@@ -24,8 +24,11 @@ class ModelError(HprlError, ValueError):
     """A model file is missing or does not fit its manoeuvre env."""
 
 
-def model_path(agent: str, algo: str) -> Path:
-    return MODEL_DIR / f"{agent}_{algo}.zip"
+def model_path(agent: str, algo: str, scene: str = "scenes") -> Path:
+    """The shipped model of `agent` for `scene`: `AGENT_ALGO.zip` (scene envs) or
+    `town_AGENT_ALGO.zip` (the town's option envs, beside the scene models)."""
+    prefix = "town_" if scene == "town" else ""
+    return MODEL_DIR / f"{prefix}{agent}_{algo}.zip"
 
 
 def shipped_models() -> list[tuple[str, str]]:
@@ -33,21 +36,21 @@ def shipped_models() -> list[tuple[str, str]]:
     return [(a, g) for a in NAMES for g in ALGO_NAMES if model_path(a, g).is_file()]
 
 
-def load_model(agent: str, algo: str, path: Path | None = None) -> BaseAlgorithm:
-    """Load a trained model and check its spaces against the agent's env.
+def load_model(agent: str, algo: str, path: Path | None = None,
+               scene: str = "scenes") -> BaseAlgorithm:
+    """Load a trained model and check its spaces against the agent's env in `scene`.
 
     Raises `ModelError` naming the file when it is missing or its observation/action spaces
-    differ from those of `make_env(agent, algo)`.
+    differ from those of the learner's env (`training.learner_env(agent, algo, scene)`).
     """
-    from hprl.agents.envs import make_env
-    from hprl.agents.training import ALGOS, check_algo
+    from hprl.agents.training import ALGOS, check_algo, learner_env
 
     check_name(agent)
     check_algo(algo)
-    path = path or model_path(agent, algo)
+    path = path or model_path(agent, algo, scene)
     if not path.is_file():
         raise ModelError(f"model file not found: {path}")
-    env = make_env(agent, algo)
+    env = learner_env(agent, algo, scene)
     try:
         model = ALGOS[algo].load(path, device="cpu")
     except Exception as exc:

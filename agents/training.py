@@ -1,4 +1,5 @@
-"""Train and evaluate manoeuvre agents with stable-baselines3 on the envs of `hprl.agents.envs`."""
+"""Train and evaluate manoeuvre agents with stable-baselines3, on the scene envs of
+`hprl.agents.envs` or the town's option envs (`scene="town"`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import DDPG, DQN
@@ -16,7 +18,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.noise import NormalActionNoise
 
 from hprl.agents import ddpg_config, dqn_config
-from hprl.agents.catalog import seed_problem
+from hprl.agents.catalog import SCENE_NAMES, seed_problem
 from hprl.agents.envs import check_name, make_env
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ddpg": DDPG}
@@ -27,12 +29,25 @@ def check_algo(algo: str) -> None:
         raise ValueError(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
 
 
-def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None) -> BaseAlgorithm:
+def learner_env(name: str, algo: str, scene: str = "scenes") -> gym.Env[Any, Any]:
+    """The learner's view of agent `name` in `scene` ("scenes" or "town")."""
+    if scene not in SCENE_NAMES:
+        raise ValueError(f"unknown scene {scene!r}; expected one of {', '.join(SCENE_NAMES)}")
+    if scene == "town":
+        from hprl.agents.town.learning import make_town_env
+
+        return make_town_env(name, algo)
+    return make_env(name, algo)
+
+
+def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None,
+                scene: str = "scenes") -> BaseAlgorithm:
     """A fresh SB3 learner with the configured hyper-parameters on a monitored env."""
     check_name(name)
     check_algo(algo)
     monitor_file = None if log_dir is None else str(log_dir / "monitor")
-    env = Monitor(make_env(name, algo), monitor_file, info_keywords=("success", "crashed"))
+    env = Monitor(learner_env(name, algo, scene), monitor_file,
+                  info_keywords=("success", "crashed"))
     tensorboard = None if log_dir is None else str(log_dir / "tb")
     if algo == "dqn":
         return DQN("MlpPolicy", env, seed=seed, tensorboard_log=tensorboard, verbose=0,
@@ -44,7 +59,8 @@ def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None) ->
 
 
 def train(name: str, algo: str, steps: int, seed: int, out: Path,
-          log_dir: Path | None = None, progress_bar: bool = False) -> float:
+          log_dir: Path | None = None, progress_bar: bool = False,
+          scene: str = "scenes") -> float:
     """Train for `steps` env steps, save to `out` (.zip); return wall time [s].
 
     Torch runs single-threaded: on these tiny MLPs its intra-op threads only contend
@@ -57,7 +73,7 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
         raise ValueError(problem)
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
-    model = build_model(name, algo, seed, log_dir)
+    model = build_model(name, algo, seed, log_dir, scene)
     start = time.perf_counter()
     model.learn(total_timesteps=steps, progress_bar=progress_bar,
                 tb_log_name=f"{name}_{algo}")
@@ -82,20 +98,21 @@ class EvalResult:
     success_rate: float
     collision_rate: float
     mean_return: float
+    scene: str = "scenes"
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
 def evaluate(model: BaseAlgorithm, name: str, algo: str, episodes: int,
-             first_seed: int = 0) -> EvalResult:
+             first_seed: int = 0, scene: str = "scenes") -> EvalResult:
     """Run `episodes` deterministic episodes seeded `first_seed`, `first_seed + 1`, …"""
     if episodes <= 0:
         raise ValueError(f"episodes must be positive, got {episodes}")
     if problem := seed_problem(first_seed, episodes):
         raise ValueError(problem)
     torch.set_num_threads(1)
-    env = make_env(name, algo)
+    env = learner_env(name, algo, scene)
     successes = collisions = 0
     returns = []
     for i in range(episodes):
@@ -111,4 +128,4 @@ def evaluate(model: BaseAlgorithm, name: str, algo: str, episodes: int,
         returns.append(total)
     env.close()
     return EvalResult(name, algo, episodes, first_seed, successes / episodes,
-                      collisions / episodes, float(np.mean(returns)))
+                      collisions / episodes, float(np.mean(returns)), scene)

@@ -9,9 +9,8 @@ Run: .venv/bin/python benchmarks/bench_town_chains.py [--episodes N]
 from __future__ import annotations
 
 import argparse
-from collections import Counter
 
-from hprl.agents.town.chains import CHAINS, run_chain
+from hprl.agents.town.chains import CHAINS, evaluate_chain
 from hprl.agents.town.reference import REFERENCE
 
 
@@ -20,13 +19,10 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=50)
     args = parser.parse_args()
     print(f"{'chain':<48} {'success %':>9}  options completed: episodes")
-    for key, (names, start) in CHAINS.items():
+    for key, (names, _) in CHAINS.items():
         policies = [lambda env, obs, n=n: REFERENCE[n](env) for n in names]
-        results = [run_chain(names, policies, seed, start)
-                   for seed in range(1000, 1000 + args.episodes)]
-        rate = 100.0 * sum(r.success for r in results) / args.episodes
-        reached = dict(sorted(Counter(r.completed for r in results).items()))
-        print(f"{key:<48} {rate:>9.0f}  {reached}", flush=True)
+        stats = evaluate_chain(names, policies, args.episodes, 1000)
+        print(f"{key:<48} {100 * stats.success_rate:>9.0f}  {stats.completed}", flush=True)
 
 
 if __name__ == "__main__":

@@ -8,13 +8,19 @@ A chain succeeds when every option reaches its termination set; the first failur
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from gymnasium import ActionWrapper, ObservationWrapper
 
+from hprl.agents.town.learning import make_town_env
 from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 Policy = Callable[[TownOptionEnv, np.ndarray], np.ndarray]
 
@@ -57,6 +63,51 @@ def run_chain(names: Sequence[str], policies: Sequence[Policy], seed: int,
     for env in envs:
         env.close()
     return ChainResult(tuple(names), completed)
+
+
+def learner_policy(model: BaseAlgorithm, name: str, algo: str) -> Policy:
+    """A trained model as a chain policy: the raw observation through the learner's
+    observation wrapper, the model's action back through its action wrapper (the same
+    wrappers `make_town_env(name, algo)` trains behind)."""
+    view = make_town_env(name, algo)
+    act, rescale = cast(ActionWrapper[Any, Any, Any], view), view.env
+    observe = cast(ObservationWrapper[Any, Any, Any], rescale)
+
+    def policy(env: TownOptionEnv, obs: np.ndarray) -> np.ndarray:
+        action, _ = model.predict(observe.observation(obs), deterministic=True)
+        return np.asarray(act.action(action))
+    return policy
+
+
+@dataclass(frozen=True)
+class ChainStats:
+    names: tuple[str, ...]
+    episodes: int
+    first_seed: int
+    success_rate: float
+    #: options completed -> episodes (how far failed chains got)
+    completed: dict[int, int]
+
+
+def evaluate_chain(names: Sequence[str], policies: Sequence[Policy], episodes: int,
+                   first_seed: int) -> ChainStats:
+    """Run a chain of `CHAINS` on episodes seeded `first_seed`, `first_seed + 1`, ..."""
+    start = chain_start(names)
+    results = [run_chain(names, policies, seed, start)
+               for seed in range(first_seed, first_seed + episodes)]
+    done = Counter(r.completed for r in results)
+    return ChainStats(tuple(names), episodes, first_seed,
+                      sum(r.success for r in results) / episodes, dict(sorted(done.items())))
+
+
+def chain_start(names: Sequence[str]) -> dict[str, Any]:
+    """Reset options of the first option of the chain `names` (one of `CHAINS`); KeyError
+    naming the known chains otherwise."""
+    for chain, start in CHAINS.values():
+        if chain == tuple(names):
+            return start
+    raise KeyError(f"no town chain {','.join(names)}; known: "
+                   + "; ".join(",".join(c) for c, _ in CHAINS.values()))
 
 
 #: The issue's chains and where each starts (reset options of its first option).
