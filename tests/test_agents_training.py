@@ -76,6 +76,20 @@ def test_cli_train_then_eval_json(tmp_path: Path) -> None:
     (["train", "left_turn", "--out", "/proc/version"], "cannot write /proc/version.zip: "),
     (["train", "left_turn", "--out", "/proc/x/y.zip"], "cannot write /proc/x/y.zip"),
     (["train", "left_turn", "--out", "/dev/null/m.zip"], "cannot write /dev/null/m.zip"),
+    (["train", "left_turn", "--scene", "city"], "unknown scene 'city'; expected one of: "
+                                                "scenes, town"),
+    (["eval"], "missing AGENT (or --chain A,B,...)"),
+    (["eval", "left_turn", "--model-dir", "/tmp"], "--model-dir goes with --chain"),
+    (["eval", "--chain", "left_turn,drive_straight"], "pass --scene town"),
+    (["eval", "left_turn", "--chain", "left_turn,drive_straight", "--scene", "town"],
+     "--chain names its agents: give no AGENT and no --model"),
+    (["eval", "--chain", "left_turn,fly", "--scene", "town"], "unknown agent 'fly'"),
+    (["eval", "--chain", "left_turn,right_turn", "--scene", "town"],
+     "no town chain left_turn,right_turn; known: change_left_lane,drive_straight; "),
+    (["eval", "--chain", "left_turn,drive_straight", "--scene", "town", "--model-dir",
+      "/nonexistent"], "--model-dir /nonexistent: not a directory"),
+    (["eval", "--chain", "left_turn,drive_straight", "--scene", "town", "--model-dir",
+      "/tmp"], "model file not found: /tmp/town_left_turn_dqn.zip"),
 ])
 def test_cli_bad_input_is_one_line_error(args: list[str], message: str) -> None:
     res = runner.invoke(app, args)

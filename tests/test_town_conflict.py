@@ -45,12 +45,16 @@ def _gap_now(env: TownChangeLeftLane | TownChangeRightLane) -> float:
 @pytest.mark.parametrize("cls", LANE_CHANGES)
 def test_target_lane_gaps_fall_below_and_above_c_eps(cls: type[TownChangeLeftLane]) -> None:
     env, c_eps = cls(), spec_const("C_EPS")
-    gaps = []
+    free = []  # bumper to bumper between the target-lane pair
     for seed in range(40):
         env.reset(seed=seed)
-        if len(env.road.vehicles) > 2:  # the lead and a target-lane pair
-            gaps.append(_gap_now(env))
-    assert any(g < c_eps for g in gaps) and any(c_eps <= g < 40.0 for g in gaps), gaps
+        lane = env.road.network.get_lane(env.goal_lane)
+        pair = sorted(float(lane.local_coordinates(v.position)[0]) for v in env.road.vehicles
+                      if v.lane_index == env.goal_lane)
+        if len(pair) == 2:
+            free.append(pair[1] - pair[0] - env.ego.LENGTH)
+            assert 0.0 < free[-1] < 40.0
+    assert sum(f < c_eps for f in free) >= 3 and sum(f >= c_eps for f in free) >= 3, free
 
 
 @pytest.mark.parametrize("cls", LANE_CHANGES)

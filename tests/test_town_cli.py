@@ -1,0 +1,79 @@
+"""`hprl train/eval --scene town` and `hprl eval --chain A,B,... --scene town` end to end
+(real SB3, real highway-env, tiny models)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from hprl.agents.cli import app
+from hprl.agents.models import load_model
+from hprl.agents.town.chains import learner_policy
+from hprl.agents.town.learning import make_town_env
+from hprl.agents.town.manoeuvres import TOWN_OPTIONS
+from hprl.agents.training import train
+
+runner = CliRunner()
+
+
+def test_cli_train_and_eval_on_the_town_keep_the_json_keys(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)  # runs/ (logs) goes there
+    res = runner.invoke(app, ["train", "change_left_lane", "--algo", "ddpg", "--steps", "200",
+                              "--scene", "town", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    saved = tmp_path / "town_change_left_lane_ddpg.zip"
+    assert saved.is_file()
+    monitor = tmp_path / "runs" / "town_change_left_lane_ddpg" / "monitor.monitor.csv"
+    assert '"env_id": "hprl/town-change_left_lane-v0"' in monitor.read_text().splitlines()[0]
+    assert res.stdout.splitlines()[-1] == (
+        f"  hprl eval change_left_lane --algo ddpg --scene town --model {saved}")
+    res = runner.invoke(app, ["eval", "change_left_lane", "--algo", "ddpg", "--scene", "town",
+                              "--episodes", "2", "--first-seed", "7", "--model", str(saved),
+                              "--json"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert {"agent", "algo", "episodes", "first_seed", "success_rate", "collision_rate",
+            "mean_return"} <= set(data)
+    assert (data["agent"], data["episodes"], data["scene"]) == ("change_left_lane", 2, "town")
+
+
+def test_a_model_as_chain_policy_drives_as_in_its_learner_env(tmp_path: Path) -> None:
+    for algo in ("dqn", "ddpg"):
+        out = tmp_path / f"{algo}.zip"
+        train("drive_straight", algo, 150, seed=1, out=out, scene="town")
+        model = load_model("drive_straight", algo, out, scene="town")
+        policy = learner_policy(model, "drive_straight", algo)
+        wrapped, raw = make_town_env("drive_straight", algo), TOWN_OPTIONS["drive_straight"]()
+        for seed in (11, 12):
+            obs, _ = wrapped.reset(seed=seed)
+            raw_obs, _ = raw.reset(seed=seed)
+            for _ in range(8):
+                action, _ = model.predict(obs, deterministic=True)
+                obs, _, done, _, _ = wrapped.step(action)
+                raw_obs, _, raw_done, _, _ = raw.step(policy(raw, raw_obs))
+                ego = wrapped.unwrapped.ego  # type: ignore[attr-defined]
+                assert np.allclose(ego.position, raw.ego.position), (algo, seed)
+                if done or raw_done:
+                    break
+
+
+def test_cli_eval_chain_on_the_town(tmp_path: Path) -> None:
+    for name in ("change_right_lane", "drive_straight"):
+        train(name, "dqn", 120, seed=0, out=tmp_path / f"town_{name}_dqn.zip", scene="town")
+    args = ["eval", "--chain", "change_right_lane,drive_straight", "--scene", "town",
+            "--episodes", "2", "--first-seed", "5", "--model-dir", str(tmp_path)]
+    res = runner.invoke(app, [*args, "--json"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert data["chain"] == ["change_right_lane", "drive_straight"]
+    assert data["episodes"] == 2 and 0.0 <= data["success_rate"] <= 1.0
+    assert sum(data["completed"].values()) == 2
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0
+    assert res.stdout.startswith("change_right_lane > drive_straight dqn: 2 episodes from "
+                                 "seed 5: success ")
