@@ -90,7 +90,9 @@ def test_a_tight_lead_defeats_a_constant_steer_that_the_reference_clears(
         tight += 1
         lead = env.road.vehicles[1]
         assert lead.speed == 0.0
-        assert route_lead_gap(env.road, env.ego) <= env.TIGHT_GAP[1] + 1e-6
+        start = OPTIONS[env.NAME].initiation  # the most head start a start can have
+        most = start.offset[1] + env.HEAD_START_PER_RAD * start.closing[1]
+        assert route_lead_gap(env.road, env.ego) <= env.TIGHT_GAP[1] + env.TIGHT_SLOPE * most
         reference = _episode(env, REFERENCE[env.NAME], seed)
         cleared += bool(reference["success"])
         hit += not _episode(env, [0.45, gentle], seed)["success"]  # hits the lead

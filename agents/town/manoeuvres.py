@@ -401,7 +401,8 @@ class _TownLaneChange(TownOptionEnv):
     A lane change can only steer towards its target, so its yaw only grows: the gentlest
     change (constant minimum steer) needs ~15 m of travel to clear the lead, and a
     constant steer sharp enough for less arrives too steep for drive_straight. With
-    probability TIGHT_PROBABILITY the lead is stopped TIGHT_GAP ahead, which only a
+    probability TIGHT_PROBABILITY the lead is stopped TIGHT_GAP ahead (less by
+    TIGHT_SLOPE per m of head start towards the target lane), which only a
     steer that starts sharp and eases off (feedback on the yaw) clears inside the
     termination set. Target-lane traffic is a pair of cars with a free gap of
     TARGET_GAP between them beside the ego, below and above the spec's C_EPS: while the
@@ -415,7 +416,12 @@ class _TownLaneChange(TownOptionEnv):
     LEAD_GAP = (15.0, 40.0)
     LEAD_SPEED = (0.0, 5.0)
     TIGHT_PROBABILITY = 0.9
-    TIGHT_GAP = (7.0, 7.8)  # m, bumper gap to a stopped lead (ours, simulated)
+    #: m, bumper gap to a stopped tight lead from a centred, aligned start, and its spread
+    TIGHT_GAP = (6.5, 7.0)
+    #: m of tight gap less per m of head start towards the target lane (ours, simulated:
+    #: the sharp-then-gentle change covers ~2.5 m of road per m of lateral distance)
+    TIGHT_SLOPE = 2.5
+    HEAD_START_PER_RAD = 8.0  # m of lateral head start per rad of heading towards the target
     #: a tight start with the ego queued at rest behind the lead (any target gap)
     QUEUED_PROBABILITY = 0.5
     PAIR_PROBABILITY = 0.8
@@ -433,8 +439,17 @@ class _TownLaneChange(TownOptionEnv):
     holds: int  # policy steps the shield held the ego
 
     def _lead_gap_range(self) -> tuple[float, float]:
+        """Tight gaps shrink with the start's head start towards the target lane, so the
+        lead is as hard to clear from every start state (a constant steer cannot suit
+        them all)."""
         self.tight = bool(self.np_random.random() < self.TIGHT_PROBABILITY)
-        return self.TIGHT_GAP if self.tight else self.LEAD_GAP
+        if not self.tight:
+            return self.LEAD_GAP
+        lat, heading_error, _ = self.handover_state(self.ego.lane_index)
+        side = 1.0 if self.TO_LANE > self.FROM_LANE else -1.0  # right is positive
+        head_start = side * (lat + self.HEAD_START_PER_RAD * heading_error)
+        shift = -self.TIGHT_SLOPE * head_start
+        return self.TIGHT_GAP[0] + shift, self.TIGHT_GAP[1] + shift
 
     def _lead_speed(self, ego_speed: float) -> float:
         return 0.0 if self.tight else super()._lead_speed(ego_speed)
