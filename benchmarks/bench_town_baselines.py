@@ -39,10 +39,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--grid", type=int, default=5, help="constants per action axis")
+    parser.add_argument("--options", default=",".join(TOWN_OPTIONS),
+                        help="comma-separated option envs (default: all)")
     args = parser.parse_args()
+    chosen = args.options.split(",")
     print(f"{'town option env':<18} {'random %':>9} {'return':>8} {'best const %':>13} "
           f"{'return':>8}  (throttle, steer)")
-    for name, cls in TOWN_OPTIONS.items():
+    for name, cls in ((n, TOWN_OPTIONS[n]) for n in chosen):
         env, limit = cls(), cls.TIME_LIMIT
         low, high = env.action_space.low, env.action_space.high  # type: ignore[attr-defined]
         random = score(env, lambda rng, lo=low, hi=high: rng.uniform(lo, hi), args.episodes,

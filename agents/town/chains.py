@@ -69,9 +69,8 @@ def learner_policy(model: BaseAlgorithm, name: str, algo: str) -> Policy:
     """A trained model as a chain policy: the raw observation through the learner's
     observation wrapper, the model's action back through its action wrapper (the same
     wrappers `make_town_env(name, algo)` trains behind)."""
-    view = make_town_env(name, algo)
-    act, rescale = cast(ActionWrapper[Any, Any, Any], view), view.env
-    observe = cast(ObservationWrapper[Any, Any, Any], rescale)
+    act = cast(ActionWrapper[Any, Any, Any], make_town_env(name, algo))
+    observe = cast(ObservationWrapper[Any, Any, Any], act.env)
 
     def policy(env: TownOptionEnv, obs: np.ndarray) -> np.ndarray:
         action, _ = model.predict(observe.observation(obs), deterministic=True)
