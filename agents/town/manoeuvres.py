@@ -427,7 +427,11 @@ class _TownLaneChange(TownOptionEnv):
     PAIR_PROBABILITY = 0.8
     TARGET_GAP = (4.0, 20.0)  # m, free length between the pair (C_EPS = 9 m)
 
-    OBS_NAMES, OBS_BOUNDS = ChangeLeftLaneEnv.OBS_NAMES, ChangeLeftLaneEnv.OBS_BOUNDS
+    OBS_NAMES = ChangeLeftLaneEnv.OBS_NAMES
+    #: The paper's tuple scaled to what a town lane change spans (the scene env's ±π yaw
+    #: and 0-100 m δx_t leave the sharp-to-gentle switch, ~0.12 rad, at 0.04 of the
+    #: learner's input range; δx_t, to a point 30 m ahead, spans 30.0-30.35 m here).
+    OBS_BOUNDS = ((-0.7, -0.7, 29.9, 0.0), (0.7, 0.7, 30.4, 15.0))
     THROTTLE = ChangeLeftLaneEnv.THROTTLE
     ROUTES = (("S.w", "U.e"), ("S.s", "U.n"), ("S.n", "U.s"))
     DX_TARGET = 2
