@@ -11,11 +11,11 @@ import pytest
 from typer.testing import CliRunner
 
 from hprl.agents.cli import app
-from hprl.agents.models import load_model
+from hprl.agents.models import MAX_COLLISIONS, MIN_SUCCESS, MODEL_DIR, load_model, model_path
 from hprl.agents.town.chains import learner_policy
 from hprl.agents.town.learning import make_town_env
 from hprl.agents.town.manoeuvres import TOWN_OPTIONS
-from hprl.agents.training import train
+from hprl.agents.training import evaluate, train
 
 runner = CliRunner()
 
@@ -77,3 +77,14 @@ def test_cli_eval_chain_on_the_town(tmp_path: Path) -> None:
     assert res.exit_code == 0
     assert res.stdout.startswith("change_right_lane > drive_straight dqn: 2 episodes from "
                                  "seed 5: success ")
+
+
+def test_shipped_town_models_load_and_pass_a_reduced_evaluation() -> None:
+    shipped = sorted(MODEL_DIR.glob("town_*.zip"))
+    assert shipped  # town_right_turn_ddpg.zip at least
+    for path in shipped:
+        agent, algo = path.stem.removeprefix("town_").rsplit("_", 1)
+        assert path == model_path(agent, algo, "town")
+        result = evaluate(load_model(agent, algo, scene="town"), agent, algo, episodes=10,
+                          first_seed=10_000, scene="town")
+        assert result.success_rate >= MIN_SUCCESS and result.collision_rate <= MAX_COLLISIONS
