@@ -20,9 +20,6 @@ Cube = tuple[int, int]
 Guard = tuple[Cube, ...]
 """A disjoint cover: the letters of any one of its cubes (no letter is in two)."""
 
-TRUE_GUARD: Guard = ((0, 0),)
-
-
 def cube_holds(cube: Cube, letter: int) -> bool:
     pos, neg = cube
     return letter & (pos | neg) == pos
