@@ -79,18 +79,26 @@ def train(
     scene: Annotated[str, typer.Option(
         help="scenes (the per-manoeuvre scene envs) or town (the town's option envs; "
              "default file names get a town_ prefix)")] = "scenes",
+    select_every: Annotated[int | None, typer.Option(
+        min=1, help="Every N steps score the greedy policy on validation seeds and keep the "
+                    "best checkpoint (the final model competes too)")] = None,
+    select_seed: Annotated[int, typer.Option(
+        help="First validation seed for --select-every (100 episodes)")] = 5000,
 ) -> None:
     """Train one agent; TensorBoard logs and the episode monitor go under runs/STEM/
     (STEM: AGENT_ALGO, or town_AGENT_ALGO)."""
     _check(agent, algo, scene)
     _check_seeds("--seed", seed)
+    _check_seeds("--select-seed", select_seed, 100)
     stem = _stem(agent, algo, scene)
     target = _target(stem, out, force)
+    from hprl.agents.training import Selection
     from hprl.agents.training import train as run_training
 
+    selection = None if select_every is None else Selection(select_every, select_seed)
     try:
         wall = run_training(agent, algo, steps, seed, target, Path("runs") / stem,
-                            progress_bar=True, scene=scene)
+                            progress_bar=True, scene=scene, selection=selection)
     except OSError as err:
         raise _fail(f"cannot write {err.filename or target}: {err.strerror or err}") from None
     where = " --scene town" if scene == "town" else ""

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from dataclasses import asdict, dataclass
@@ -14,6 +15,7 @@ import numpy as np
 import torch
 from stable_baselines3 import DDPG, DQN
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.noise import NormalActionNoise
 
@@ -58,11 +60,61 @@ def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None,
                 verbose=0, **ddpg_config.HYPERPARAMS)
 
 
+@dataclass(frozen=True)
+class Selection:
+    """Checkpoint selection on validation seeds, never the seeds a model card is measured on:
+    every `every` steps the greedy policy runs `episodes` episodes from `first_seed`."""
+
+    every: int
+    first_seed: int = 5000  # ours: the validation seeds of docs/agents.md
+    episodes: int = 100
+
+
+class _SelectBest(BaseCallback):
+    """Keep the checkpoint with the best validation score (success, then fewer collisions,
+    then return): DQN's greedy policy swings between checkpoints, so the last is not the best."""
+
+    def __init__(self, name: str, algo: str, scene: str, selection: Selection, out: Path):
+        super().__init__()
+        self.name, self.algo, self.scene = name, algo, scene
+        self.selection, self.out = selection, out
+        self.best: tuple[float, float, float] | None = None
+        self.log: list[dict[str, Any]] = []
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % self.selection.every == 0:
+            self.consider(self.model, self.num_timesteps)
+        return True
+
+    def consider(self, model: BaseAlgorithm, steps: int) -> None:
+        """Score `model` after `steps` steps; save it to `out` if it is the best so far."""
+        result = evaluate(model, self.name, self.algo, self.selection.episodes,
+                          self.selection.first_seed, self.scene)
+        score = (result.success_rate, -result.collision_rate, result.mean_return)
+        self.log.append({"steps": steps, **result.as_dict()})
+        if self.best is None or score > self.best:
+            self.best = score
+            _save(model, self.out)
+
+
+def _save(model: BaseAlgorithm, out: Path) -> None:
+    """Save next to `out`, then move: a failed save leaves no half-written model behind."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.stem}.tmp.zip")
+    try:
+        model.save(tmp)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def train(name: str, algo: str, steps: int, seed: int, out: Path,
           log_dir: Path | None = None, progress_bar: bool = False,
-          scene: str = "scenes") -> float:
+          scene: str = "scenes", selection: Selection | None = None) -> float:
     """Train for `steps` env steps, save to `out` (.zip); return wall time [s].
 
+    With `selection`, `out` is the best checkpoint on its validation seeds (the final model
+    competes too) and `<out>.selection.json` lists every checkpoint's score.
     Torch runs single-threaded: on these tiny MLPs its intra-op threads only contend
     (measured 6× slower per step with 2 threads on 2 cores).
     """
@@ -71,21 +123,26 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
         raise ValueError(f"steps must be positive, got {steps}")
     if problem := seed_problem(seed):
         raise ValueError(problem)
+    if selection is not None:
+        if selection.every <= 0 or selection.episodes <= 0:
+            raise ValueError("selection: checkpoint period and episodes must be positive")
+        if problem := seed_problem(selection.first_seed, selection.episodes):
+            raise ValueError(problem)
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
     model = build_model(name, algo, seed, log_dir, scene)
+    select = None if selection is None else _SelectBest(name, algo, scene, selection, out)
     start = time.perf_counter()
     model.learn(total_timesteps=steps, progress_bar=progress_bar,
-                tb_log_name=f"{name}_{algo}")
+                tb_log_name=f"{name}_{algo}", callback=select)
     wall = time.perf_counter() - start
-    out.parent.mkdir(parents=True, exist_ok=True)
-    # saved next to `out`, then moved: a failed save leaves no half-written model behind
-    tmp = out.with_name(f".{out.stem}.tmp.zip")
-    try:
-        model.save(tmp)
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+    if select is None:
+        _save(model, out)
+        return wall
+    if steps % select.selection.every:  # the final model competes too
+        select.consider(model, steps)
+    report = out.with_name(out.stem + ".selection.json")
+    report.write_text(json.dumps(select.log, indent=1) + "\n")
     return wall
 
 
