@@ -7,6 +7,7 @@ importing this module, and `hprl --help`, stays fast.
 from __future__ import annotations
 
 import json
+import math
 import tempfile
 from pathlib import Path
 from typing import Annotated
@@ -84,6 +85,9 @@ def train(
                     "best checkpoint (the final model competes too)")] = None,
     select_seed: Annotated[int, typer.Option(
         help="First validation seed for --select-every (100 episodes)")] = 5000,
+    set_: Annotated[list[str] | None, typer.Option(
+        "--set", metavar="NAME=VALUE",
+        help="Override a hyper-parameter (e.g. learning_rate=3e-4); repeatable")] = None,
 ) -> None:
     """Train one agent; TensorBoard logs and the episode monitor go under runs/STEM/
     (STEM: AGENT_ALGO, or town_AGENT_ALGO)."""
@@ -96,14 +100,37 @@ def train(
     from hprl.agents.training import train as run_training
 
     selection = None if select_every is None else Selection(select_every, select_seed)
+    overrides = _overrides(algo, set_ or [])
     try:
         wall = run_training(agent, algo, steps, seed, target, Path("runs") / stem,
-                            progress_bar=True, scene=scene, selection=selection)
+                            progress_bar=True, scene=scene, selection=selection,
+                            overrides=overrides)
     except OSError as err:
         raise _fail(f"cannot write {err.filename or target}: {err.strerror or err}") from None
     where = " --scene town" if scene == "town" else ""
     typer.echo(f"saved {target} ({steps} steps, seed {seed}, {wall:.0f} s); evaluate it with\n"
                f"  hprl eval {agent} --algo {algo}{where} --model {target}")
+
+
+def _overrides(algo: str, items: list[str]) -> dict[str, float]:
+    """`--set NAME=VALUE` pairs, checked before any training starts."""
+    from hprl.agents.training import hyperparams
+
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not sep or not math.isfinite(value):
+            raise _fail(f"--set {item}: expected NAME=NUMBER")
+        out[name.strip()] = value
+    try:
+        hyperparams(algo, out)
+    except ValueError as err:
+        raise _fail(f"--set: {err}") from None
+    return out
 
 
 @app.command("eval")

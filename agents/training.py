@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -42,22 +43,44 @@ def learner_env(name: str, algo: str, scene: str = "scenes") -> gym.Env[Any, Any
     return make_env(name, algo)
 
 
-def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None,
-                scene: str = "scenes") -> BaseAlgorithm:
-    """A fresh SB3 learner with the configured hyper-parameters on a monitored env."""
-    check_name(name)
+TUNABLE = ("learning_rate", "exploration_fraction", "exploration_final_eps",
+           "target_update_interval", "batch_size", "gamma", "tau", "learning_starts")
+
+
+def hyperparams(algo: str, overrides: Mapping[str, float] | None = None) -> dict[str, Any]:
+    """The configured hyper-parameters of `algo`, with `overrides` (names in `TUNABLE` that
+    the algorithm has; a model card records them with its command)."""
     check_algo(algo)
+    base = dict(dqn_config.HYPERPARAMS if algo == "dqn" else ddpg_config.HYPERPARAMS)
+    for key, value in (overrides or {}).items():
+        if key not in TUNABLE or key not in base:
+            known = ", ".join(k for k in TUNABLE if k in base)
+            raise ValueError(f"hyper-parameter {key!r} cannot be set for {algo}; "
+                             f"expected one of {known}")
+        if isinstance(base[key], int) and not float(value).is_integer():
+            raise ValueError(f"hyper-parameter {key!r} is a whole number, got {value}")
+        base[key] = int(value) if isinstance(base[key], int) else float(value)
+    return base
+
+
+def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None,
+                scene: str = "scenes", overrides: Mapping[str, float] | None = None
+                ) -> BaseAlgorithm:
+    """A fresh SB3 learner with the configured hyper-parameters (and `overrides`) on a
+    monitored env."""
+    check_name(name)
+    params = hyperparams(algo, overrides)
     monitor_file = None if log_dir is None else str(log_dir / "monitor")
     env = Monitor(learner_env(name, algo, scene), monitor_file,
                   info_keywords=("success", "crashed"))
     tensorboard = None if log_dir is None else str(log_dir / "tb")
     if algo == "dqn":
         return DQN("MlpPolicy", env, seed=seed, tensorboard_log=tensorboard, verbose=0,
-                   **dqn_config.HYPERPARAMS)
+                   **params)
     n_actions = int(np.prod(env.action_space.shape or (1,)))
     noise = NormalActionNoise(np.zeros(n_actions), ddpg_config.NOISE_SIGMA * np.ones(n_actions))
     return DDPG("MlpPolicy", env, seed=seed, action_noise=noise, tensorboard_log=tensorboard,
-                verbose=0, **ddpg_config.HYPERPARAMS)
+                verbose=0, **params)
 
 
 @dataclass(frozen=True)
@@ -110,7 +133,8 @@ def _save(model: BaseAlgorithm, out: Path) -> None:
 
 def train(name: str, algo: str, steps: int, seed: int, out: Path,
           log_dir: Path | None = None, progress_bar: bool = False,
-          scene: str = "scenes", selection: Selection | None = None) -> float:
+          scene: str = "scenes", selection: Selection | None = None,
+          overrides: Mapping[str, float] | None = None) -> float:
     """Train for `steps` env steps, save to `out` (.zip); return wall time [s].
 
     With `selection`, `out` is the best checkpoint on its validation seeds (the final model
@@ -130,7 +154,7 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
             raise ValueError(problem)
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
-    model = build_model(name, algo, seed, log_dir, scene)
+    model = build_model(name, algo, seed, log_dir, scene, overrides)
     select = None if selection is None else _SelectBest(name, algo, scene, selection, out)
     start = time.perf_counter()
     model.learn(total_timesteps=steps, progress_bar=progress_bar,

@@ -24,7 +24,6 @@ def generate_all(spec: Spec, max_states: int = DEFAULT_MAX_STATES, shield: bool 
     files = generate(spec, max_states)
     if shield or contracts:
         from hprl.shield import ShieldError, solve
-        from hprl.shield.game import own_regions
 
         from .shield_module import generate_contracts, generate_shield
 
@@ -36,7 +35,7 @@ def generate_all(spec: Spec, max_states: int = DEFAULT_MAX_STATES, shield: bool 
         if shield:
             files[f"{stem}_shield.py"] = generate_shield(spec, game)
         if contracts:
-            files[f"{stem}_contracts.py"] = generate_contracts(spec, game, own_regions(game))
+            files[f"{stem}_contracts.py"] = generate_contracts(spec, game)
     return files
 
 

@@ -2,23 +2,28 @@
 
 One module holds, for the spec's properties: frozen `Observation`/`Control`/`State`
 dataclasses, each atom as a `@Pure` function of the observation or of the control, each
-monitor's transition as a `@Pure` function (its guards as nested conditions), the joint
-winning region as a `@Pure` predicate, and `check_functional_safety(s, o, proposed)` in
-the shape of the paper's Algorithm 1. Its contracts, proved by `hprl-verify`, say:
+monitor's transition as a `@Pure` function whose postconditions are its automaton's table,
+the joint winning region as a `@Pure` predicate, and `check_functional_safety(s, o,
+proposed)` in the shape of the paper's Algorithm 1. Its contracts, proved by
+`hprl-verify`, say:
 
 - the inductive invariant: the monitors winning before the step are winning after it
   (with the initial state winning: no shielded run ever violates a property);
-- transparency: when the proposed control keeps them winning, it is returned itself;
-- the state returned is every monitor's transition on the control returned.
+- per property, the paper's `Implies(obligation, required control)`, over the inputs and
+  the monitor state, with atoms written out from the spec;
+- least interference: a control variable that no active obligation constrains is sent as
+  proposed, and with no active obligation the proposed control itself is returned;
+- the state returned is every monitor's transition on the control returned, and the
+  control sent lies in the declared ranges.
 
-The repair tries candidates in a fixed order — the proposed control with only the
-variables of one feasible control letter's true atoms set to that letter's z3 witness,
-fewest variables first, then each letter's whole witness — and returns the first that
-keeps every monitor winning; the proof shows the last one always does.
+The repair tries candidates in a fixed order (`_repairs`) and returns the first that keeps
+every monitor winning; the proof shows the last one always does. `hprl-verify --mutants`
+checks that each of these contracts is load-bearing.
 """
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 from hprl.ltl.interpret import Interpreter
@@ -30,21 +35,23 @@ from hprl.monitors.signals import signals_used
 from .emit import CodegenError, PythonSource, identifier
 
 if TYPE_CHECKING:
-    from hprl.shield.game import Game
+    from hprl.shield.game import Game, Obligation
 
 _TYPES = {"bool": "bool", "int": "int", "float": "float", "enum": "int"}
 
 
 class NaginiSource(PythonSource):
     """Python source in the subset Nagini proves: signals as fields of the observation
-    (`o`) or control (`c`), enum members as their indices, `abs` as a conditional."""
+    (`o`) or of the control (`control`: `c`, or e.g. `Result()[1]` in a contract), enum
+    members as their indices, `abs` as a conditional."""
 
-    def __init__(self, spec: Spec) -> None:
+    def __init__(self, spec: Spec, control: str = "c") -> None:
         self.spec = spec
+        self.control = control
         self._member = {m: i for s in spec.signals.values() for i, m in enumerate(s.type.members)}
 
     def signal(self, name: str) -> str:
-        owner = "c" if self.spec.signals[name].is_control else "o"
+        owner = self.control if self.spec.signals[name].is_control else "o"
         return f"{owner}.{identifier(name)}"
 
     def member(self, name: str) -> str:
@@ -111,14 +118,22 @@ class _Parts:
                                 if (pos | neg) >> i & 1] or ["True"]) + ")"
             for pos, neg in guard)
 
-    def transition(self, p: str, auto: Automaton, table: bool) -> list[str]:
-        """`next_<p>`; with `table`, postconditions restating the automaton's edges (the
-        contract stubs: a controller proved against them is proved against the table)."""
-        lines = ["@Pure", f"def next_{p}(s: int, o: Observation, c: Control) -> int:"]
-        if table:
-            lines.append(f"    Requires(0 <= s and s < {auto.num_states})")
-            lines += [f"    Ensures(Implies(s == {s} and ({self.guard(auto, g)}), "
-                      f"Result() == {t}))" for s, out in enumerate(auto.edges) for g, t in out]
+    def inline(self, key: str, control: str) -> str:
+        """Atom `key` written out from the spec (not through its `atom_<i>` function), its
+        controls read from `control`: contracts that restate the spec independently of
+        the functions they check."""
+        walk = Interpreter(NaginiSource(self.spec, control), self.spec.signals,
+                           self.spec.consts, self.spec.props)
+        return walk.formula(self.formulas[key])
+
+    def transition(self, p: str, auto: Automaton) -> list[str]:
+        """`next_<p>`, with postconditions restating the automaton's edges: a wrong entry of
+        the body fails its proof, and a controller proved against the contract stubs is
+        proved against the table."""
+        lines = ["@Pure", f"def next_{p}(s: int, o: Observation, c: Control) -> int:",
+                 f"    Requires(0 <= s and s < {auto.num_states})"]
+        lines += [f"    Ensures(Implies(s == {s} and ({self.guard(auto, g)}), "
+                  f"Result() == {t}))" for s, out in enumerate(auto.edges) for g, t in out]
         for s, out in enumerate(auto.edges):
             lines.append(f"    {'if' if s == 0 else 'elif'} s == {s}:")
             for k, (guard, t) in enumerate(out):
@@ -129,27 +144,101 @@ class _Parts:
         return [*lines, f"    return {auto.num_states - 1}", "", ""]
 
 
+def _spec_contracts(parts: _Parts) -> list[str]:
+    """Postconditions that restate the spec inline (atoms written out from the spec, not
+    through `atom_<i>`), so a wrong atom, threshold or repair is a failed proof, not a
+    consistent change of code and contract: per property the paper's `Implies(obligation,
+    required control)`, and least interference (a control variable no active obligation
+    constrains is sent as proposed; with a product region, no active obligation: the
+    proposal itself). Each `next_<p>` carries its table (a wrong entry fails there)."""
+    spec, game = parts.spec, parts.game
+
+    def lit(key: str, pol: bool, control: str) -> str:
+        text = parts.inline(key, control)
+        return text if pol else f"not ({text})"
+
+    def situation(ob: Obligation) -> str:
+        return " and ".join([f"s.{identifier(ob.property)} == {ob.state}",
+                             *(lit(k, pol, "") for k, pol in ob.obs)])
+
+    def required(ob: Obligation, control: str) -> str:
+        return " or ".join(lit(k, not pol, control) for k, pol in ob.ctrl)
+
+    obligations = game.obligations()
+    lines = [f"    Ensures(Implies({situation(ob)}, {required(ob, 'Result()[1]')}))"
+             for ob in obligations]
+    for name in spec.controls:
+        reads = [ob for ob in obligations if name in signals_used(
+            spec, [parts.formulas[k] for k, _ in ob.ctrl])]
+        kept = f"Result()[1].{identifier(name)} == proposed.{identifier(name)}"
+        quiet = " and ".join(f"not ({situation(ob)})" for ob in reads)
+        lines.append(f"    Ensures(Implies({quiet}, {kept}))" if quiet else f"    Ensures({kept})")
+    if game.is_product():
+        met = " and ".join(f"Implies({situation(ob)}, {required(ob, 'proposed')})"
+                           for ob in obligations) or "True"
+        lines.append(f"    Ensures(Implies({met}, Result()[1] is proposed))")
+    return lines
+
+
+def _region(props: list[str], region: frozenset[tuple[int, ...]]) -> list[str]:
+    """The joint winning region as lines of a Python condition: per monitor its states,
+    conjoined, when the region is the product of those (smaller for the verifier), else
+    one conjunction per joint state."""
+    sets = [sorted({state[i] for state in region}) for i in range(len(props))]
+    if len(region) == math.prod(len(x) for x in sets):
+        return [("and " if i else "") + "(" + " or ".join(f"{p} == {x}" for x in xs) + ")"
+                for i, (p, xs) in enumerate(zip(props, sets, strict=True))]
+    return [("or " if i else "") + "(" + " and ".join(
+        f"{p} == {x}" for p, x in zip(props, state, strict=True)) + ")"
+        for i, state in enumerate(sorted(region))]
+
+
+def _repairs(spec: Spec, game: Game) -> list[dict[str, object]]:
+    """The repair candidates in the order they are tried: the proposed control with only
+    some variables set — to a spec's `safe` control, or to the z3 witness of one feasible
+    control letter's true atoms — fewest variables first (a `safe` control before a
+    witness of as many), then each letter's whole witness; cut after the first fixed
+    control that keeps every winning state winning under every observation (what follows
+    it would be dead code, and a mutant deleting it would survive)."""
+    formulas = {a.atom_key: a for p in spec.properties.values() for a in p.formula.atoms()}
+    partial: list[tuple[int, int, dict[str, object], int | None]] = [
+        (len(spec.safe[p].values), 0, dict(spec.safe[p].values), None)
+        for p in game.properties if p in spec.safe]
+    for letter in game.ctrl.letters:
+        witness = game.ctrl.witness[letter]
+        true_atoms = [k for i, k in enumerate(game.ctrl.atoms) if letter >> i & 1]
+        read = set(signals_used(spec, [formulas[k] for k in true_atoms]))
+        if read:
+            values = {n: witness[n] for n in read if n in witness}
+            partial.append((len(read), 1, values,
+                            letter if values == dict(witness) else None))
+    partial.sort(key=lambda c: (c[0], c[1], sorted(c[2].items())))
+    order = [(v, x) for _, _, v, x in partial]
+    order += [(dict(game.ctrl.witness[x]), x) for x in game.ctrl.letters]
+    repairs: list[dict[str, object]] = []
+    for values, letter in order:
+        if values not in repairs:
+            repairs.append(values)
+        if letter is not None and all(game.successor(state, o, letter) in game.winning
+                                      for state in game.winning for o in game.obs.letters):
+            break
+    return repairs
+
+
 def generate_shield(spec: Spec, game: Game) -> str:
     """The module's source; deterministic in the spec and the game."""
     parts = _Parts(spec, game)
     props = parts.props
-    formulas = parts.formulas
     lines = parts.header(
         f"Shield for {', '.join(props)}", "hprl-ltl compile --shield",
         "Proved with Nagini (`hprl-verify`); run by `hprl.shield` as it is. Do not edit.",
         "Ensures, Implies, Pure, Requires, Result, isNaN")
     lines += parts.dataclasses() + parts.atoms()
     for p, auto in zip(props, game.automata, strict=True):
-        # no contract: a pure function's body is known to the verifier, and contracts
-        # would be evaluated on every call when the module runs
-        lines += parts.transition(p, auto, table=False)
+        lines += parts.transition(p, auto)
     params = ", ".join(f"{p}: int" for p in props)
-    conj = []
-    for state in sorted(game.winning):
-        conj.append("(" + " and ".join(f"{p} == {x}" for p, x in zip(props, state, strict=True))
-                    + ")")
     lines += ["@Pure", f"def winning({params}) -> bool:",
-              "    return (" + "\n            or ".join(conj) + ")", "", ""]
+              "    return (" + "\n            ".join(_region(props, game.winning)) + ")", "", ""]
 
     def after(state: str, ctrl: str) -> str:
         return ", ".join(f"next_{p}({state}.{p}, o, {ctrl})" for p in props)
@@ -163,21 +252,26 @@ def generate_shield(spec: Spec, game: Game) -> str:
               for p, a in zip(props, game.automata, strict=True)]
     lines += [f"    Requires(not isNaN(o.{n}))" for n in floats_o]
     lines += [f"    Requires(not isNaN(proposed.{n}))" for n in floats_c]
-    lines += [f"    Ensures(winning({', '.join(f'Result()[0].{p}' for p in props)}))",
-              f"    Ensures(Implies(winning({after('s', 'proposed')}), Result()[1] is proposed))"]
-    lines += [f"    Ensures(Result()[0].{p} == next_{p}(s.{p}, o, Result()[1]))" for p in props]
-    # candidates: partial repairs (fewest variables first), then whole witnesses
-    candidates: list[tuple[int, dict[str, object]]] = []
-    for letter in game.ctrl.letters:
-        witness = game.ctrl.witness[letter]
-        true_atoms = [k for i, k in enumerate(game.ctrl.atoms) if letter >> i & 1]
-        read = set(signals_used(spec, [formulas[k] for k in true_atoms]))
-        if read:
-            candidates.append((len(read), {n: witness[n] for n in read if n in witness}))
-    candidates.sort(key=lambda c: (c[0], sorted(c[1].items())))
-    wholes = [dict(game.ctrl.witness[t]) for t in game.ctrl.letters]
-    fields = list(spec.controls)
     src = PythonSource()
+
+    def inside(value: str, name: str) -> str:
+        sig = spec.signals[name]
+        assert sig.bounds is not None
+        lo, hi = (src.number(int(b) if sig.type.kind == "int" else b) for b in sig.bounds)
+        return f"{lo} <= {value}.{identifier(name)} and {value}.{identifier(name)} <= {hi}"
+
+    ranged_o = [n for n, s in spec.observations.items() if s.bounds is not None]
+    ranged_c = [n for n, s in spec.controls.items() if s.bounds is not None]
+    lines += [f"    Requires({inside('o', n)})" for n in ranged_o]
+    lines += [f"    Requires({inside('proposed', n)})" for n in ranged_c]
+    lines += [f"    Ensures({inside('Result()[1]', n)})" for n in ranged_c]
+    lines.append(f"    Ensures(winning({', '.join(f'Result()[0].{p}' for p in props)}))")
+    if not game.is_product():  # else transparency is stated over the spec (_spec_contracts)
+        lines.append(f"    Ensures(Implies(winning({after('s', 'proposed')}), "
+                     "Result()[1] is proposed))")
+    lines += [f"    Ensures(Result()[0].{p} == next_{p}(s.{p}, o, Result()[1]))" for p in props]
+    lines += _spec_contracts(parts)
+    fields = list(spec.controls)
 
     def control(values: dict[str, object]) -> str:
         args = []
@@ -200,26 +294,25 @@ def generate_shield(spec: Spec, game: Game) -> str:
         return [*out, f"    if winning({', '.join(names)}):", f"        {ret}"]
 
     lines += attempt("proposed", "p", False)
-    repairs = list(dict.fromkeys([control(v) for _, v in candidates] +
-                                 [control(v) for v in wholes]))
+    repairs = [control(v) for v in _repairs(spec, game)]
     for k, ctrl in enumerate(repairs):
         lines.append(f"    r{k} = {ctrl}")
         lines += attempt(f"r{k}", f"n{k}", k == len(repairs) - 1)
     return "\n".join(lines) + "\n"
 
 
-def generate_contracts(spec: Spec, game: Game, own: list[frozenset[int]]) -> str:
+def generate_contracts(spec: Spec, game: Game) -> str:
     """Per property, the Nagini stubs a hand-written controller is proved against: its
     atoms, its transition with the automaton's table as postconditions, `winning_<p>`
-    (its own winning region, `own`), and `obliged_<p>(s, o, c)`: `c` keeps it winning."""
+    (its own winning region), and `obliged_<p>(s, o, c)`: `c` keeps it winning."""
     parts = _Parts(spec, game)
     lines = parts.header(
         f"Contract stubs for {', '.join(parts.props)}", "hprl-ltl compile --contracts",
         "Import these in a controller's contracts and prove it with Nagini. Do not edit.",
         "Ensures, Implies, Pure, Requires, Result")
     lines += parts.dataclasses() + parts.atoms()
-    for p, auto, region in zip(parts.props, game.automata, own, strict=True):
-        lines += parts.transition(p, auto, table=True)
+    for p, auto, region in zip(parts.props, game.automata, game.own, strict=True):
+        lines += parts.transition(p, auto)
         cond = " or ".join(f"s == {x}" for x in sorted(region)) or "False"
         lines += ["@Pure", f"def winning_{p}(s: int) -> bool:", f"    return {cond}", "", "",
                   "@Pure", f"def obliged_{p}(s: int, o: Observation, c: Control) -> bool:",

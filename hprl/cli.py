@@ -8,6 +8,8 @@ them so `--help` stays fast.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from pathlib import Path
 from typing import Annotated
 
@@ -326,16 +328,37 @@ def verify(
     provision: Annotated[bool, typer.Option(
         "--provision", metavar="", help="Only make sure Nagini's venv exists, then exit.")]
     = False,
+    mutants: Annotated[bool, typer.Option(
+        "--mutants", metavar="", help="Then mutate each generated shield (hprl.mutants) and "
+        "require Nagini to reject every mutant; a survivor fails the run.")] = False,
+    mutant_limit: Annotated[int | None, typer.Option(
+        "--mutant-limit", metavar="N", min=1, help="At most N mutants per operator.")] = None,
+    bmc: Annotated[int | None, typer.Option(
+        "--bmc", metavar="K", min=1, help="Then check each generated shield "
+        "with z3 for K steps against its formulas' own bounded semantics (20 is the "
+        "issue's depth).")] = None,
+    spec: Annotated[list[Path] | None, typer.Option(
+        "--spec", metavar="SPEC", help="Spec files for --bmc, matched to a shield by the "
+        "sha256 in its header (default: specs/*.ltl).")] = None,
     version: VersionOpt = False,
 ) -> None:
     """Verify Nagini-annotated modules; write a proof certificate for each proved one.
 
-    Exit 0 when every module is proved, 1 when any assertion or contract fails or a module
-    does not translate, 2 on a set-up error or bad arguments.
+    Exit 0 when every module is proved (and, with --mutants, every mutant rejected; with
+    --bmc, no counterexample), 1 when any assertion or contract fails, a module does not
+    translate, a mutant survives or z3 finds a counterexample, 2 on a set-up error or bad
+    arguments.
     """
+    from hprl.mutants import Outcome, is_generated_shield, run_mutants
     from hprl.nagini_env import VerifySetupError, default_venv, existing, provisioned
     from hprl.verify import ModuleResult, run
-    from hprl.verify_report import json_lines, progress_lines, summary_line, write_junit
+    from hprl.verify_report import (
+        json_lines,
+        mutant_line,
+        progress_lines,
+        summary_line,
+        write_junit,
+    )
 
     def say(line: str) -> None:
         typer.echo(line, err=True)
@@ -348,6 +371,13 @@ def verify(
     def progress(result: ModuleResult, done: int, total: int) -> None:
         for line in progress_lines(result, done, total):
             typer.echo(line, err=as_json)
+
+    def mutant_progress(outcome: Outcome, done: int, total: int) -> None:
+        typer.echo(mutant_line(outcome, done, total), err=as_json)
+        if as_json:
+            typer.echo(json.dumps({"mutant": dataclasses.asdict(outcome.mutant) | {
+                "source": None}, "original": outcome.original, "status": outcome.status.value,
+                "killed": outcome.killed, "killed_by": outcome.killed_by}))
 
     try:
         if python is not None:
@@ -365,7 +395,69 @@ def verify(
     typer.echo(summary_line(report), err=as_json)
     if junit is not None:
         write_junit(report, junit)
-    raise typer.Exit(0 if report.ok else 1)
+    ok = report.ok
+    shields = [Path(r.path) for r in report.results
+               if is_generated_shield(Path(r.path).read_text(encoding="utf-8"))]
+    if bmc is not None:  # an independent check: proved or not
+        ok = _bmc_shields(shields, spec, bmc, as_json) and ok
+    if mutants:
+        if not report.ok:
+            say("hprl-verify: mutants skipped: the modules themselves are not all proved")
+        else:
+            try:
+                outcomes = run_mutants(shields, install, cache_dir=cache_dir, jobs=jobs,
+                                       timeout=timeout, limit=mutant_limit,
+                                       progress=mutant_progress, echo=say)
+            except VerifySetupError as err:
+                raise _fail(str(err)) from None
+            killed = sum(o.killed for o in outcomes)
+            rate = f"{100 * killed / len(outcomes):.0f}%" if outcomes else "no mutants"
+            typer.echo(f"hprl-verify: mutants: {killed} of {len(outcomes)} killed ({rate})",
+                       err=as_json)
+            ok = ok and bool(outcomes) and killed == len(outcomes)
+    raise typer.Exit(0 if ok else 1)
+
+
+def _bmc_shields(shields: list[Path], given: list[Path] | None, k: int, as_json: bool) -> bool:
+    """`--bmc K` on each generated shield, with the spec its header names by sha256;
+    False when z3 finds a counterexample."""
+    from hprl.shield import ShieldError, solve
+    from hprl.shield.bmc import bmc
+
+    specs = {}
+    for file in given if given is not None else sorted(Path("specs").glob("*.ltl")):
+        loaded = load_spec_or_exit(file)
+        specs[loaded.sha256] = loaded
+    ok = True
+    for path in shields:
+        source = path.read_text(encoding="utf-8")
+        match = next((s for sha, s in specs.items() if f"sha256 {sha}" in source), None)
+        if match is None:
+            raise _fail(f"{path}: error: --bmc needs the spec it was generated from "
+                        "(pass it with --spec)")
+        try:
+            game = solve(match)
+            cex = bmc(match, game.properties, source, k)
+        except ShieldError as err:
+            raise _fail(str(err)) from None
+        if as_json:
+            typer.echo(json.dumps({"bmc": str(path), "k": k, "counterexample":
+                                   None if cex is None else dataclasses.asdict(cex)}))
+        if cex is None:
+            typer.echo(f"{path}: bmc: no violation of {', '.join(game.properties)} within "
+                       f"{k} steps (z3)", err=as_json)
+            continue
+        ok = False
+        typer.echo(f"{path}: bmc: COUNTEREXAMPLE: {cex.property} violated at step "
+                   f"{len(cex.steps)}", err=as_json)
+        for i, (obs, ctrl) in enumerate(cex.steps, 1):
+            typer.echo(f"  step {i}: observe {_values(obs)}; propose {_values(ctrl)}",
+                       err=as_json)
+    return ok
+
+
+def _values(values: dict[str, object]) -> str:
+    return ", ".join(f"{n}={v}" for n, v in values.items())
 
 
 def verify_main() -> None:

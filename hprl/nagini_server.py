@@ -26,19 +26,19 @@ from typing import Any, TextIO
 
 # Options of every run; hprl's cache key and certificates record the same values.
 FLOAT_ENCODING = "real"  # the default leaves float operations uninterpreted
-VIPER_ARGS = ["--numberOfErrorsToReport=0"]  # every error, not the first per method
 
 
-def _report_every_error() -> None:
+def _report_errors(errors: int) -> None:
     """Nagini's service API builds Silicon's command line without extra Viper arguments;
-    append ours where both of its backends (ViperServer and direct Silicon) read it."""
+    append ours where both of its backends (ViperServer and direct Silicon) read it:
+    `errors` per method, 0 for every error (the default reports the first)."""
     import nagini_translation.verifier as verifier
     import nagini_translation.viper_server as viper_server
 
     build = verifier.build_silicon_backend_args
 
     def with_ours(viper_args: list[str], *rest: Any) -> list[str]:
-        result: list[str] = build([*viper_args, *VIPER_ARGS], *rest)
+        result: list[str] = build([*viper_args, f"--numberOfErrorsToReport={errors}"], *rest)
         return result
 
     verifier.build_silicon_backend_args = with_ours
@@ -48,6 +48,8 @@ def _report_every_error() -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--jobs", type=int, default=2, help="modules verified at once")
+    parser.add_argument("--errors", type=int, default=0,
+                        help="errors reported per method (0: all; 1 stops at the first)")
     args = parser.parse_args()
     # The protocol owns the real stdout; anything printed to fd 1 lands in the log.
     out: TextIO = os.fdopen(os.dup(1), "w", buffering=1)
@@ -61,7 +63,7 @@ def main() -> None:
             out.flush()
 
     start = time.monotonic()
-    _report_every_error()
+    _report_errors(args.errors)
     from nagini_translation.service import VerificationService
 
     service = VerificationService(float_encoding=FLOAT_ENCODING)

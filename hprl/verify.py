@@ -242,8 +242,9 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def cache_key(module: Module, deps: dict[str, str], nagini: str) -> str:
-    material = {"module": _sha256(module.source), "imports": deps, "options": OPTIONS,
+def cache_key(module: Module, deps: dict[str, str], nagini: str,
+              options: dict[str, Any] = OPTIONS) -> str:
+    material = {"module": _sha256(module.source), "imports": deps, "options": options,
                 "nagini": nagini, "server": _sha256(SERVER.read_bytes())}
     return _sha256(json.dumps(material, sort_keys=True).encode())
 
@@ -328,14 +329,15 @@ def _syntax_result(module: Module) -> ModuleResult:
 class _Verifier:
     """The long-lived `nagini_server.py` process: requests in, results out as they finish."""
 
-    def __init__(self, install: NaginiInstall, jobs: int, log: Path, timeout: float) -> None:
+    def __init__(self, install: NaginiInstall, jobs: int, log: Path, timeout: float,
+                 errors: int) -> None:
         log.parent.mkdir(parents=True, exist_ok=True)
         self.log = log
         self.cwd = log.parent  # mypy (inside Nagini) writes its caches into the cwd
         self._log_file = log.open("w")
         env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
         self.process = subprocess.Popen(
-            [str(install.python), "-I", str(SERVER), "--jobs", str(jobs)],
+            [str(install.python), "-I", str(SERVER), "--jobs", str(jobs), "--errors", str(errors)],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log_file, text=True,
             env=env, cwd=self.cwd)
         self._lines: queue.Queue[str | None] = queue.Queue()
@@ -390,9 +392,12 @@ def default_cache_dir() -> Path:
 def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
         cache_dir: Path | None = None, jobs: int = 2, timeout: float = 600.0,
         progress: Callable[[ModuleResult, int, int], None] | None = None,
-        echo: Callable[[str], None] = lambda _: None) -> Report:
+        echo: Callable[[str], None] = lambda _: None, first_error: bool = False) -> Report:
     """Verify every annotated module under `paths`; `install()` gives Nagini (provisioning
-    it if needed). `timeout` bounds the verifier's start and each module's wait."""
+    it if needed). `timeout` bounds the verifier's start and each module's wait. With
+    `first_error` Viper stops each method at its first failure (a verdict, not a report:
+    mutants) and no certificate is written."""
+    options = {**OPTIONS, "number_of_errors_to_report": 1} if first_error else OPTIONS
     start = time.monotonic()
     modules = discover(paths)
     nagini = install()
@@ -411,7 +416,7 @@ def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
         if module.tree is None:
             finish(index, _syntax_result(module))
             continue
-        key = cache_key(module, dependencies(module), nagini.version)
+        key = cache_key(module, dependencies(module), nagini.version, options)
         hit = cache / f"{key}.json"
         if hit.is_file():
             cached = ModuleResult.from_json(json.loads(hit.read_text()))
@@ -424,7 +429,8 @@ def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
         check_java()
         echo(f"hprl-verify: starting Nagini {nagini.version} for {len(todo)} module(s) "
              f"({total - len(todo)} cached; the JVM takes ~25 s to start)...")
-        verifier = _Verifier(nagini, jobs, cache.parent / "nagini-server.log", timeout)
+        verifier = _Verifier(nagini, jobs, cache.parent / "nagini-server.log", timeout,
+                             options["number_of_errors_to_report"])
         report.verifier_started, report.startup_seconds = True, verifier.startup_seconds
         try:
             verifier.send([{"id": i, "path": str(m.path.resolve()),
@@ -446,7 +452,8 @@ def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
                                                         f"(log: {verifier.log})"}))
     report.results = [done[i] for i in range(total)]
     for module, result in zip(modules, report.results, strict=True):
-        _record_certificate(module, result, nagini.version)
+        if not first_error:
+            _record_certificate(module, result, nagini.version)
     report.seconds = time.monotonic() - start
     return report
 

@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from hprl.mutants import Outcome
 from hprl.verify import ModuleResult, Report, Status
 
 
@@ -21,6 +22,16 @@ def progress_lines(result: ModuleResult, done: int, total: int) -> list[str]:
     when = "cached" if result.cached else f"{result.seconds:.1f} s"
     return [f"[{done}/{total}] {result.path}: {what}, {when}",
             *(f"  {e.render()}" for e in result.errors)]
+
+
+def mutant_line(outcome: Outcome, done: int, total: int) -> str:
+    """`[k/n] mutant <operator> line N (<what>): killed by <obligation>` or `SURVIVED`."""
+    m = outcome.mutant
+    what = (f"killed by {outcome.killed_by}" if outcome.killed else
+            "SURVIVED (Nagini proved it: a contract is missing)"
+            if outcome.status is Status.PROVED else
+            f"NOT KILLED ({outcome.status.value.replace('_', ' ')})")
+    return f"[{done}/{total}] mutant {m.operator} line {m.line} ({m.description}): {what}"
 
 
 def summary_line(report: Report) -> str:

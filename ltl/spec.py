@@ -44,11 +44,23 @@ class SignalType:
 
 @dataclass(frozen=True)
 class Signal:
-    """A declared name read each step: observed (`signal`) or actuated (`control`)."""
+    """A declared name read each step: observed (`signal`) or actuated (`control`), with
+    the closed range `[lo, hi]` its values lie in, when declared (`float [0, 1]`)."""
 
     name: str
     type: SignalType
     is_control: bool
+    line: int
+    bounds: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class SafeControl:
+    """`safe p : brake = 1.0, ...`: the control values a shield sends when property `p`
+    obliges it to act (the controls not named keep their proposed values)."""
+
+    property: str
+    values: Mapping[str, float]
     line: int
 
 
@@ -92,6 +104,7 @@ class Spec:
     props: Mapping[str, Proposition]
     properties: Mapping[str, Property]
     sha256: str = field(default="")
+    safe: Mapping[str, SafeControl] = field(default_factory=lambda: MappingProxyType({}))
 
     def __repr__(self) -> str:  # the source and the tables are long; this names the spec
         return (f"<Spec {self.file!r}: {len(self.signals)} signals, {len(self.consts)} consts, "
@@ -114,7 +127,8 @@ class Spec:
 
 
 _NAMED_START = re.compile(r"^[ \t]*(?:signal|control|const|prop)[ \t]+([A-Za-z_][A-Za-z0-9_]*)")
-_STATEMENT_START = re.compile(r"^[ \t]*(signal|control|const|prop|property)(?![A-Za-z0-9_])")
+_STATEMENT_START = re.compile(
+    r"^[ \t]*(signal|control|const|prop|property|safe)(?![A-Za-z0-9_])")
 
 
 def load_spec(path: str | Path) -> Spec:
@@ -149,6 +163,7 @@ def parse_spec(text: str, *, file: str = "<spec>") -> Spec:
         props=MappingProxyType(checker.props),
         properties=MappingProxyType(checker.properties),
         sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
+        safe=MappingProxyType(checker.safe),
     )
 
 
@@ -161,6 +176,7 @@ class _Checker:
     consts: dict[str, Const] = field(default_factory=dict)
     props: dict[str, Proposition] = field(default_factory=dict)
     properties: dict[str, Property] = field(default_factory=dict)
+    safe: dict[str, SafeControl] = field(default_factory=dict)
     members: dict[str, int] = field(default_factory=dict)  # enum member -> first line
     declared_at: dict[str, int] = field(default_factory=dict)  # every declared name -> line
     all_declared: dict[str, int] = field(default_factory=dict)  # including those below
@@ -225,12 +241,14 @@ class _Checker:
     def check(self, statements: list[Tree[Token]]) -> None:
         self.all_declared = {
             _declared_name(st): _line(st) for st in reversed(statements)
-            if st.data != "property_decl"
+            if st.data not in ("property_decl", "safe_decl")
         }
         for st in statements:
             getattr(self, f"_check_{st.data}")(st)
+            if st.data in ("property_decl", "safe_decl"):
+                continue
             name = _declared_name(st)
-            if st.data != "property_decl" and _Scope(self).resolve(name) is None:
+            if _Scope(self).resolve(name) is None:
                 self.broken.add(name)  # its error is reported; uses of it say no more
 
     def _declare(self, tok: Token, *, namespace: dict[str, int] | None = None) -> bool:
@@ -258,11 +276,49 @@ class _Checker:
             _tree(st.children[2]),
         )
         sig_type = self._signal_type(type_tree)
+        bounds = None
+        if len(st.children) > 3:
+            bounds_tree = _tree(st.children[3])
+            if sig_type is not None and sig_type.kind not in ("int", "float"):
+                self.error(bounds_tree, f"a range needs an int or float signal, not {sig_type}")
+                return
+            lo, hi = (self._value(_tree(c)) for c in bounds_tree.children)
+            if lo is None or hi is None:
+                return
+            if lo > hi:
+                self.error(bounds_tree, f"empty range: {lo} > {hi}")
+                return
+            bounds = (float(lo), float(hi))
         if not self._declare(name_tok) or sig_type is None:
             return
         self.signals[str(name_tok)] = Signal(
-            str(name_tok), sig_type, str(kind_tok) == "control", name_tok.line or 0
+            str(name_tok), sig_type, str(kind_tok) == "control", name_tok.line or 0, bounds
         )
+
+    def _value(self, tree: Tree[Token]) -> int | float | None:
+        """A number or const expression's exact value, or None with the error reported."""
+        builder = self._builder()
+        expr = builder.number(tree)
+        self.errors.extend(builder.errors)
+        if expr is None:
+            return None
+        if any(n not in self.consts for n in expr_names(expr)):
+            self.error(tree, "a const may only use numbers and other consts")
+            return None
+        try:
+            value = ExprWalk(_Exact(), {}, self.consts).expr(expr)
+        except ZeroDivisionError:
+            self.error(tree, "division by zero in const")
+            return None
+        except OverflowError:
+            value = math.inf
+        if isinstance(value, int) and abs(value) > MAX_EXACT_INT:
+            self.error(tree, "integer const beyond 2**53: not exact as a float")
+            return None
+        if not math.isfinite(value):
+            self.error(tree, "const overflows: its value is beyond the float range")
+            return None
+        return value
 
     def _signal_type(self, tree: Tree[Token]) -> SignalType | None:
         if tree.data == "scalar_type":
@@ -291,32 +347,42 @@ class _Checker:
 
     def _check_const_decl(self, st: Tree[Token]) -> None:
         name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])
-        builder = self._builder()
-        expr = builder.number(expr_tree)
-        self.errors.extend(builder.errors)
-        if expr is None:
+        value = self._value(expr_tree)
+        if value is None or not self._declare(name_tok):
             return
-        if any(n not in self.consts for n in expr_names(expr)):
-            self.error(expr_tree, "a const may only use numbers and other consts")
-            return
-        try:
-            value = ExprWalk(_Exact(), {}, self.consts).expr(expr)
-        except ZeroDivisionError:
-            self.error(expr_tree, "division by zero in const")
-            return
-        except OverflowError:
-            value = math.inf
-        is_int = isinstance(value, int)
-        if is_int and abs(value) > MAX_EXACT_INT:
-            self.error(expr_tree, "integer const beyond 2**53: not exact as a float")
-            return
-        if not math.isfinite(value):
-            self.error(expr_tree, "const overflows: its value is beyond the float range")
-            return
-        if not self._declare(name_tok):
-            return
-        self.consts[str(name_tok)] = Const(str(name_tok), float(value), is_int,
+        self.consts[str(name_tok)] = Const(str(name_tok), float(value), isinstance(value, int),
                                            name_tok.line or 0)
+
+    def _check_safe_decl(self, st: Tree[Token]) -> None:
+        name_tok = _tok(st.children[0])
+        name = str(name_tok)
+        if name not in self.property_lines:
+            self.error(name_tok, f"safe {quoted(name)}: no property of that name above")
+            return
+        if name in self.safe:
+            self.error(name_tok, f"a second safe control for {quoted(name)} (first on line "
+                                 f"{self.safe[name].line})")
+            return
+        values: dict[str, float] = {}
+        for assignment in map(_tree, st.children[1:]):
+            var_tok, expr_tree = _tok(assignment.children[0]), _tree(assignment.children[1])
+            var = self.signals.get(str(var_tok))
+            if var is None or not var.is_control:
+                self.error(var_tok, f"{quoted(str(var_tok))} is not a declared control")
+                return
+            if var.type.kind != "float" or str(var_tok) in values:
+                self.error(var_tok, f"{quoted(str(var_tok))}: a safe control sets each float "
+                                    "control at most once")
+                return
+            value = self._value(expr_tree)
+            if value is None:
+                return
+            if var.bounds is not None and not var.bounds[0] <= value <= var.bounds[1]:
+                self.error(expr_tree, f"{value} is outside {quoted(var.name)}'s range "
+                                      f"[{var.bounds[0]}, {var.bounds[1]}]")
+                return
+            values[var.name] = float(value)
+        self.safe[name] = SafeControl(name, MappingProxyType(values), name_tok.line or 0)
 
     def _check_prop_decl(self, st: Tree[Token]) -> None:
         name_tok, expr_tree = _tok(st.children[0]), _tree(st.children[1])

@@ -34,6 +34,12 @@ def min_letter(guard: Guard) -> int:
     return min(pos for pos, _ in guard)
 
 
+def cube_literals(atoms: tuple[str, ...], cube: Cube) -> list[tuple[str, bool]]:
+    """A cube over `atoms` as (atom, polarity) pairs, in atom order."""
+    pos, neg = cube
+    return [(a, bool(pos >> i & 1)) for i, a in enumerate(atoms) if (pos | neg) >> i & 1]
+
+
 def guard_text(guard: Guard, atoms: tuple[str, ...]) -> str:
     """`a & !b | c`: each cube a conjunction of literals."""
     if not guard:

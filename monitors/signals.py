@@ -62,7 +62,8 @@ _INT64 = (-(2**63), 2**63 - 1)
 
 def check_value(signal: Signal, value: object) -> str | None:
     """Why `value` is not a valid value of `signal`, or None. Ints are int64 (the offline
-    columns' type), floats finite or infinite but not NaN (docs/traces.md)."""
+    columns' type), floats finite or infinite but not NaN (docs/traces.md), and inside the
+    signal's declared range if it has one."""
     kind = signal.type.kind
     if kind == "bool":
         ok = isinstance(value, bool | np.bool_)
@@ -84,7 +85,12 @@ def check_value(signal: Signal, value: object) -> str | None:
         if isinstance(value, str) and value in signal.type.members:
             return None
         return f"{_shown(value)} is not one of {{{', '.join(signal.type.members)}}}"
-    return None if ok else f"expected {kind}, got {type(value).__name__} {_shown(value)}"
+    if not ok:
+        return f"expected {kind}, got {type(value).__name__} {_shown(value)}"
+    bounds = signal.bounds
+    if bounds is not None and not bounds[0] <= value <= bounds[1]:  # type: ignore[operator]
+        return f"{_shown(value)} is outside its declared range [{bounds[0]}, {bounds[1]}]"
+    return None
 
 
 def _shown(value: object) -> str:

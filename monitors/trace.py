@@ -229,6 +229,16 @@ def read_trace(spec: Spec, path: str | Path) -> dict[str, np.ndarray]:
         raise TraceError(f"{name}: cannot read trace: {err.strerror or err}") from None
     if not columns or not len(next(iter(columns.values()))):
         raise TraceError(f"{name}: trace has no rows")
+    for sig, values in columns.items():
+        bounds = spec.signals[sig].bounds
+        if bounds is not None:
+            outside = (values < bounds[0]) | (values > bounds[1])
+            if outside.any():
+                i = int(np.argmax(outside))
+                line = trace_line(path, i)
+                where = f"row {i}" if line is None else f"line {line} (step {i})"
+                raise TraceError(f"{name}: {where}, column {sig!r}: {values[i]} is outside "
+                                 f"its declared range [{bounds[0]}, {bounds[1]}]")
     return columns
 
 

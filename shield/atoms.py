@@ -73,7 +73,8 @@ def split_atoms(spec: Spec, properties: list[str]) -> AtomSplit:
 
 class _Z3:
     """The z3 back end of `ltl.interpret`: signals as z3 constants of their type (floats
-    are reals: NaN and infinities are not values of a signal), enum members as indices."""
+    are reals: NaN and infinities are not values of a signal), enum members as indices,
+    declared ranges as constraints (`domain`)."""
 
     def __init__(self, spec: Spec, ctx: Any) -> None:
         self.spec = spec
@@ -88,10 +89,20 @@ class _Z3:
                 v = z3.Real(name, ctx)
             else:
                 v = z3.Int(name, ctx)
-            if kind == "enum":
-                self.domain.append(z3.And(v >= 0, v < len(sig.type.members)))
             self.vars[name] = v
+            self.domain += self.domain_of(name, v)
         self._member = {m: i for s in spec.signals.values() for i, m in enumerate(s.type.members)}
+
+    def domain_of(self, name: str, v: Any) -> list[Any]:
+        """What a value `v` of signal `name` satisfies: an enum index in range, a number
+        inside the declared range."""
+        sig = self.spec.signals[name]
+        if sig.type.kind == "enum":
+            return [v >= 0, v < len(sig.type.members)]
+        if sig.bounds is None:
+            return []
+        lo, hi = (self.number(int(b) if sig.type.kind == "int" else b) for b in sig.bounds)
+        return [v >= lo, v <= hi]
 
     def number(self, value: int | float) -> Any:
         return (z3.IntVal(value, self.ctx) if isinstance(value, int)
@@ -181,3 +192,19 @@ def _value(sig: Signal, v: Any) -> object:
         return sig.type.members[v.as_long()]
     frac = v.as_fraction()
     return float(frac)
+
+
+def satisfiable(spec: Spec, formulas: Mapping[str, Formula], values: Mapping[str, float],
+                literals: tuple[tuple[str, bool], ...]) -> bool:
+    """Whether some signal values inside their domains, with `values` fixed, make every
+    atom literal `(key, polarity)` hold (z3)."""
+    ctx = z3.Context()
+    back = _Z3(spec, ctx)
+    walk = Interpreter(back, spec.signals, spec.consts, spec.props)
+    solver = z3.Solver(ctx=ctx)
+    solver.add(*back.domain)
+    solver.add(*(back.vars[n] == back.number(v) for n, v in values.items()))
+    for key, pol in literals:
+        atom = walk.formula(formulas[key])
+        solver.add(atom if pol else z3.Not(atom))
+    return bool(solver.check() == z3.sat)

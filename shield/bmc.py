@@ -182,23 +182,26 @@ def _bad_prefix(f: Formula, atom: Any, k: int, ctx: Any) -> Any:
     return inf(core(Not(f)), 0)
 
 
+MAX_DEPTH = 200  # steps: the encoding grows linearly, z3's time faster
+
+
 def bmc(spec: Spec, properties: tuple[str, ...], source: str, k: int = 20
         ) -> Counterexample | None:
     """A shielded run of at most `k` steps that reaches a bad prefix, or None."""
+    if not 1 <= k <= MAX_DEPTH:
+        raise ShieldError(f"bmc depth {k}: expected 1 to {MAX_DEPTH} steps")
     ctx = z3.Context()
     module = _Module(source, ctx)
     solver = z3.Solver(ctx=ctx)
     state = dict(zip(module.classes["State"], [z3.IntVal(0, ctx)] * len(properties),
                      strict=True))
     steps_obs, steps_prop, walks = [], [], []
-    members = {n: s.type.members for n, s in spec.signals.items() if s.type.kind == "enum"}
     for i in range(k):
         back = _Z3(spec, ctx)
         obs = {n: z3.Const(f"{n}@{i}", back.vars[n].sort()) for n in spec.observations}
         prop = {n: z3.Const(f"{n}@{i}", back.vars[n].sort()) for n in spec.controls}
-        for n, v in obs.items():
-            if n in members:
-                solver.add(v >= 0, v < len(members[n]))
+        for n, v in {**obs, **prop}.items():
+            solver.add(*back.domain_of(n, v))
         state, sent = module.call("check_functional_safety", [state, obs, prop])
         step_back = _StepZ3(spec, ctx, {**obs, **sent})
         walks.append(Interpreter(step_back, spec.signals, spec.consts, spec.props))

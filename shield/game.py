@@ -18,23 +18,40 @@ observation letters that force a violation whatever the shield does.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass
 
+from hprl.ltl.formula import Formula
 from hprl.ltl.spec import Spec
 from hprl.ltl.transform import FormulaClass, classify
 from hprl.monitors import Automaton, StateLimitError, Verdict, automaton_of
 from hprl.monitors.construction import DEFAULT_MAX_STATES
-from hprl.monitors.guards import Guards, guard_text
+from hprl.monitors.guards import Guards, cube_literals, guard_text
+from hprl.monitors.signals import signals_used
 
-from .atoms import Feasible, ShieldError, feasible_letters, split_atoms
+from .atoms import Feasible, ShieldError, feasible_letters, satisfiable, split_atoms
 
 Joint = tuple[int, ...]  # one monitor state per property
+Literals = tuple[tuple[str, bool], ...]  # (atom key, polarity) pairs
+
+
+@dataclass(frozen=True)
+class Obligation:
+    """Property `property` in its monitor state `state`, with the observation literals
+    `obs` true: the control must not make the control literals `ctrl` all true (that edge
+    leaves the property's own winning region). The paper's `Implies(obligation, control)`."""
+
+    property: str
+    state: int
+    obs: Literals
+    ctrl: Literals
 
 
 @dataclass(frozen=True)
 class Game:
     """The solved game: the monitors, the players' feasible letters (with witnesses), the
-    initial state of the product and its winning region (states reachable from it)."""
+    initial state of the product, its winning region (states reachable from it) and each
+    property's own winning region (its contract stub's `winning_<p>`)."""
 
     properties: tuple[str, ...]
     automata: tuple[Automaton, ...]
@@ -43,6 +60,52 @@ class Game:
     ctrl: Feasible  # over the control atoms
     initial: Joint
     winning: frozenset[Joint]
+    own: tuple[frozenset[int], ...]  # each property's winning region on its own
+
+    def obligations(self) -> list[Obligation]:
+        """Every way a property's monitor can leave its own winning region in one step,
+        on observations and controls that can happen."""
+        obs_bit = {k: i for i, k in enumerate(self.obs.atoms)}
+        ctrl_bit = {k: i for i, k in enumerate(self.ctrl.atoms)}
+
+        def feasible(lits: Literals, bit: dict[str, int], letters: tuple[int, ...]) -> bool:
+            return any(all(bool(x >> bit[k] & 1) == pol for k, pol in lits) for x in letters)
+
+        found = []
+        for p, auto, region in zip(self.properties, self.automata, self.own, strict=True):
+            for q in sorted(region):
+                for guard, t in auto.edges[q]:
+                    if t in region:
+                        continue
+                    for cube in guard:
+                        lits = cube_literals(auto.atoms, cube)
+                        o = tuple((k, pol) for k, pol in lits if k in obs_bit)
+                        c = tuple((k, pol) for k, pol in lits if k in ctrl_bit)
+                        if (feasible(o, obs_bit, self.obs.letters)
+                                and feasible(c, ctrl_bit, self.ctrl.letters)):
+                            found.append(Obligation(p, q, o, c))
+        return found
+
+    def is_product(self) -> bool:
+        """Whether the joint winning region is every reachable state whose monitors are
+        each in their own region: then "every obligation met" is "jointly winning"."""
+        for state in self.winning:
+            for o in self.obs.letters:
+                for c in self.ctrl.letters:
+                    nxt = self.successor(state, o, c)
+                    if (all(x in r for x, r in zip(nxt, self.own, strict=True))
+                            and nxt not in self.winning):
+                        return False
+        return True
+
+    def successor(self, state: Joint, obs: int, ctrl: int) -> Joint:
+        """The product's successor on an observation and a control letter (bit i of each
+        is that player's atom i)."""
+        index = {a: i for i, a in enumerate(self.atoms)}
+        letter = (_spread(obs, tuple(index[k] for k in self.obs.atoms))
+                  | _spread(ctrl, tuple(index[k] for k in self.ctrl.atoms)))
+        return tuple(a.successor(x, _gather(letter, tuple(index[y] for y in a.atoms)))
+                     for a, x in zip(self.automata, state, strict=True))
 
 
 def _spread(letter: int, bits: tuple[int, ...]) -> int:
@@ -141,16 +204,36 @@ def solve(spec: Spec, properties: list[str] | None = None,
                                               bits, cbits)]
         raise ShieldError(_unenforceable(spec, names, automata, graph, win, g, atoms, fo, fc,
                                          ctrl_vars, initial, alone))
-    return Game(tuple(names), automata, atoms, obs, ctrl, initial, frozenset(win))
+    own = tuple(_own_winning(a, tuple(index[y] for y in a.atoms), obs, ctrl, bits, cbits)
+                for a in automata)
+    game = Game(tuple(names), automata, atoms, obs, ctrl, initial, frozenset(win), own)
+    _check_safe(spec, game, split.formulas)
+    return game
 
 
-def own_regions(game: Game) -> list[frozenset[int]]:
-    """Each property's winning region on its own (its contract stub's `winning_<p>`)."""
-    index = {x: i for i, x in enumerate(game.atoms)}
-    bits = tuple(index[k] for k in game.obs.atoms)
-    cbits = tuple(index[k] for k in game.ctrl.atoms)
-    return [_own_winning(a, tuple(index[y] for y in a.atoms), game.obs, game.ctrl, bits, cbits)
-            for a in game.automata]
+def _check_safe(spec: Spec, game: Game, formulas: Mapping[str, Formula]) -> None:
+    """Each `safe p : ...` of a shielded property must meet every obligation of `p` whatever
+    the controls it leaves alone (z3), and set only controls those obligations constrain
+    (the shield changes nothing else); else `ShieldError` with the failing atom."""
+    for p in game.properties:
+        safe = spec.safe.get(p)
+        if safe is None:
+            continue
+        where = f"{spec.file}:{safe.line}: safe {p}"
+        mine = [ob for ob in game.obligations() if ob.property == p]
+        needed = set(signals_used(spec, [formulas[k] for ob in mine for k, _ in ob.ctrl]))
+        extra = [n for n in safe.values if n not in needed]
+        if extra:
+            raise ShieldError(f"{where}: sets {', '.join(extra)}, which no obligation of {p} "
+                              "constrains (a shield changes only what an obligation needs)")
+        for ob in mine:
+            lits = ob.ctrl
+            if satisfiable(spec, formulas, dict(safe.values), lits):
+                values = ", ".join(f"{n} = {v}" for n, v in safe.values.items())
+                left = " and ".join(f"{k} {'true' if pol else 'false'}" for k, pol in lits)
+                when = " and ".join(k if pol else f"not {k}" for k, pol in ob.obs) or "always"
+                raise ShieldError(f"{where}: {values} can leave {left}, which {p} forbids "
+                                  f"in its monitor state {ob.state} when {when}")
 
 
 def _own_winning(a: Automaton, local: tuple[int, ...], obs: Feasible, ctrl: Feasible,

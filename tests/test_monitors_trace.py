@@ -117,6 +117,8 @@ def _csv_with(tmp_path: Path, line: int, column: str, value: str) -> Path:
         (3, "speed", "1e309", "'1e309' is out of the float range (write inf"),
         (3, "light", "r" * 10_000_000, "line 3 (step 1), column 'light': 'rrrrrrr"),
         (3, "speed", "1" * 2_000_000, "line 3 (step 1), column 'speed': '1111"),
+        (6, "brake", "1.5", "line 6 (step 4), column 'brake': 1.5 is outside its declared "
+                            "range [0.0, 1.0]"),
     ],
 )
 def test_bad_csv_cells(tmp_path: Path, line: int, column: str, value: str, message: str) -> None:

@@ -49,3 +49,57 @@ def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) ->
     shutil.copy(PROVED / "driving_shield.py", unproved / "driving_shield.py")
     with pytest.raises(ShieldError, match="no passing proof"):
         Shield.load(unproved / "driving_shield.py", SPEC)
+
+
+def test_bmc_passes_the_shipped_shield_and_finds_the_weakened_one(tmp_path: Path) -> None:
+    tree, bad = tmp_path / "proofs", tmp_path / "mutant"
+    shutil.copytree(PROVED, tree)
+    bad.mkdir()
+    source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
+    (bad / "driving_shield.py").write_text(
+        source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)"),
+        encoding="utf-8")
+    out = subprocess.run([str(Path(sys.executable).parent / "hprl-verify"), str(tree), str(bad),
+                          "--bmc", "12", "--spec", str(ROOT / "specs" / "driving.ltl")],
+                         capture_output=True, text=True, timeout=1200, check=False)
+    assert out.returncode == 1, out.stderr
+    assert f"{tree / 'driving_shield.py'}: bmc: no violation of red_light" in out.stdout
+    assert f"{bad / 'driving_shield.py'}: bmc: COUNTEREXAMPLE:" in out.stdout
+    assert "  step 1: observe light=" in out.stdout
+
+
+def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive(
+        tmp_path: Path) -> None:
+    """One mutant per operator through `hprl-verify --mutants` (the full run is in the
+    docs); then the same flipped comparison against a shield without the contracts that
+    restate the spec inline: Nagini proves it, so the run reports a survivor."""
+    from hprl.mutants import OPERATORS
+
+    tree = tmp_path / "proofs"
+    shutil.copytree(PROVED, tree)
+    out = subprocess.run([str(Path(sys.executable).parent / "hprl-verify"), str(tree),
+                          "--mutants", "--mutant-limit", "1", "--json"],
+                         capture_output=True, text=True, timeout=1800, check=False)
+    records = [json.loads(line) for line in out.stdout.splitlines()]
+    mutants = [r for r in records if "mutant" in r]
+    assert sorted(r["mutant"]["operator"] for r in mutants) == sorted(OPERATORS), out.stderr
+    assert all(r["killed"] for r in mutants), [r for r in mutants if not r["killed"]]
+    assert out.returncode == 0, out.stderr
+    assert "mutants: 8 of 8 killed (100%)" in out.stderr
+
+    from hprl.mutants import run_mutants
+    from hprl.nagini_env import default_venv, provisioned
+
+    source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
+    lines = source.splitlines(keepends=True)
+    # the inline contracts are the postconditions that write atoms out (`o.` / `Result()[1].`)
+    weak = "".join(x for x in lines if not (x.startswith("    Ensures(Implies(s.")
+                                            or x.startswith("    Ensures(Implies(not (s.")
+                                            or x.startswith("    Ensures(Implies(Implies(")))
+    assert weak != source
+    (tree / "driving_shield.py").write_text(weak, encoding="utf-8")
+    outcomes = run_mutants([tree / "driving_shield.py"],
+                           lambda: provisioned(default_venv(), None, lambda _: None),
+                           operators=("flip-comparison",), limit=1)
+    assert [(o.mutant.operator, o.killed, o.status.value) for o in outcomes] == \
+        [("flip-comparison", False, "proved")]

@@ -152,6 +152,67 @@ def test_bad_observations_and_controls_are_signal_errors() -> None:
         shield.step(CALM, {**GO, "brake": float("nan")})
 
 
+def test_proposals_and_observations_outside_their_declared_range_are_signal_errors() -> None:
+    from hprl.monitors import SignalError
+
+    with pytest.raises(SignalError, match=r"control 'steer': 1.5 is outside its declared "
+                                          r"range \[-1.0, 1.0\]"):
+        fresh().step(CALM, {**GO, "steer": 1.5})
+    ranged = Shield.from_spec(parse_spec(spec(
+        "signal gap : float [0, 100]\nproperty p : G(T_red -> stop)\n"
+        "property q : G(gap < 5.0 -> stop)"), file="s.ltl"))
+    with pytest.raises(SignalError, match="observation 'gap': -1.0 is outside"):
+        ranged.step({"light": "green", "speed": 1.0, "gap": -1.0},
+                    {"throttle": 0.5, "brake": 0.0})
+
+
+RANGED = ("signal light : enum {red, green}\ncontrol throttle : float [0, 1]\n"
+          "control brake : float [0, 1]\ncontrol steer : float [-1, 1]\n"
+          "prop T_red := light == red\nprop coast := brake < 0.5 && throttle < 0.5\n"
+          "property p : G(T_red -> coast)\nproperty q : G(!T_red -> steer != 0.0)\n")
+
+
+def test_repair_values_are_inside_the_declared_ranges() -> None:
+    """z3's witnesses respect the ranges (without them it picks e.g. brake 2.0), and the
+    generated shield says so: `Ensures` of each control's range."""
+    ranged = Shield.from_spec(parse_spec(RANGED, file="r.ltl"))
+    loose = Shield.from_spec(parse_spec(RANGED.replace(" [0, 1]", "").replace(" [-1, 1]", ""),
+                                        file="r.ltl"))
+    def inside(w: dict[str, object]) -> bool:
+        return (0 <= w["throttle"] <= 1 and 0 <= w["brake"] <= 1  # type: ignore[operator]
+                and -1 <= w["steer"] <= 1)  # type: ignore[operator]
+    assert all(inside(dict(w)) for w in ranged.game.ctrl.witness.values())
+    assert not all(inside(dict(w)) for w in loose.game.ctrl.witness.values())
+    assert "Ensures(-1.0 <= Result()[1].steer and Result()[1].steer <= 1.0)" in ranged.source
+    shield = Shield(ranged.spec, ranged.game, ranged.source)
+    d = shield.step({"light": "green"}, {"throttle": 0.2, "brake": 0.0, "steer": 0.0})
+    assert d.interventions == ("q",) and -1 <= d.control["steer"] <= 1
+
+
+@pytest.mark.parametrize("line,message", [
+    ("safe red_light : brake = 1.0, throttle = 0.0, steer = 0.0", "= Control(0.0, 1.0, 0.0)"),
+    ("safe lat_distance : steer = 0.0", "= Control(proposed.throttle, proposed.brake, 0.0)"),
+    ("safe red_light : brake = 0.9, throttle = 0.0, steer = 0.0",
+     "d.ltl:LINE: safe red_light: brake = 0.9, throttle = 0.0, steer = 0.0 can leave e_stop "
+     "false, which red_light forbids in its monitor state 1 when T_red"),
+    ("safe lat_distance : steer = 0.1", "safe lat_distance: steer = 0.1 can leave e_stop_lat "
+     "false, which lat_distance forbids in its monitor state 1 when not D_lat and not L_ev"),
+    ("safe lon_distance : brake = 1.0, throttle = 0.0, steer = 0.0",
+     "safe lon_distance: sets steer, which no obligation of lon_distance constrains"),
+])
+def test_safe_controls_are_checked_against_the_obligations(line: str, message: str) -> None:
+    """A safe control that meets its property's obligations becomes a repair; one that
+    does not is refused with the atom it can leave wrong (or the control it needlessly
+    sets), at its line."""
+    text = DRIVING.read_text().replace("safe red_light :", "# safe red_light :") + line + "\n"
+    message = message.replace("LINE", str(text.count("\n")))
+    if message.startswith("= Control("):
+        assert message in Shield.from_spec(parse_spec(text, file="d.ltl")).source
+        return
+    with pytest.raises(ShieldError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        Shield.from_spec(parse_spec(text, file="d.ltl"))
+
+
 def test_wrapper_keeps_a_reckless_driver_within_the_spec() -> None:
     """A real drive_straight scene with a stopped car 30 m ahead and a policy that floors
     it: through the shield no property is ever violated, the car stops short of the
@@ -227,15 +288,16 @@ def test_generated_transitions_are_the_automata() -> None:
 def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() -> None:
     """z3 over the generated module's own text and each formula's bounded semantics: the
     shipped shield survives 8 steps of arbitrary inputs; with the full stop weakened to
-    brake 0.9 a red light breaks it."""
+    brake 0.9 a property that needs it breaks."""
     from hprl.shield.bmc import bmc
 
     assert bmc(SPEC, SHIELD.game.properties, SHIELD.source, k=8) is None
     weak = SHIELD.source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
     assert weak != SHIELD.source
     cex = bmc(SPEC, SHIELD.game.properties, weak, k=8)
-    assert cex is not None and cex.property == "red_light"
-    assert any(o["light"] == "red" for o, _ in cex.steps)
+    # every property that needs the full stop is broken by it; z3 names one of them
+    assert cex is not None and cex.property in ("red_light", "junction_priority",
+                                                "lane_clearance")
     # replayed through the weakened module, the spec's own monitor sees the violation
     from hprl.shield.runtime import load_source
 
@@ -249,7 +311,7 @@ def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() ->
         state, sent = module.check_functional_safety(state, obs, module.Control(**c))
         verdicts = monitor.step({**o, "throttle": sent.throttle, "brake": sent.brake,
                                  "steer": sent.steer})
-    assert verdicts["red_light"] is Verdict.VIOLATED
+    assert verdicts[cex.property] is Verdict.VIOLATED
 
 
 def test_a_shipped_agent_drives_behind_the_shield() -> None:

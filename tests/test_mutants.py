@@ -1,0 +1,51 @@
+"""Mutants of a generated shield: every operator applies, each mutant is one edit at the
+node it names, and a module that is not a generated shield is refused."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from hprl.mutants import OPERATORS, is_generated_shield, mutants
+
+ROOT = Path(__file__).resolve().parent.parent
+SOURCE = (ROOT / "proofs" / "generated" / "driving_shield.py").read_text(encoding="utf-8")
+
+
+def test_each_operator_yields_mutants_that_parse_and_differ_in_one_place() -> None:
+    found = mutants(SOURCE)
+    assert {m.operator for m in found} == set(OPERATORS)
+    assert len({m.source for m in found}) == len(found)  # no duplicates
+    before = SOURCE.splitlines()
+    for m in found:
+        ast.parse(m.source)
+        after = m.source.splitlines()
+        if m.operator == "drop-override":  # the branch's lines deleted, nothing else
+            k = m.line - 1
+            assert after[:k] == before[:k] and after[k:] == before[k + 2:], m.description
+            continue
+        differ = [i + 1 for i, (a, b) in enumerate(zip(before, after, strict=True)) if a != b]
+        assert differ[0] == m.line and len(differ) <= 2, (m.description, differ)
+        if len(differ) == 2:  # a swapped table: two edges of one state
+            assert m.operator == "swap-table", m.description
+
+
+def test_mutant_edits_are_the_ones_described() -> None:
+    by = {(m.operator, m.description): m for m in mutants(SOURCE)}
+    flip = by[("flip-comparison", "atom_2: o.dist_lead >= 15.0 -> o.dist_lead > 15.0")]
+    assert "return (o.dist_lead > 15.0)" in flip.source
+    shift = by[("shift-threshold", "atom_2: 15.0 -> 15.5")]
+    assert "return (o.dist_lead >= 15.5)" in shift.source
+    repair = by[("repair-constant", "r2 field 1: 1.0 -> 1.5")]
+    assert "r2 = Control(0.0, 1.5, 0.0)" in repair.source
+    drop = by[("drop-override", "delete the branch returning r0")]
+    assert "return State(n0_red_light" not in drop.source and "r0 = Control" in drop.source
+
+
+def test_only_generated_shields_are_mutated() -> None:
+    contracts = (ROOT / "proofs" / "generated" / "driving_contracts.py").read_text()
+    assert is_generated_shield(SOURCE) and not is_generated_shield(contracts)
+    with pytest.raises(ValueError, match="not a generated shield"):
+        mutants(contracts)
