@@ -213,14 +213,13 @@ def _repairs(spec: Spec, game: Game) -> list[dict[str, object]]:
             partial.append((len(read), 1, values,
                             letter if values == dict(witness) else None))
     partial.sort(key=lambda c: (c[0], c[1], sorted(c[2].items())))
-    order = [(v, x) for _, _, v, x in partial]
+    order: list[tuple[dict[str, object], int | None]] = [(v, x) for _, _, v, x in partial]
     order += [(dict(game.ctrl.witness[x]), x) for x in game.ctrl.letters]
     repairs: list[dict[str, object]] = []
-    for values, letter in order:
+    for values, fixed in order:
         if values not in repairs:
             repairs.append(values)
-        if letter is not None and all(game.successor(state, o, letter) in game.winning
-                                      for state in game.winning for o in game.obs.letters):
+        if fixed is not None and game.stays(fixed):
             break
     return repairs
 

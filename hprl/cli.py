@@ -419,16 +419,23 @@ def verify(
 
 
 def _bmc_shields(shields: list[Path], given: list[Path] | None, k: int, as_json: bool) -> bool:
-    """`--bmc K` on each generated shield, with the spec its header names by sha256;
-    False when z3 finds a counterexample."""
+    """`--bmc K` on each generated shield, with the spec its header names by sha256, and
+    on each `--spec` no shield can enforce (synthesis's forcing play); False when either
+    finds a counterexample."""
     from hprl.shield import ShieldError, solve
     from hprl.shield.bmc import bmc
 
     specs = {}
+    ok = True
     for file in given if given is not None else sorted(Path("specs").glob("*.ltl")):
         loaded = load_spec_or_exit(file)
         specs[loaded.sha256] = loaded
-    ok = True
+        if given is not None:  # a spec no shield can enforce: its forcing play is the answer
+            try:
+                solve(loaded)
+            except ShieldError as err:
+                ok = False
+                typer.echo(f"{file}: bmc: COUNTEREXAMPLE: {err}", err=as_json)
     for path in shields:
         source = path.read_text(encoding="utf-8")
         match = next((s for sha, s in specs.items() if f"sha256 {sha}" in source), None)

@@ -164,11 +164,11 @@ def _atoms(text: _Text, atoms: list[ast.FunctionDef]) -> Iterator[Mutant]:
                     yield Mutant("flip-comparison", node.lineno,
                                  f"{fn.name}: {ast.unparse(node)} -> {new}",
                                  text.replace(node, new))
-            if _is_number(node):
-                assert isinstance(node, ast.Constant)
+            value = _number(node)
+            if value is not None and isinstance(node, ast.Constant):
                 yield Mutant("shift-threshold", node.lineno,
-                             f"{fn.name}: {node.value!r} -> {_shifted(node.value)!r}",
-                             text.replace(node, repr(_shifted(node.value))))
+                             f"{fn.name}: {value!r} -> {_shifted(value)!r}",
+                             text.replace(node, repr(_shifted(value))))
 
 
 def _repairs(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
@@ -178,11 +178,11 @@ def _repairs(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
                 and isinstance(stmt.value.func, ast.Name) and stmt.value.func.id == "Control"):
             target = ast.unparse(stmt.targets[0])
             for i, arg in enumerate(stmt.value.args):
-                if _is_number(arg):
-                    assert isinstance(arg, ast.Constant)
+                value = _number(arg)
+                if value is not None:
                     yield Mutant("repair-constant", stmt.lineno,
-                                 f"{target} field {i}: {arg.value!r} -> {_shifted(arg.value)!r}",
-                                 text.replace(arg, repr(_shifted(arg.value))))
+                                 f"{target} field {i}: {value!r} -> {_shifted(value)!r}",
+                                 text.replace(arg, repr(_shifted(value))))
 
 
 def _updates(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
@@ -238,9 +238,12 @@ def _edge_returns(body: list[ast.stmt]) -> list[ast.Return]:
     return out
 
 
-def _is_number(node: ast.AST) -> bool:
-    return (isinstance(node, ast.Constant) and isinstance(node.value, int | float)
-            and not isinstance(node.value, bool))
+def _number(node: ast.AST) -> int | float | None:
+    """The value of a numeric literal (not a bool), else None."""
+    if (isinstance(node, ast.Constant) and isinstance(node.value, int | float)
+            and not isinstance(node.value, bool)):
+        return node.value
+    return None
 
 
 def _shifted(value: int | float) -> int | float:

@@ -17,9 +17,13 @@ observation letters that force a violation whatever the shield does.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
 
 from hprl.ltl.formula import Formula
 from hprl.ltl.spec import Spec
@@ -89,23 +93,58 @@ class Game:
     def is_product(self) -> bool:
         """Whether the joint winning region is every reachable state whose monitors are
         each in their own region: then "every obligation met" is "jointly winning"."""
+        own = [np.isin(np.arange(a.num_states), sorted(r))
+               for a, r in zip(self.automata, self.own, strict=True)]
         for state in self.winning:
-            for o in self.obs.letters:
-                for c in self.ctrl.letters:
-                    nxt = self.successor(state, o, c)
-                    if (all(x in r for x, r in zip(nxt, self.own, strict=True))
-                            and nxt not in self.winning):
-                        return False
+            nxt = self.successors(state)
+            mine = np.logical_and.reduce([own[i][nxt[..., i]] for i in range(len(own))])
+            if (mine & ~self.wins(nxt)).any():
+                return False
         return True
 
-    def successor(self, state: Joint, obs: int, ctrl: int) -> Joint:
-        """The product's successor on an observation and a control letter (bit i of each
-        is that player's atom i)."""
+    def stays(self, ctrl: int) -> bool:
+        """Whether control letter `ctrl` keeps every winning state winning under every
+        feasible observation."""
+        k = self.ctrl.letters.index(ctrl)
+        return all(self.wins(self.successors(state)[:, k]).all() for state in self.winning)
+
+    def successors(self, state: Joint) -> np.ndarray:
+        """The product's successors of `state`: `[obs index, ctrl index, monitor]` over the
+        players' feasible letters."""
+        return np.stack([t[x] for t, x in zip(self._tables, state, strict=True)], axis=-1)
+
+    def wins(self, states: np.ndarray) -> np.ndarray:
+        """Which joint states (last axis: one state per monitor) are winning."""
+        codes = (states * self._radix).sum(axis=-1)
+        return np.asarray(np.isin(codes, self._winning_codes))
+
+    @cached_property
+    def _radix(self) -> np.ndarray:
+        sizes = [a.num_states for a in self.automata]
+        return np.array([math.prod(sizes[:i]) for i in range(len(sizes))], dtype=np.int64)
+
+    @cached_property
+    def _winning_codes(self) -> np.ndarray:
+        states = np.array(sorted(self.winning), dtype=np.int64).reshape(-1, len(self.automata))
+        return np.asarray((states * self._radix).sum(axis=-1))
+
+    @cached_property
+    def _tables(self) -> tuple[np.ndarray, ...]:
+        """Per monitor, `[state, obs index, ctrl index] -> successor`."""
         index = {a: i for i, a in enumerate(self.atoms)}
-        letter = (_spread(obs, tuple(index[k] for k in self.obs.atoms))
-                  | _spread(ctrl, tuple(index[k] for k in self.ctrl.atoms)))
-        return tuple(a.successor(x, _gather(letter, tuple(index[y] for y in a.atoms)))
-                     for a, x in zip(self.automata, state, strict=True))
+        obs_bits = tuple(index[k] for k in self.obs.atoms)
+        ctrl_bits = tuple(index[k] for k in self.ctrl.atoms)
+        joint = np.array([[_spread(o, obs_bits) | _spread(c, ctrl_bits)
+                           for c in self.ctrl.letters] for o in self.obs.letters],
+                         dtype=np.int64)
+        tables = []
+        for a in self.automata:
+            local = np.zeros_like(joint)
+            for i, b in enumerate(index[y] for y in a.atoms):
+                local |= ((joint >> b) & 1) << i
+            tables.append(np.stack([a.decisions.successors(np.full(local.shape, s), local)
+                                    for s in range(a.num_states)]))
+        return tuple(tables)
 
 
 def _spread(letter: int, bits: tuple[int, ...]) -> int:

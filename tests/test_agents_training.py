@@ -78,6 +78,13 @@ def test_cli_train_then_eval_json(tmp_path: Path) -> None:
     (["train", "left_turn", "--out", "/dev/null/m.zip"], "cannot write /dev/null/m.zip"),
     (["train", "left_turn", "--scene", "city"], "unknown scene 'city'; expected one of: "
                                                 "scenes, town"),
+    (["train", "left_turn", "--set", "foo=1"], "hyper-parameter 'foo' cannot be set for dqn"),
+    (["train", "left_turn", "--set", "learning_rate"], "--set learning_rate: expected NAME="),
+    (["train", "left_turn", "--set", "batch_size=6.5"], "'batch_size' is a whole number"),
+    (["train", "left_turn", "--algo", "ddpg", "--set", "exploration_fraction=0.5"],
+     "'exploration_fraction' cannot be set for ddpg"),
+    (["train", "left_turn", "--select-seed", str(2**32 - 50), "--select-every", "5"],
+     "--select-seed: seed 4294967246 (with the 99 after it) is out of range"),
     (["eval"], "missing AGENT (or --chain A,B,...)"),
     (["eval", "left_turn", "--model-dir", "/tmp"], "--model-dir goes with --chain"),
     (["eval", "--chain", "left_turn,drive_straight"], "pass --scene town"),
@@ -96,6 +103,24 @@ def test_cli_bad_input_is_one_line_error(args: list[str], message: str) -> None:
     assert res.exit_code == 2
     assert message in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_checkpoint_selection_keeps_the_best_on_validation_seeds(tmp_path: Path) -> None:
+    """`--select-every`: each checkpoint is scored on seeds 5000.. and the saved model is
+    the best one, scored again the same way; `--set` reaches the learner."""
+    out = tmp_path / "m.zip"
+    res = runner.invoke(app, ["train", "change_right_lane", "--steps", "900", "--select-every",
+                              "300", "--out", str(out), "--set", "learning_rate=0.0005",
+                              "--scene", "town"])
+    assert res.exit_code == 0, res.output
+    log = json.loads((tmp_path / "m.selection.json").read_text())
+    assert [r["steps"] for r in log] == [300, 600, 900]
+    assert {r["first_seed"] for r in log} == {5000} and {r["episodes"] for r in log} == {100}
+    best = max(log, key=lambda r: (r["success_rate"], -r["collision_rate"], r["mean_return"]))
+    model = load_model("change_right_lane", "dqn", out, scene="town")
+    assert model.learning_rate == 0.0005
+    again = evaluate(model, "change_right_lane", "dqn", 100, 5000, "town")
+    assert again.as_dict() | {"steps": best["steps"]} == best
 
 
 def test_cli_train_out_directory_and_overwrite(tmp_path: Path) -> None:

@@ -59,13 +59,24 @@ def test_bmc_passes_the_shipped_shield_and_finds_the_weakened_one(tmp_path: Path
     (bad / "driving_shield.py").write_text(
         source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)"),
         encoding="utf-8")
-    out = subprocess.run([str(Path(sys.executable).parent / "hprl-verify"), str(tree), str(bad),
-                          "--bmc", "12", "--spec", str(ROOT / "specs" / "driving.ltl")],
+    unenforceable = tmp_path / "never_red.ltl"
+    unenforceable.write_text("signal light : enum {red, green}\ncontrol brake : float\n"
+                             "property never_red : G !(light == red)\n")
+    hprl_verify = str(Path(sys.executable).parent / "hprl-verify")
+    out = subprocess.run([hprl_verify, str(tree), "--bmc", "12"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=1200, check=False)
+    assert out.returncode == 0, out.stdout + out.stderr  # specs/*.ltl by default
+    assert f"{tree / 'driving_shield.py'}: bmc: no violation of red_light" in out.stdout
+    out = subprocess.run([hprl_verify, str(tree), str(bad), "--bmc", "12", "--spec",
+                          str(ROOT / "specs" / "driving.ltl"), "--spec", str(unenforceable)],
                          capture_output=True, text=True, timeout=1200, check=False)
     assert out.returncode == 1, out.stderr
     assert f"{tree / 'driving_shield.py'}: bmc: no violation of red_light" in out.stdout
     assert f"{bad / 'driving_shield.py'}: bmc: COUNTEREXAMPLE:" in out.stdout
     assert "  step 1: observe light=" in out.stdout
+    assert (f"{unenforceable}: bmc: COUNTEREXAMPLE: {unenforceable}: no shield can enforce "
+            "never_red: the environment forces a violation whatever the controls: observe "
+            "light == red") in out.stdout
 
 
 def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive(

@@ -161,7 +161,7 @@ def test_proposals_and_observations_outside_their_declared_range_are_signal_erro
     ranged = Shield.from_spec(parse_spec(spec(
         "signal gap : float [0, 100]\nproperty p : G(T_red -> stop)\n"
         "property q : G(gap < 5.0 -> stop)"), file="s.ltl"))
-    with pytest.raises(SignalError, match="observation 'gap': -1.0 is outside"):
+    with pytest.raises(SignalError, match=r"observation 'gap': -1\.0 is outside"):
         ranged.step({"light": "green", "speed": 1.0, "gap": -1.0},
                     {"throttle": 0.5, "brake": 0.0})
 
@@ -295,9 +295,8 @@ def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() ->
     weak = SHIELD.source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
     assert weak != SHIELD.source
     cex = bmc(SPEC, SHIELD.game.properties, weak, k=8)
-    # every property that needs the full stop is broken by it; z3 names one of them
-    assert cex is not None and cex.property in ("red_light", "junction_priority",
-                                                "lane_clearance")
+    # every property whose obligation the full stop serves can break; z3 names one
+    assert cex is not None and cex.property in SPEC.properties
     # replayed through the weakened module, the spec's own monitor sees the violation
     from hprl.shield.runtime import load_source
 
