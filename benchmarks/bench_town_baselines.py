@@ -2,7 +2,9 @@
 constant action swept over Table 1's ranges (success rate and mean return per option).
 
 The issue's bar: each scores at least 40 points (success %) below the trained agent on every
-manoeuvre; the trained column comes with the retrained models.
+manoeuvre. The trained columns evaluate each town model found in `--models` (default the
+shipped `agents/models/town_<option>_<algo>.zip`) on the same seeds, and print its margin
+over the better baseline.
 Run: .venv/bin/python benchmarks/bench_town_baselines.py [--episodes N] [--grid K]
 """
 
@@ -10,10 +12,13 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
+from hprl.agents.models import load_model
 from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
+from hprl.agents.training import evaluate
 
 Policy = Callable[[np.random.Generator], np.ndarray]
 
@@ -41,6 +46,9 @@ def main() -> None:
     parser.add_argument("--grid", type=int, default=5, help="constants per action axis")
     parser.add_argument("--options", default=",".join(TOWN_OPTIONS),
                         help="comma-separated option envs (default: all)")
+    parser.add_argument("--models", type=Path,
+                        default=Path(__file__).resolve().parent.parent / "agents" / "models",
+                        help="folder of town_<option>_<algo>.zip models")
     args = parser.parse_args()
     chosen = args.options.split(",")
     print(f"{'town option env':<18} {'random %':>9} {'return':>8} {'best const %':>13} "
@@ -57,8 +65,19 @@ def main() -> None:
                 result = score(env, lambda _, a=action: a, args.episodes, limit)
                 if result > best:
                     best, best_action = result, (float(throttle), float(steer))
+        trained = []
+        for algo in ("dqn", "ddpg"):
+            path = args.models / f"town_{name}_{algo}.zip"
+            if path.is_file():
+                result = evaluate(load_model(name, algo, path, scene="town"), name, algo,
+                                  args.episodes, 1000, "town")
+                rate = 100 * result.success_rate
+                margin = rate - max(random[0], best[0])
+                trained.append(f"{algo} {rate:.0f}% (margin {margin:+.0f}: "
+                               f"{'met' if margin >= 40 else 'not met'})")
         print(f"{name:<18} {random[0]:>9.0f} {random[1]:>8.1f} {best[0]:>13.0f} "
-              f"{best[1]:>8.1f}  ({best_action[0]:.2f}, {best_action[1]:.2f})", flush=True)
+              f"{best[1]:>8.1f}  ({best_action[0]:.2f}, {best_action[1]:.2f})  "
+              f"{'; '.join(trained) or 'no trained model'}", flush=True)
 
 
 if __name__ == "__main__":
