@@ -144,40 +144,48 @@ class _Parts:
         return [*lines, f"    return {auto.num_states - 1}", "", ""]
 
 
-def _spec_contracts(parts: _Parts) -> list[str]:
+def _spec_contracts(parts: _Parts) -> tuple[list[str], list[str]]:
     """Postconditions that restate the spec inline (atoms written out from the spec, not
     through `atom_<i>`), so a wrong atom, threshold or repair is a failed proof, not a
     consistent change of code and contract: per property the paper's `Implies(obligation,
     required control)`, and least interference (a control variable no active obligation
     constrains is sent as proposed; with a product region, no active obligation: the
-    proposal itself). Each `next_<p>` carries its table (a wrong entry fails there)."""
+    proposal itself). Each `next_<p>` carries its table (a wrong entry fails there).
+
+    Returns the `@Pure` predicates `active_<i>(s, o)`, one per obligation (when it is
+    active; named, the verifier handles each once), and the `Ensures` lines."""
     spec, game = parts.spec, parts.game
 
     def lit(key: str, pol: bool, control: str) -> str:
         text = parts.inline(key, control)
         return text if pol else f"not ({text})"
 
-    def situation(ob: Obligation) -> str:
-        return " and ".join([f"s.{identifier(ob.property)} == {ob.state}",
-                             *(lit(k, pol, "") for k, pol in ob.obs)])
-
     def required(ob: Obligation, control: str) -> str:
         return " or ".join(lit(k, not pol, control) for k, pol in ob.ctrl)
 
     obligations = game.obligations()
-    lines = [f"    Ensures(Implies({situation(ob)}, {required(ob, 'Result()[1]')}))"
+    helpers: list[str] = []
+    for i, ob in enumerate(obligations):
+        when = " and ".join(k if pol else f"not {k}" for k, pol in ob.obs) or "always"
+        helpers += ["@Pure", f"def active_{i}(s: State, o: Observation) -> bool:",
+                    f"    # {ob.property} in state {ob.state}, {when}".replace("\n", " "),
+                    "    return " + " and ".join([f"s.{identifier(ob.property)} == {ob.state}",
+                                                  *(lit(k, pol, "") for k, pol in ob.obs)]),
+                    "", ""]
+    active = {id(ob): f"active_{i}(s, o)" for i, ob in enumerate(obligations)}
+    lines = [f"    Ensures(Implies({active[id(ob)]}, {required(ob, 'Result()[1]')}))"
              for ob in obligations]
     for name in spec.controls:
         reads = [ob for ob in obligations if name in signals_used(
             spec, [parts.formulas[k] for k, _ in ob.ctrl])]
         kept = f"Result()[1].{identifier(name)} == proposed.{identifier(name)}"
-        quiet = " and ".join(f"not ({situation(ob)})" for ob in reads)
+        quiet = " and ".join(f"not {active[id(ob)]}" for ob in reads)
         lines.append(f"    Ensures(Implies({quiet}, {kept}))" if quiet else f"    Ensures({kept})")
     if game.is_product():
-        met = " and ".join(f"Implies({situation(ob)}, {required(ob, 'proposed')})"
+        met = " and ".join(f"Implies({active[id(ob)]}, {required(ob, 'proposed')})"
                            for ob in obligations) or "True"
         lines.append(f"    Ensures(Implies({met}, Result()[1] is proposed))")
-    return lines
+    return helpers, lines
 
 
 def _region(props: list[str], region: frozenset[tuple[int, ...]]) -> list[str]:
@@ -244,6 +252,8 @@ def generate_shield(spec: Spec, game: Game) -> str:
 
     floats_o = [n for n, s in spec.observations.items() if s.type.kind == "float"]
     floats_c = [n for n, s in spec.controls.items() if s.type.kind == "float"]
+    helpers, contracts = _spec_contracts(parts)
+    lines += helpers
     lines += ["def check_functional_safety(s: State, o: Observation, proposed: Control"
               ") -> Tuple[State, Control]:",
               f"    Requires(winning({', '.join(f's.{p}' for p in props)}))"]
@@ -269,7 +279,7 @@ def generate_shield(spec: Spec, game: Game) -> str:
         lines.append(f"    Ensures(Implies(winning({after('s', 'proposed')}), "
                      "Result()[1] is proposed))")
     lines += [f"    Ensures(Result()[0].{p} == next_{p}(s.{p}, o, Result()[1]))" for p in props]
-    lines += _spec_contracts(parts)
+    lines += contracts
     fields = list(spec.controls)
 
     def control(values: dict[str, object]) -> str:

@@ -238,6 +238,48 @@ def winning(red_light: int, lon_distance: int, lat_distance: int, junction_prior
             and (lane_clearance == 0 or lane_clearance == 2))
 
 
+@Pure
+def active_0(s: State, o: Observation) -> bool:
+    # red_light in state 1, T_red
+    return s.red_light == 1 and (o.light == 0)
+
+
+@Pure
+def active_1(s: State, o: Observation) -> bool:
+    # lon_distance in state 1, not D_lon and not L_e
+    return s.lon_distance == 1 and not ((o.dist_lead >= 15.0)) and not (o.lane_change)
+
+
+@Pure
+def active_2(s: State, o: Observation) -> bool:
+    # lat_distance in state 1, not D_lat and not L_ev
+    return s.lat_distance == 1 and not ((o.lat_gap >= 1.0)) and not (o.lane_change_away)
+
+
+@Pure
+def active_3(s: State, o: Observation) -> bool:
+    # junction_priority in state 0, J_ev and priority_other > priority_ego
+    return s.junction_priority == 0 and o.in_junction and (o.priority_other > o.priority_ego)
+
+
+@Pure
+def active_4(s: State, o: Observation) -> bool:
+    # junction_priority in state 2, J_ev
+    return s.junction_priority == 2 and o.in_junction
+
+
+@Pure
+def active_5(s: State, o: Observation) -> bool:
+    # lane_clearance in state 0, not C_eps and L_e
+    return s.lane_clearance == 0 and not ((o.target_gap >= 9.0)) and o.lane_change
+
+
+@Pure
+def active_6(s: State, o: Observation) -> bool:
+    # lane_clearance in state 2, not C_eps
+    return s.lane_clearance == 2 and not ((o.target_gap >= 9.0))
+
+
 def check_functional_safety(s: State, o: Observation, proposed: Control) -> Tuple[State, Control]:
     Requires(winning(s.red_light, s.lon_distance, s.lat_distance, s.junction_priority, s.lane_clearance))
     Requires(0 <= s.red_light and s.red_light < 3)
@@ -264,17 +306,17 @@ def check_functional_safety(s: State, o: Observation, proposed: Control) -> Tupl
     Ensures(Result()[0].lat_distance == next_lat_distance(s.lat_distance, o, Result()[1]))
     Ensures(Result()[0].junction_priority == next_junction_priority(s.junction_priority, o, Result()[1]))
     Ensures(Result()[0].lane_clearance == next_lane_clearance(s.lane_clearance, o, Result()[1]))
-    Ensures(Implies(s.red_light == 1 and (o.light == 0), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(s.lon_distance == 1 and not ((o.dist_lead >= 15.0)) and not (o.lane_change), ((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0))))
-    Ensures(Implies(s.lat_distance == 1 and not ((o.lat_gap >= 1.0)) and not (o.lane_change_away), (Result()[1].steer == 0.0)))
-    Ensures(Implies(s.junction_priority == 0 and o.in_junction and (o.priority_other > o.priority_ego), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(s.junction_priority == 2 and o.in_junction, (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(s.lane_clearance == 0 and not ((o.target_gap >= 9.0)) and o.lane_change, (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(s.lane_clearance == 2 and not ((o.target_gap >= 9.0)), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(not (s.red_light == 1 and (o.light == 0)) and not (s.lon_distance == 1 and not ((o.dist_lead >= 15.0)) and not (o.lane_change)) and not (s.junction_priority == 0 and o.in_junction and (o.priority_other > o.priority_ego)) and not (s.junction_priority == 2 and o.in_junction) and not (s.lane_clearance == 0 and not ((o.target_gap >= 9.0)) and o.lane_change) and not (s.lane_clearance == 2 and not ((o.target_gap >= 9.0))), Result()[1].throttle == proposed.throttle))
-    Ensures(Implies(not (s.red_light == 1 and (o.light == 0)) and not (s.lon_distance == 1 and not ((o.dist_lead >= 15.0)) and not (o.lane_change)) and not (s.junction_priority == 0 and o.in_junction and (o.priority_other > o.priority_ego)) and not (s.junction_priority == 2 and o.in_junction) and not (s.lane_clearance == 0 and not ((o.target_gap >= 9.0)) and o.lane_change) and not (s.lane_clearance == 2 and not ((o.target_gap >= 9.0))), Result()[1].brake == proposed.brake))
-    Ensures(Implies(not (s.red_light == 1 and (o.light == 0)) and not (s.lat_distance == 1 and not ((o.lat_gap >= 1.0)) and not (o.lane_change_away)) and not (s.junction_priority == 0 and o.in_junction and (o.priority_other > o.priority_ego)) and not (s.junction_priority == 2 and o.in_junction) and not (s.lane_clearance == 0 and not ((o.target_gap >= 9.0)) and o.lane_change) and not (s.lane_clearance == 2 and not ((o.target_gap >= 9.0))), Result()[1].steer == proposed.steer))
-    Ensures(Implies(Implies(s.red_light == 1 and (o.light == 0), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(s.lon_distance == 1 and not ((o.dist_lead >= 15.0)) and not (o.lane_change), ((proposed.brake == 1.0) and (proposed.throttle == 0.0))) and Implies(s.lat_distance == 1 and not ((o.lat_gap >= 1.0)) and not (o.lane_change_away), (proposed.steer == 0.0)) and Implies(s.junction_priority == 0 and o.in_junction and (o.priority_other > o.priority_ego), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(s.junction_priority == 2 and o.in_junction, (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(s.lane_clearance == 0 and not ((o.target_gap >= 9.0)) and o.lane_change, (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(s.lane_clearance == 2 and not ((o.target_gap >= 9.0)), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))), Result()[1] is proposed))
+    Ensures(Implies(active_0(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
+    Ensures(Implies(active_1(s, o), ((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0))))
+    Ensures(Implies(active_2(s, o), (Result()[1].steer == 0.0)))
+    Ensures(Implies(active_3(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
+    Ensures(Implies(active_4(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
+    Ensures(Implies(active_5(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
+    Ensures(Implies(active_6(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
+    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result()[1].throttle == proposed.throttle))
+    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result()[1].brake == proposed.brake))
+    Ensures(Implies(not active_0(s, o) and not active_2(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result()[1].steer == proposed.steer))
+    Ensures(Implies(Implies(active_0(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_1(s, o), ((proposed.brake == 1.0) and (proposed.throttle == 0.0))) and Implies(active_2(s, o), (proposed.steer == 0.0)) and Implies(active_3(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_4(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_5(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_6(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))), Result()[1] is proposed))
     p_red_light = next_red_light(s.red_light, o, proposed)
     p_lon_distance = next_lon_distance(s.lon_distance, o, proposed)
     p_lat_distance = next_lat_distance(s.lat_distance, o, proposed)
