@@ -90,7 +90,7 @@ def train(
         help="Override a hyper-parameter (e.g. learning_rate=3e-4); repeatable")] = None,
 ) -> None:
     """Train one agent; TensorBoard logs and the episode monitor go under runs/STEM/
-    (STEM: AGENT_ALGO, or town_AGENT_ALGO)."""
+    (STEM: the model file's name, by default AGENT_ALGO or town_AGENT_ALGO)."""
     _check(agent, algo, scene)
     _check_seeds("--seed", seed)
     _check_seeds("--select-seed", select_seed, 100)
@@ -102,7 +102,7 @@ def train(
     selection = None if select_every is None else Selection(select_every, select_seed)
     overrides = _overrides(algo, set_ or [])
     try:
-        wall = run_training(agent, algo, steps, seed, target, Path("runs") / stem,
+        wall = run_training(agent, algo, steps, seed, target, Path("runs") / target.stem,
                             progress_bar=True, scene=scene, selection=selection,
                             overrides=overrides)
     except OSError as err:
