@@ -103,10 +103,8 @@ def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive
 
     source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
     lines = source.splitlines(keepends=True)
-    # the inline contracts are the postconditions that write atoms out (`o.` / `Result()[1].`)
-    weak = "".join(x for x in lines if not (x.startswith("    Ensures(Implies(s.")
-                                            or x.startswith("    Ensures(Implies(not (s.")
-                                            or x.startswith("    Ensures(Implies(Implies(")))
+    # the contracts that restate the spec are those over the obligations `active_<i>`
+    weak = "".join(x for x in lines if not (x.startswith("    Ensures(") and "active_" in x))
     assert weak != source
     (tree / "driving_shield.py").write_text(weak, encoding="utf-8")
     outcomes = run_mutants([tree / "driving_shield.py"],
