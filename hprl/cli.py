@@ -379,6 +379,8 @@ def verify(
                 "source": None}, "original": outcome.original, "status": outcome.status.value,
                 "killed": outcome.killed, "killed_by": outcome.killed_by}))
 
+    specs = [(f, load_spec_or_exit(f)) for f in (
+        spec if spec is not None else sorted(Path("specs").glob("*.ltl")))] if bmc else []
     try:
         if python is not None:
             find_python(python)  # a bad --python is an error even when the venv exists
@@ -399,7 +401,7 @@ def verify(
     shields = [Path(r.path) for r in report.results
                if is_generated_shield(Path(r.path).read_text(encoding="utf-8"))]
     if bmc is not None:  # an independent check: proved or not
-        ok = _bmc_shields(shields, spec, bmc, as_json) and ok
+        ok = _bmc_shields(shields, specs, spec is not None, bmc, as_json) and ok
     if mutants:
         if not report.ok:
             say("hprl-verify: mutants skipped: the modules themselves are not all proved")
@@ -418,7 +420,8 @@ def verify(
     raise typer.Exit(0 if ok else 1)
 
 
-def _bmc_shields(shields: list[Path], given: list[Path] | None, k: int, as_json: bool) -> bool:
+def _bmc_shields(shields: list[Path], given: list[tuple[Path, Spec]], explicit: bool, k: int,
+                 as_json: bool) -> bool:
     """`--bmc K` on each generated shield, with the spec its header names by sha256, and
     on each `--spec` no shield can enforce (synthesis's forcing play); False when either
     finds a counterexample."""
@@ -427,10 +430,9 @@ def _bmc_shields(shields: list[Path], given: list[Path] | None, k: int, as_json:
 
     specs = {}
     ok = True
-    for file in given if given is not None else sorted(Path("specs").glob("*.ltl")):
-        loaded = load_spec_or_exit(file)
+    for file, loaded in given:
         specs[loaded.sha256] = loaded
-        if given is not None:  # a spec no shield can enforce: its forcing play is the answer
+        if explicit:  # a spec no shield can enforce: its forcing play is the answer
             try:
                 solve(loaded)
             except ShieldError as err:

@@ -31,14 +31,17 @@ FLOAT_ENCODING = "real"  # the default leaves float operations uninterpreted
 def _report_errors(errors: int) -> None:
     """Nagini's service API builds Silicon's command line without extra Viper arguments;
     append ours where both of its backends (ViperServer and direct Silicon) read it:
-    `errors` per method, 0 for every error (the default reports the first)."""
+    `errors` per method, 0 for every error (the default reports the first), and branches
+    explored in parallel (the shield's repair chain: 47 -> 43 s cold, 48 -> 32 s for a
+    changed shield, docs/verify.md)."""
     import nagini_translation.verifier as verifier
     import nagini_translation.viper_server as viper_server
 
     build = verifier.build_silicon_backend_args
 
     def with_ours(viper_args: list[str], *rest: Any) -> list[str]:
-        result: list[str] = build([*viper_args, f"--numberOfErrorsToReport={errors}"], *rest)
+        result: list[str] = build([*viper_args, f"--numberOfErrorsToReport={errors}",
+                                   "--parallelizeBranches"], *rest)
         return result
 
     verifier.build_silicon_backend_args = with_ours

@@ -63,6 +63,11 @@ def test_bmc_passes_the_shipped_shield_and_finds_the_weakened_one(tmp_path: Path
     unenforceable.write_text("signal light : enum {red, green}\ncontrol brake : float\n"
                              "property never_red : G !(light == red)\n")
     hprl_verify = str(Path(sys.executable).parent / "hprl-verify")
+    out = subprocess.run([hprl_verify, str(tree), "--bmc", "3", "--spec", str(tmp_path / "no.ltl")],
+                         capture_output=True, text=True, timeout=60, check=False)
+    assert out.returncode == 2 and out.stdout == ""  # before any proof starts
+    assert out.stderr.strip() == f"{tmp_path / 'no.ltl'}: error: cannot read spec: No such file " \
+                                 "or directory"
     out = subprocess.run([hprl_verify, str(tree), "--bmc", "12"], cwd=ROOT,
                          capture_output=True, text=True, timeout=1200, check=False)
     assert out.returncode == 0, out.stdout + out.stderr  # specs/*.ltl by default
