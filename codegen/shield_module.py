@@ -144,13 +144,14 @@ class _Parts:
         return [*lines, f"    return {auto.num_states - 1}", "", ""]
 
 
-def _spec_contracts(parts: _Parts) -> tuple[list[str], list[str]]:
+def _spec_contracts(parts: _Parts, product: bool) -> tuple[list[str], list[str]]:
     """Postconditions that restate the spec inline (atoms written out from the spec, not
     through `atom_<i>`), so a wrong atom, threshold or repair is a failed proof, not a
     consistent change of code and contract: per property the paper's `Implies(obligation,
     required control)`, and least interference (a control variable no active obligation
     constrains is sent as proposed; with a product region, no active obligation: the
-    proposal itself). Each `next_<p>` carries its table (a wrong entry fails there).
+    proposal itself, stated when `product`: `Game.is_product`). Each `next_<p>` carries its
+    table (a wrong entry fails there).
 
     Returns the `@Pure` predicates `active_<i>(s, o)`, one per obligation (when it is
     active; named, the verifier handles each once), and the `Ensures` lines."""
@@ -166,9 +167,8 @@ def _spec_contracts(parts: _Parts) -> tuple[list[str], list[str]]:
     obligations = game.obligations()
     helpers: list[str] = []
     for i, ob in enumerate(obligations):
-        when = " and ".join(k if pol else f"not {k}" for k, pol in ob.obs) or "always"
         helpers += ["@Pure", f"def active_{i}(s: State, o: Observation) -> bool:",
-                    f"    # {ob.property} in state {ob.state}, {when}".replace("\n", " "),
+                    f"    # {ob.property} in state {ob.state}, {ob.when()}".replace("\n", " "),
                     "    return " + " and ".join([f"s.{identifier(ob.property)} == {ob.state}",
                                                   *(lit(k, pol, "") for k, pol in ob.obs)]),
                     "", ""]
@@ -181,7 +181,7 @@ def _spec_contracts(parts: _Parts) -> tuple[list[str], list[str]]:
         kept = f"Result()[1].{identifier(name)} == proposed.{identifier(name)}"
         quiet = " and ".join(f"not {active[id(ob)]}" for ob in reads)
         lines.append(f"    Ensures(Implies({quiet}, {kept}))" if quiet else f"    Ensures({kept})")
-    if game.is_product():
+    if product:
         met = " and ".join(f"Implies({active[id(ob)]}, {required(ob, 'proposed')})"
                            for ob in obligations) or "True"
         lines.append(f"    Ensures(Implies({met}, Result()[1] is proposed))")
@@ -201,14 +201,14 @@ def _region(props: list[str], region: frozenset[tuple[int, ...]]) -> list[str]:
         for i, state in enumerate(sorted(region))]
 
 
-def _repairs(spec: Spec, game: Game) -> list[dict[str, object]]:
+def _repairs(parts: _Parts) -> list[dict[str, object]]:
     """The repair candidates in the order they are tried: the proposed control with only
     some variables set — to a spec's `safe` control, or to the z3 witness of one feasible
     control letter's true atoms — fewest variables first (a `safe` control before a
     witness of as many), then each letter's whole witness; cut after the first fixed
     control that keeps every winning state winning under every observation (what follows
     it would be dead code, and a mutant deleting it would survive)."""
-    formulas = {a.atom_key: a for p in spec.properties.values() for a in p.formula.atoms()}
+    spec, game, formulas = parts.spec, parts.game, parts.formulas
     partial: list[tuple[int, int, dict[str, object], int | None]] = [
         (len(spec.safe[p].values), 0, dict(spec.safe[p].values), None)
         for p in game.properties if p in spec.safe]
@@ -252,7 +252,8 @@ def generate_shield(spec: Spec, game: Game) -> str:
 
     floats_o = [n for n, s in spec.observations.items() if s.type.kind == "float"]
     floats_c = [n for n, s in spec.controls.items() if s.type.kind == "float"]
-    helpers, contracts = _spec_contracts(parts)
+    product = game.is_product()
+    helpers, contracts = _spec_contracts(parts, product)
     lines += helpers
     lines += ["def check_functional_safety(s: State, o: Observation, proposed: Control"
               ") -> Tuple[State, Control]:",
@@ -264,9 +265,9 @@ def generate_shield(spec: Spec, game: Game) -> str:
     src = PythonSource()
 
     def inside(value: str, name: str) -> str:
-        sig = spec.signals[name]
-        assert sig.bounds is not None
-        lo, hi = (src.number(int(b) if sig.type.kind == "int" else b) for b in sig.bounds)
+        bounds = spec.signals[name].typed_bounds
+        assert bounds is not None
+        lo, hi = (src.number(b) for b in bounds)
         return f"{lo} <= {value}.{identifier(name)} and {value}.{identifier(name)} <= {hi}"
 
     ranged_o = [n for n, s in spec.observations.items() if s.bounds is not None]
@@ -275,7 +276,7 @@ def generate_shield(spec: Spec, game: Game) -> str:
     lines += [f"    Requires({inside('proposed', n)})" for n in ranged_c]
     lines += [f"    Ensures({inside('Result()[1]', n)})" for n in ranged_c]
     lines.append(f"    Ensures(winning({', '.join(f'Result()[0].{p}' for p in props)}))")
-    if not game.is_product():  # else transparency is stated over the spec (_spec_contracts)
+    if not product:  # else transparency is stated over the spec (_spec_contracts)
         lines.append(f"    Ensures(Implies(winning({after('s', 'proposed')}), "
                      "Result()[1] is proposed))")
     lines += [f"    Ensures(Result()[0].{p} == next_{p}(s.{p}, o, Result()[1]))" for p in props]
@@ -303,7 +304,7 @@ def generate_shield(spec: Spec, game: Game) -> str:
         return [*out, f"    if winning({', '.join(names)}):", f"        {ret}"]
 
     lines += attempt("proposed", "p", False)
-    repairs = [control(v) for v in _repairs(spec, game)]
+    repairs = [control(v) for v in _repairs(parts)]
     for k, ctrl in enumerate(repairs):
         lines.append(f"    r{k} = {ctrl}")
         lines += attempt(f"r{k}", f"n{k}", k == len(repairs) - 1)

@@ -53,6 +53,14 @@ class Signal:
     line: int
     bounds: tuple[float, float] | None = None
 
+    @property
+    def typed_bounds(self) -> tuple[int | float, int | float] | None:
+        """`bounds` as values of the signal's type (ints for an int signal), for the
+        back ends that write or solve with them."""
+        if self.bounds is None or self.type.kind != "int":
+            return self.bounds
+        return int(self.bounds[0]), int(self.bounds[1])
+
 
 @dataclass(frozen=True)
 class SafeControl:

@@ -99,9 +99,9 @@ class _Z3:
         sig = self.spec.signals[name]
         if sig.type.kind == "enum":
             return [v >= 0, v < len(sig.type.members)]
-        if sig.bounds is None:
+        if sig.typed_bounds is None:
             return []
-        lo, hi = (self.number(int(b) if sig.type.kind == "int" else b) for b in sig.bounds)
+        lo, hi = (self.number(b) for b in sig.typed_bounds)
         return [v >= lo, v <= hi]
 
     def number(self, value: int | float) -> Any:

@@ -50,6 +50,10 @@ class Obligation:
     obs: Literals
     ctrl: Literals
 
+    def when(self) -> str:
+        """The observation literals as text (`not D_lon and not L_e`; `always` if none)."""
+        return " and ".join(k if pol else f"not {k}" for k, pol in self.obs) or "always"
+
 
 @dataclass(frozen=True)
 class Game:
@@ -254,25 +258,24 @@ def _check_safe(spec: Spec, game: Game, formulas: Mapping[str, Formula]) -> None
     """Each `safe p : ...` of a shielded property must meet every obligation of `p` whatever
     the controls it leaves alone (z3), and set only controls those obligations constrain
     (the shield changes nothing else); else `ShieldError` with the failing atom."""
+    obligations = game.obligations()
     for p in game.properties:
         safe = spec.safe.get(p)
         if safe is None:
             continue
         where = f"{spec.file}:{safe.line}: safe {p}"
-        mine = [ob for ob in game.obligations() if ob.property == p]
+        mine = [ob for ob in obligations if ob.property == p]
         needed = set(signals_used(spec, [formulas[k] for ob in mine for k, _ in ob.ctrl]))
         extra = [n for n in safe.values if n not in needed]
         if extra:
             raise ShieldError(f"{where}: sets {', '.join(extra)}, which no obligation of {p} "
                               "constrains (a shield changes only what an obligation needs)")
         for ob in mine:
-            lits = ob.ctrl
-            if satisfiable(spec, formulas, dict(safe.values), lits):
+            if satisfiable(spec, formulas, dict(safe.values), ob.ctrl):
                 values = ", ".join(f"{n} = {v}" for n, v in safe.values.items())
-                left = " and ".join(f"{k} {'true' if pol else 'false'}" for k, pol in lits)
-                when = " and ".join(k if pol else f"not {k}" for k, pol in ob.obs) or "always"
+                left = " and ".join(f"{k} {'true' if pol else 'false'}" for k, pol in ob.ctrl)
                 raise ShieldError(f"{where}: {values} can leave {left}, which {p} forbids "
-                                  f"in its monitor state {ob.state} when {when}")
+                                  f"in its monitor state {ob.state} when {ob.when()}")
 
 
 def _own_winning(a: Automaton, local: tuple[int, ...], obs: Feasible, ctrl: Feasible,
