@@ -427,25 +427,35 @@ def _bmc_shields(shields: list[Path], given: list[tuple[Path, Spec]], explicit: 
     finds a counterexample."""
     from hprl.shield import ShieldError, solve
     from hprl.shield.bmc import bmc
+    from hprl.shield.game import Game
 
-    specs = {}
-    ok = True
-    for file, loaded in given:
-        specs[loaded.sha256] = loaded
-        if explicit:  # a spec no shield can enforce: its forcing play is the answer
+    specs = {loaded.sha256: loaded for _, loaded in given}
+    games: dict[str, Game | ShieldError] = {}  # by sha256: each spec solved at most once
+
+    def game_of(loaded: Spec) -> Game | ShieldError:
+        if loaded.sha256 not in games:
             try:
-                solve(loaded)
+                games[loaded.sha256] = solve(loaded)
             except ShieldError as err:
-                ok = False
-                typer.echo(f"{file}: bmc: COUNTEREXAMPLE: {err}", err=as_json)
+                games[loaded.sha256] = err
+        return games[loaded.sha256]
+
+    ok = True
+    for file, loaded in given if explicit else []:
+        refusal = game_of(loaded)
+        if isinstance(refusal, ShieldError):  # no shield can enforce it: the forcing play
+            ok = False
+            typer.echo(f"{file}: bmc: COUNTEREXAMPLE: {refusal}", err=as_json)
     for path in shields:
         source = path.read_text(encoding="utf-8")
         match = next((s for sha, s in specs.items() if f"sha256 {sha}" in source), None)
         if match is None:
             raise _fail(f"{path}: error: --bmc needs the spec it was generated from "
                         "(pass it with --spec)")
+        game = game_of(match)
         try:
-            game = solve(match)
+            if isinstance(game, ShieldError):
+                raise game
             cex = bmc(match, game.properties, source, k)
         except ShieldError as err:
             raise _fail(str(err)) from None
