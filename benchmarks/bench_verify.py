@@ -1,6 +1,9 @@
 """hprl-verify: a cold run over a folder of annotated modules, the unchanged re-run (the
 cache, no JVM) and a run with one module changed (one that no other imports), each as a
-user runs the command.
+user runs the command; then the same with `--keep-warm` (the verifier outlives each run),
+where "changed" is also a code change: a local variable of the module renamed, so the
+method that holds it is verified again (ViperServer's per-member cache may answer a
+comment-only change from the members it already proved).
 
     .venv/bin/python benchmarks/bench_verify.py [DIR]
 
@@ -11,7 +14,9 @@ a fresh cache; prints wall seconds and the ratios against the cold run of the sa
 
 from __future__ import annotations
 
+import ast
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -46,10 +51,10 @@ def _tree(given: str | None, into: Path) -> Path:
     return into
 
 
-def _timed(tree: Path, cache: Path) -> tuple[float, dict[str, object]]:
+def _timed(tree: Path, cache: Path, *extra: str) -> tuple[float, dict[str, object]]:
     start = time.perf_counter()
     out = subprocess.run([str(BIN / "hprl-verify"), str(tree), "--json", "--cache-dir",
-                          str(cache)], capture_output=True, text=True, check=False)
+                          str(cache), *extra], capture_output=True, text=True, check=False)
     seconds = time.perf_counter() - start
     if out.returncode != 0:
         sys.exit(f"hprl-verify failed (exit {out.returncode}):\n{out.stdout}{out.stderr}")
@@ -57,9 +62,24 @@ def _timed(tree: Path, cache: Path) -> tuple[float, dict[str, object]]:
     return seconds, summary
 
 
+def _rename_local(path: Path) -> bool:
+    """Rename the first local variable of a non-@Pure function (a code change that keeps
+    the proof); False when the module has none."""
+    text = path.read_text()
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.FunctionDef) and not node.decorator_list:
+            names = [n.id for n in ast.walk(node)
+                     if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)]
+            if names:
+                path.write_text(re.sub(rf"\b{names[0]}\b", f"{names[0]}_renamed", text))
+                return True
+    return False
+
+
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tree = _tree(sys.argv[1] if len(sys.argv) > 1 else None, Path(tmp) / "tree")
+        pristine = {p: p.read_text() for p in tree.rglob("*.py")}
         cache = Path(tmp) / "cache"
         modules = discover([tree])
         cold, s_cold = _timed(tree, cache)
@@ -68,6 +88,20 @@ def main() -> None:
         changed = next(m.path for m in reversed(modules) if m.path.resolve() not in imported)
         changed.write_text(changed.read_text() + "# changed\n")
         one, s_one = _timed(tree, cache)
+        for p, text in pristine.items():
+            p.write_text(text)
+        subprocess.run([str(BIN / "hprl-verify"), "--stop-warm"], capture_output=True,
+                       check=False)
+        warm_args = ("--keep-warm", "600")
+        warm_cache = Path(tmp) / "warm-cache"
+        try:
+            w_cold, _ = _timed(tree, warm_cache, *warm_args)
+            changed.write_text(changed.read_text() + "# changed\n")
+            w_one, s_w_one = _timed(tree, warm_cache, *warm_args)
+            w_code = _timed(tree, warm_cache, *warm_args)[0] if _rename_local(changed) else None
+        finally:
+            subprocess.run([str(BIN / "hprl-verify"), "--stop-warm"], capture_output=True,
+                           check=False)
     source = sys.argv[1] if len(sys.argv) > 1 else "the default set"
     print(f"{len(modules)} annotated modules, a copy of {source}")
     print(f"cold run           {cold:7.2f} s  (verifier start {s_cold['startup_seconds']} s)")
@@ -78,6 +112,13 @@ def main() -> None:
           f"cached {s_one['cached']}/{len(modules)})")
     print(f"ratio re-run / cold       {rerun / cold:.4f}  ({cold / rerun:.0f}x faster)")
     print(f"ratio one-changed / cold  {one / cold:.3f}")
+    print("with --keep-warm (the verifier started by the first run serves the next ones)")
+    print(f"cold run, starting it          {w_cold:7.2f} s")
+    print(f"one module changed (comment)   {w_one:7.2f} s  (warm: {s_w_one['verifier_warm']})")
+    if w_code is not None:
+        print(f"one module changed (code)      {w_code:7.2f} s  (a local renamed)")
+        print(f"ratio code-changed warm / cold {w_code / cold:.3f}")
+    print(f"ratio comment-changed warm / cold {w_one / cold:.3f}")
 
 
 if __name__ == "__main__":

@@ -188,6 +188,25 @@ def _spec_contracts(parts: _Parts, product: bool) -> tuple[list[str], list[str]]
     return helpers, lines
 
 
+def _met(parts: _Parts) -> list[str]:
+    """`met(s, o, c)`: `c` meets every obligation active in `s` under `o`, through the
+    code's atoms. With a product region this is "every successor on `c` is winning" (the
+    shield's choice is the same), and it proves about a fifth faster than computing the
+    successors of every candidate (docs/shield.md): the successors are computed once, for
+    the control sent."""
+    def lit(key: str, pol: bool) -> str:
+        return parts.call(key) if pol else f"not {parts.call(key)}"
+
+    terms = []
+    for ob in parts.game.obligations():
+        when = " and ".join([f"s.{identifier(ob.property)} == {ob.state}",
+                             *(lit(k, pol) for k, pol in ob.obs)])
+        required = " or ".join(lit(k, not pol) for k, pol in ob.ctrl)
+        terms.append(f"(not ({when}) or {required})")
+    return ["@Pure", "def met(s: State, o: Observation, c: Control) -> bool:",
+            "    return (" + "\n            and ".join(terms or ["True"]) + ")", "", ""]
+
+
 def _region(props: list[str], region: frozenset[tuple[int, ...]]) -> list[str]:
     """The joint winning region as lines of a Python condition: per monitor its states,
     conjoined, when the region is the product of those (smaller for the verifier), else
@@ -254,7 +273,7 @@ def generate_shield(spec: Spec, game: Game) -> str:
     floats_c = [n for n, s in spec.controls.items() if s.type.kind == "float"]
     product = game.is_product()
     helpers, contracts = _spec_contracts(parts, product)
-    lines += helpers
+    lines += helpers + (_met(parts) if product else [])
     lines += ["def check_functional_safety(s: State, o: Observation, proposed: Control"
               ") -> Tuple[State, Control]:",
               f"    Requires(winning({', '.join(f's.{p}' for p in props)}))"]
@@ -295,7 +314,11 @@ def generate_shield(spec: Spec, game: Game) -> str:
         return f"Control({', '.join(args)})"
 
     def attempt(var: str, tag: str, last: bool) -> list[str]:
-        """Each monitor's successor on control `var` once, then keep it if winning."""
+        """Keep control `var` if it meets every active obligation (`met`, a product
+        region) or else if each monitor's successor on it is winning."""
+        if product:
+            ret = f"return State({after('s', var)}), {var}"
+            return [f"    {ret}"] if last else [f"    if met(s, o, {var}):", f"        {ret}"]
         names = [f"{tag}_{p}" for p in props]
         out = [f"    {n} = next_{p}(s.{p}, o, {var})" for n, p in zip(names, props, strict=True)]
         ret = f"return State({', '.join(names)}), {var}"

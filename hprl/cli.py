@@ -328,6 +328,13 @@ def verify(
     provision: Annotated[bool, typer.Option(
         "--provision", metavar="", help="Only make sure Nagini's venv exists, then exit.")]
     = False,
+    keep_warm: Annotated[float, typer.Option(
+        "--keep-warm", metavar="SECONDS", min=0, help="Leave the verifier running that many "
+        "idle seconds for the next runs, which then skip the JVM start; use a running one "
+        "(0: start one for this run only).")] = 0,
+    stop_warm: Annotated[bool, typer.Option(
+        "--stop-warm", metavar="", help="Stop a verifier left running by --keep-warm, "
+        "then exit.")] = False,
     mutants: Annotated[bool, typer.Option(
         "--mutants", metavar="", help="Then mutate each generated shield (hprl.mutants) and "
         "require Nagini to reject every mutant; a survivor fails the run.")] = False,
@@ -352,6 +359,7 @@ def verify(
     from hprl.mutants import Outcome, is_generated_shield, run_mutants
     from hprl.nagini_env import VerifySetupError, default_venv, existing, provisioned
     from hprl.verify import ModuleResult, run
+    from hprl.verify import stop_warm as stop_warm_verifier
     from hprl.verify_report import (
         json_lines,
         mutant_line,
@@ -387,8 +395,13 @@ def verify(
         if provision:
             install()
             return
+        if stop_warm:
+            stopped = stop_warm_verifier(install(), jobs)
+            say("hprl-verify: " + ("stopped the warm verifier" if stopped
+                                   else "no warm verifier was running"))
+            return
         report = run(paths or [Path("proofs")], install, cache_dir=cache_dir, jobs=jobs,
-                     timeout=timeout, progress=progress, echo=say)
+                     timeout=timeout, progress=progress, echo=say, keep_warm=keep_warm)
     except VerifySetupError as err:
         raise _fail(str(err)) from None
     if as_json:

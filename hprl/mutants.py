@@ -129,7 +129,7 @@ def mutants(source: str) -> list[Mutant]:
     functions = {f.name: f for f in tree.body if isinstance(f, ast.FunctionDef)}
     if ENTRY not in functions:
         raise ValueError(f"not a generated shield: no {ENTRY}()")
-    found = [*_overrides(text, functions[ENTRY]),
+    found = [*_overrides(text, functions[ENTRY]), *_obligations(text, functions.get("met")),
              *_atoms(text, [f for n, f in functions.items() if n.startswith("atom_")]),
              *_repairs(text, functions[ENTRY]),
              *_updates(text, functions[ENTRY]),
@@ -150,6 +150,16 @@ def _overrides(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
             yield Mutant("negate-condition", stmt.lineno,
                          f"negate the test before returning {what}",
                          text.replace(stmt.test, f"not {ast.unparse(stmt.test)}"))
+
+
+def _obligations(text: _Text, met: ast.FunctionDef | None) -> Iterator[Mutant]:
+    """Each obligation of `met` (a product region's check of the candidates) dropped."""
+    ret = met.body[-1] if met is not None else None
+    if not (isinstance(ret, ast.Return) and isinstance(ret.value, ast.BoolOp)):
+        return
+    for term in ret.value.values:
+        yield Mutant("drop-override", term.lineno,
+                     f"met: drop the obligation {ast.unparse(term)}", text.replace(term, "True"))
 
 
 def _atoms(text: _Text, atoms: list[ast.FunctionDef]) -> Iterator[Mutant]:
@@ -198,7 +208,9 @@ def _updates(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
         assert isinstance(state, ast.Call)
         for arg in state.args:
             name = ast.unparse(arg)
-            prop = name.split("_", 1)[1]
+            # `next_<p>(s.<p>, o, c)` (product region) or a successor `<tag>_<p>` computed before
+            prop = (arg.func.id.removeprefix("next_") if isinstance(arg, ast.Call)
+                    and isinstance(arg.func, ast.Name) else name.split("_", 1)[1])
             new = f"s.{prop}" if operator == "skip-update" else "0"
             if new != name:
                 yield Mutant(operator, ret.lineno, f"State field {prop}: {name} -> {new}",

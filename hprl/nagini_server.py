@@ -4,23 +4,33 @@ It runs under Python 3.12+ with only Nagini installed (its pins clash with hprl'
 imports nothing from hprl. JPype allows one JVM per process, so one process verifies every
 module: the JVM start and Viper's prelude (~25 s cold) are paid once, not per file.
 
-Protocol, JSON lines: stdin carries requests `{"id": N, "path": P, "base_dir": D}` until
-EOF (D, the module's folder, is where its imports are looked up); stdout
-carries `{"ready": true, "nagini": VERSION, "seconds": S}` once the JVM is up, then one
+Protocol, JSON lines: the client sends requests `{"id": N, "path": P, "base_dir": D}` until
+EOF (D, the module's folder, is where its imports are looked up); the server sends
+`{"ready": true, "nagini": VERSION, "seconds": S, "warm": W}` once the JVM is up, then one
 `{"id": N, "result": {...}}` (Nagini's `VerifyResult.to_dict()`) or `{"id": N, "error": M}`
 per request, in completion order. Everything else (the JVM's and Nagini's chatter) goes
 to stderr, which the caller keeps as a log.
+
+By default the conversation is stdin/stdout and the process ends with it. With
+`--listen SOCKET` it is one conversation per connection on a Unix socket, and the process
+outlives its callers until `--idle` seconds pass without one (or a `{"stop": true}`
+request): later runs skip the JVM start and find its JIT warm and ViperServer's
+per-member cache filled (`hprl-verify --keep-warm`). S is then 0 and W true for every
+connection after the first.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import socket
 import sys
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Iterable
+from concurrent.futures import Future, ThreadPoolExecutor
 from importlib.metadata import version
 from typing import Any, TextIO
 
@@ -48,44 +58,150 @@ def _report_errors(errors: int) -> None:
     viper_server.build_silicon_backend_args = with_ours
 
 
+class _Connections:
+    """Unix-socket conversations with one verifier; exits the process when idle."""
+
+    def __init__(self, path: str, idle: float) -> None:
+        self.path, self.idle = path, idle
+        self.lock = threading.Lock()
+        self.open = 0
+        self.last = time.monotonic()
+        self.server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self.server.bind(path)  # fails if another server holds it: that one serves
+        os.chmod(path, 0o600)
+        self.server.listen()
+
+    def begin(self) -> None:
+        with self.lock:
+            self.open += 1
+
+    def end(self) -> None:
+        with self.lock:
+            self.open -= 1
+            self.last = time.monotonic()
+
+    def watch(self, stop: Callable[[], None]) -> None:
+        """Calls `stop` once no conversation has been open for `idle` seconds."""
+        while True:
+            time.sleep(min(self.idle, 5.0))
+            with self.lock:
+                if self.open == 0 and time.monotonic() - self.last >= self.idle:
+                    break
+        stop()
+
+    def close(self) -> None:
+        with contextlib.suppress(OSError):
+            os.unlink(self.path)
+        self.server.close()
+
+
+def _converse(lines: Iterable[str], send: Callable[[dict[str, Any]], None],
+              verify: Callable[[dict[str, Any]], dict[str, Any]],
+              pool: ThreadPoolExecutor) -> bool:
+    """Submits each request line, sends each reply as it completes; waits for all.
+    Returns whether a `{"stop": true}` request came."""
+    pending: list[Future[None]] = []
+
+    def answer(request: dict[str, Any]) -> None:
+        send(verify(request))
+
+    for line in lines:
+        if not line.strip():
+            continue
+        request = json.loads(line)
+        if request.get("stop"):
+            return True
+        pending.append(pool.submit(answer, request))
+    for future in pending:
+        future.result()
+    return False
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--jobs", type=int, default=2, help="modules verified at once")
     parser.add_argument("--errors", type=int, default=0,
                         help="errors reported per method (0: all; 1 stops at the first)")
+    parser.add_argument("--listen", help="serve conversations on this Unix socket")
+    parser.add_argument("--idle", type=float, default=900.0,
+                        help="with --listen: seconds without a conversation before exiting")
     args = parser.parse_args()
     # The protocol owns the real stdout; anything printed to fd 1 lands in the log.
     out: TextIO = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)
     sys.stdout = sys.stderr
-    lock = threading.Lock()
-
-    def send(message: dict[str, Any]) -> None:
-        with lock:
-            out.write(json.dumps(message) + "\n")
-            out.flush()
+    connections = _Connections(args.listen, args.idle) if args.listen else None
 
     start = time.monotonic()
     _report_errors(args.errors)
     from nagini_translation.service import VerificationService
 
     service = VerificationService(float_encoding=FLOAT_ENCODING)
-    send({"ready": True, "nagini": version("nagini"), "seconds": time.monotonic() - start})
+    ready = {"ready": True, "nagini": version("nagini"), "seconds": time.monotonic() - start,
+             "warm": False}
 
-    def verify(request: dict[str, Any]) -> None:
+    def verify(request: dict[str, Any]) -> dict[str, Any]:
         try:
             result = service.verify(request["path"], base_dir=request.get("base_dir"))
-            send({"id": request["id"], "result": result.to_dict()})
+            return {"id": request["id"], "result": result.to_dict()}
         except Exception as err:  # one module's crash must not lose the others' results
-            send({"id": request["id"], "error": f"{type(err).__name__}: {err}"})
+            return {"id": request["id"], "error": f"{type(err).__name__}: {err}"}
+
+    def stop() -> None:
+        if connections is not None:
+            connections.close()
+        service.shutdown()
+        out.close()
+        os._exit(0)  # the JVM's non-daemon threads would otherwise keep the process alive
 
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        for line in sys.stdin:
-            if line.strip():
-                pool.submit(verify, json.loads(line))
-    service.shutdown()
-    out.close()
-    os._exit(0)  # the JVM's non-daemon threads would otherwise keep the process alive
+        if connections is None:
+            lock = threading.Lock()
+
+            def send(message: dict[str, Any]) -> None:
+                with lock:
+                    out.write(json.dumps(message) + "\n")
+                    out.flush()
+
+            send(ready)
+            _converse(sys.stdin, send, verify, pool)
+            stop()
+            return
+        threading.Thread(target=connections.watch, args=(stop,), daemon=True).start()
+        first = True
+        while True:
+            conn, _ = connections.server.accept()
+            connections.begin()
+            hello = {**ready, "seconds": ready["seconds"] if first else 0.0, "warm": not first}
+            first = False
+            threading.Thread(target=_serve, args=(conn, hello, verify, pool, connections, stop),
+                             daemon=True).start()
+
+
+def _serve(conn: socket.socket, hello: dict[str, Any],
+           verify: Callable[[dict[str, Any]], dict[str, Any]], pool: ThreadPoolExecutor,
+           connections: _Connections, stop: Callable[[], None]) -> None:
+    """One client's conversation on its connection."""
+    lock = threading.Lock()
+    stream = conn.makefile("rw", buffering=1)
+
+    def send(message: dict[str, Any]) -> None:
+        with lock, contextlib.suppress(OSError):  # a client that left loses its replies
+            stream.write(json.dumps(message) + "\n")
+            stream.flush()
+
+    try:
+        send(hello)
+        stopping = _converse(stream, send, verify, pool)
+    except (OSError, ValueError):
+        stopping = False
+    finally:
+        with contextlib.suppress(OSError):
+            stream.close()
+            conn.close()
+        connections.end()
+    if stopping:
+        stop()
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@ a proof certificate per proved module that the shield loader checks.
 - A module is annotated when it imports `nagini_contracts`. Each is verified itself: a
   module that imports another only trusts the other's contracts (NAGINI.md).
 - All modules of a run go to one long-lived verifier process (`nagini_server.py` in
-  Nagini's venv): the JVM start (~25 s cold) is paid once per run, not per file.
+  Nagini's venv): the JVM start (~25 s cold) is paid once per run, not per file. With
+  `keep_warm` that process outlives the run, on a Unix socket, and the next runs use it.
 - A result is cached under the sha256 of the module, of the modules it imports from the
   verified tree (transitively), of the options and of Nagini's version: an unchanged tree
   answers from the cache without starting a JVM.
@@ -19,14 +20,16 @@ import hashlib
 import json
 import os
 import queue
+import socket
 import subprocess
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from hprl.nagini_env import NAGINI_VERSION, SERVER, NaginiInstall, VerifySetupError, check_java
 
@@ -107,6 +110,7 @@ class Report:
     nagini: str = ""
     verifier_started: bool = False
     startup_seconds: float = 0.0  # JVM start and Viper prelude, when started
+    verifier_warm: bool = False  # a kept-warm verifier from an earlier run served this one
     seconds: float = 0.0
 
     @property
@@ -118,6 +122,7 @@ class Report:
         return {"modules": len(self.results), **counts,
                 "cached": sum(r.cached for r in self.results), "nagini": self.nagini,
                 "verifier_started": self.verifier_started,
+                "verifier_warm": self.verifier_warm,
                 "startup_seconds": round(self.startup_seconds, 3),
                 "seconds": round(self.seconds, 3)}
 
@@ -326,20 +331,42 @@ def _syntax_result(module: Module) -> ModuleResult:
 # --- the verifier process ------------------------------------------------------------
 
 
+def warm_socket(install: NaginiInstall, jobs: int, errors: int) -> Path:
+    """Where a kept-warm verifier for this install and these options listens (short: a
+    Unix socket path must fit in 108 bytes)."""
+    key = f"{install.python.resolve()}|{jobs}|{errors}".encode()
+    return Path(tempfile.gettempdir()) / (f"hprl-verify-{os.getuid()}-"
+                                          f"{hashlib.sha256(key).hexdigest()[:16]}.sock")
+
+
 class _Verifier:
-    """The long-lived `nagini_server.py` process: requests in, results out as they finish."""
+    """The long-lived `nagini_server.py` process: requests in, results out as they finish.
+
+    With `keep_warm` > 0 the process serves a Unix socket (`warm_socket`) and exits after
+    `keep_warm` idle seconds; a running one is reused, else one is started detached."""
 
     def __init__(self, install: NaginiInstall, jobs: int, log: Path, timeout: float,
-                 errors: int) -> None:
+                 errors: int, keep_warm: float = 0.0) -> None:
         log.parent.mkdir(parents=True, exist_ok=True)
         self.log = log
         self.cwd = log.parent  # mypy (inside Nagini) writes its caches into the cwd
-        self._log_file = log.open("w")
-        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
-        self.process = subprocess.Popen(
-            [str(install.python), "-I", str(SERVER), "--jobs", str(jobs), "--errors", str(errors)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log_file, text=True,
-            env=env, cwd=self.cwd)
+        self.process: subprocess.Popen[str] | None = None
+        self._socket: socket.socket | None = None
+        self._out: IO[str]
+        self._in: IO[str]
+        self._log_file = log.open("a" if keep_warm > 0 else "w")
+        command = [str(install.python), "-I", str(SERVER), "--jobs", str(jobs),
+                   "--errors", str(errors)]
+        if keep_warm > 0:
+            path = warm_socket(install, jobs, errors)
+            self._socket = self._connect(path, [*command, "--listen", str(path), "--idle",
+                                                str(keep_warm)], timeout)
+            self._out = self._socket.makefile("r")
+            self._in = self._socket.makefile("w")
+        else:
+            self.process = self._spawn(command, detached=False)
+            assert self.process.stdout is not None and self.process.stdin is not None
+            self._out, self._in = self.process.stdout, self.process.stdin
         self._lines: queue.Queue[str | None] = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()
         ready = self.next(timeout)
@@ -349,18 +376,50 @@ class _Verifier:
                                    f"(log: {self.log})")
         self.version: str = ready["nagini"]
         self.startup_seconds: float = ready["seconds"]
+        self.warm: bool = bool(ready.get("warm"))
+
+    def _spawn(self, command: list[str], detached: bool) -> subprocess.Popen[str]:
+        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+        pipe = subprocess.DEVNULL if detached else subprocess.PIPE
+        return subprocess.Popen(command, stdin=pipe, stdout=pipe, stderr=self._log_file,
+                                text=True, env=env, cwd=self.cwd, start_new_session=detached)
+
+    def _connect(self, path: Path, command: list[str], timeout: float) -> socket.socket:
+        """A connection to the verifier on `path`, starting one when none answers."""
+        deadline, started = time.monotonic() + timeout, False
+        while True:
+            sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            try:
+                sock.connect(str(path))
+                return sock
+            except (FileNotFoundError, ConnectionRefusedError):
+                sock.close()
+            if not started:
+                path.unlink(missing_ok=True)  # a stale socket of a server that died
+                self._spawn(command, detached=True)
+                started = True
+            if time.monotonic() > deadline:
+                raise VerifySetupError(f"error: the Nagini verifier did not start on {path} "
+                                       f"(log: {self.log})")
+            time.sleep(0.1)
 
     def _read(self) -> None:
-        assert self.process.stdout is not None
-        for line in self.process.stdout:
-            self._lines.put(line)
+        with_eof: Any = self._out
+        try:
+            for line in with_eof:
+                self._lines.put(line)
+        except (OSError, ValueError):
+            pass
         self._lines.put(None)
 
     def send(self, requests: Sequence[dict[str, Any]]) -> None:
-        assert self.process.stdin is not None
         for request in requests:
-            self.process.stdin.write(json.dumps(request) + "\n")
-        self.process.stdin.close()  # EOF: the server finishes these, then exits
+            self._in.write(json.dumps(request) + "\n")
+        self._in.flush()
+        if self._socket is not None:
+            self._socket.shutdown(socket.SHUT_WR)  # EOF: the server finishes these
+        else:
+            self._in.close()  # EOF: the server finishes these, then exits
 
     def next(self, timeout: float) -> dict[str, Any]:
         """The next message; `{}` when the process ended or went silent past `timeout`."""
@@ -374,10 +433,29 @@ class _Verifier:
         return message
 
     def close(self) -> None:
-        if self.process.poll() is None:
-            self.process.kill()
-        self.process.wait()
+        if self._socket is not None:
+            self._socket.close()
+        if self.process is not None:
+            if self.process.poll() is None:
+                self.process.kill()
+            self.process.wait()
         self._log_file.close()
+
+
+def stop_warm(install: NaginiInstall, jobs: int = 2, errors: int = 0) -> bool:
+    """Stops the kept-warm verifier for these options; whether one was running."""
+    path = warm_socket(install, jobs, errors)
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as sock:
+        try:
+            sock.connect(str(path))
+        except (FileNotFoundError, ConnectionRefusedError):
+            path.unlink(missing_ok=True)
+            return False
+        sock.sendall(b'{"stop": true}\n')
+        sock.shutdown(socket.SHUT_WR)
+        while sock.recv(4096):  # the hello, then EOF once it has stopped
+            pass
+    return True
 
 
 # --- the run -------------------------------------------------------------------------
@@ -392,11 +470,13 @@ def default_cache_dir() -> Path:
 def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
         cache_dir: Path | None = None, jobs: int = 2, timeout: float = 600.0,
         progress: Callable[[ModuleResult, int, int], None] | None = None,
-        echo: Callable[[str], None] = lambda _: None, first_error: bool = False) -> Report:
+        echo: Callable[[str], None] = lambda _: None, first_error: bool = False,
+        keep_warm: float = 0.0) -> Report:
     """Verify every annotated module under `paths`; `install()` gives Nagini (provisioning
     it if needed). `timeout` bounds the verifier's start and each module's wait. With
     `first_error` Viper stops each method at its first failure (a verdict, not a report:
-    mutants) and no certificate is written."""
+    mutants) and no certificate is written. With `keep_warm` > 0 the verifier stays up that
+    many idle seconds for the next run, and a warm one is used if running."""
     options = {**OPTIONS, "number_of_errors_to_report": 1} if first_error else OPTIONS
     start = time.monotonic()
     modules = discover(paths)
@@ -427,11 +507,15 @@ def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
             todo[index] = (module, key)
     if todo:
         check_java()
-        echo(f"hprl-verify: starting Nagini {nagini.version} for {len(todo)} module(s) "
-             f"({total - len(todo)} cached; the JVM takes ~25 s to start)...")
+        errors = options["number_of_errors_to_report"]
+        warm = keep_warm > 0 and warm_socket(nagini, jobs, errors).exists()
+        echo(f"hprl-verify: {'using the warm' if warm else 'starting'} Nagini "
+             f"{nagini.version} for {len(todo)} module(s) ({total - len(todo)} cached"
+             f"{'' if warm else '; the JVM takes ~25 s to start'})...")
         verifier = _Verifier(nagini, jobs, cache.parent / "nagini-server.log", timeout,
-                             options["number_of_errors_to_report"])
+                             errors, keep_warm)
         report.verifier_started, report.startup_seconds = True, verifier.startup_seconds
+        report.verifier_warm = verifier.warm
         try:
             verifier.send([{"id": i, "path": str(m.path.resolve()),
                            "base_dir": str(m.path.resolve().parent)} for i, (m, _) in todo.items()])

@@ -38,7 +38,8 @@ def summary_line(report: Report) -> str:
     s = report.summary()
     parts = [f"{s[st.value]} {st.value.replace('_', ' ')}" for st in Status
              if s[st.value] or st is Status.PROVED]
-    started = (f", verifier start {report.startup_seconds:.1f} s" if report.verifier_started
+    started = (", warm verifier" if report.verifier_warm
+               else f", verifier start {report.startup_seconds:.1f} s" if report.verifier_started
                else ", no verifier started")
     return (f"hprl-verify: {', '.join(parts)}; {s['modules']} module(s), {s['cached']} cached, "
             f"in {report.seconds:.2f} s{started} (Nagini {report.nagini})")

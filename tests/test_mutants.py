@@ -22,7 +22,8 @@ def test_each_operator_yields_mutants_that_parse_and_differ_in_one_place() -> No
     for m in found:
         ast.parse(m.source)
         after = m.source.splitlines()
-        if m.operator == "drop-override":  # the branch's lines deleted, nothing else
+        if m.operator == "drop-override" and not m.description.startswith("met:"):
+            # the branch's lines deleted, nothing else (an obligation of `met` is one edit)
             k = m.line - 1
             assert after[:k] == before[:k] and after[k:] == before[k + 2:], m.description
             continue
@@ -41,7 +42,10 @@ def test_mutant_edits_are_the_ones_described() -> None:
     repair = by[("repair-constant", "r2 field 1: 1.0 -> 1.5")]
     assert "r2 = Control(0.0, 1.5, 0.0)" in repair.source
     drop = by[("drop-override", "delete the branch returning r0")]
-    assert "return State(n0_red_light" not in drop.source and "r0 = Control" in drop.source
+    assert "if met(s, o, r0):" not in drop.source and "r0 = Control" in drop.source
+    obligation = by[("drop-override", "met: drop the obligation "
+                     "not (s.red_light == 1 and atom_6(o)) or atom_7(c)")]
+    assert "return ((True)\n" in obligation.source
 
 
 def test_only_generated_shields_are_mutated() -> None:

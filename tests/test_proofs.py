@@ -20,21 +20,30 @@ PROVED = ROOT / "proofs" / "generated"
 SPEC = load_spec(ROOT / "specs" / "driving.ltl")
 
 
+INTERACTING = ROOT / "tests" / "data" / "interacting.ltl"  # a region that is not a product
+
+
 def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) -> None:
-    tree, bad = tmp_path / "proofs", tmp_path / "mutant"
+    tree, bad, other = tmp_path / "proofs", tmp_path / "mutant", tmp_path / "interacting"
     shutil.copytree(PROVED, tree)
     bad.mkdir()
+    other.mkdir()
+    interacting = Shield.from_spec(load_spec(INTERACTING))
+    assert not interacting.game.is_product() and "met(" not in interacting.source
+    (other / "interacting_shield.py").write_text(interacting.source, encoding="utf-8")
     source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
     weak = source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
     assert weak != source
     (bad / "driving_shield.py").write_text(weak, encoding="utf-8")
     out = subprocess.run([str(Path(sys.executable).parent / "hprl-verify"), str(tree), str(bad),
-                          "--json"], capture_output=True, text=True, timeout=1200, check=False)
+                          str(other), "--json"], capture_output=True, text=True, timeout=1200,
+                         check=False)
     records = [json.loads(line) for line in out.stdout.splitlines()]
     status = {str(Path(r["path"]).relative_to(tmp_path)): r["status"]
               for r in records if "path" in r}
     assert status == {"proofs/driving_contracts.py": "proved",
                       "proofs/driving_shield.py": "proved",
+                      "interacting/interacting_shield.py": "proved",
                       "mutant/driving_shield.py": "failed"}, out.stderr
     assert out.returncode == 1
     assert "Postcondition of check_functional_safety might not hold" in out.stdout + out.stderr

@@ -3,6 +3,7 @@ observations and random (also crashing) policies — no spec monitor ever violat
 
 from __future__ import annotations
 
+import itertools
 import time
 from pathlib import Path
 
@@ -112,6 +113,24 @@ def test_shielded_controls_never_violate_any_property(
         sent = act(step)
         verdicts = monitor.step({**step[0], **sent})
         assert Verdict.VIOLATED not in verdicts.values(), (step, sent, verdicts)
+
+
+def test_interacting_properties_are_kept_winning_together() -> None:
+    """A region that is not a product (tests/data/interacting.ltl: sending `c` while `e` is
+    seen loses, though each monitor alone stays winning): every run of up to four steps of
+    observations and proposals, shielded, violates neither property."""
+    spec_ = load_spec(DRIVING.parent.parent / "tests" / "data" / "interacting.ltl")
+    shield = Shield.from_spec(spec_)
+    assert not shield.game.is_product()
+    letters = [({"e": e}, {"c": c, "d": d}) for e in (False, True)
+               for c in (False, True) for d in (False, True)]
+    for run in itertools.product(letters, repeat=4):
+        shield.reset()
+        monitor = SpecMonitor(spec_)
+        for obs, proposed in run:
+            sent = shield.step(obs, proposed).control
+            verdicts = monitor.step({**obs, **sent})
+            assert Verdict.VIOLATED not in verdicts.values(), (run, obs, sent)
 
 
 def spec(text: str) -> str:

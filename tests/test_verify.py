@@ -228,3 +228,38 @@ def test_set_up_errors_are_one_line_exit_2(tmp_path: Path) -> None:
     for args, env, message in cases:
         out = hprl_verify(*args, env=env)
         assert (out.returncode, out.stdout, out.stderr) == (2, "", message + "\n"), args
+
+
+def test_keep_warm_serves_the_next_run_and_stops_on_request(tmp_path: Path) -> None:
+    """--keep-warm leaves the verifier on its socket (a stale socket file from a dead
+    server is replaced); the next run is served warm, without a JVM start, with the same
+    verdicts (the bug still fails on its line); --stop-warm ends it."""
+    import socket
+
+    from hprl.verify import warm_socket
+
+    install = provisioned(default_venv(), None, lambda _: None)
+    path = warm_socket(install, jobs=1, errors=0)
+    hprl_verify("--stop-warm", "--jobs", "1")
+    stale = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    stale.bind(str(path))  # bound, never listening: connecting is refused
+    stale.close()
+    tree, cache = tmp_path / "tree", str(tmp_path / "cache")
+    tree.mkdir()
+    shutil.copy(DATA / "limits.py", tree)
+    args = ("--json", "--jobs", "1", "--cache-dir", cache, "--keep-warm", "120")
+    try:
+        cold = hprl_verify(str(tree), *args)
+        assert cold.returncode == 0, cold.stdout + cold.stderr
+        assert not json.loads(cold.stdout.splitlines()[-1])["summary"]["verifier_warm"]
+        shutil.copy(DATA / "control_bug.py", tree)
+        warm = hprl_verify(str(tree), *args)
+        summary = json.loads(warm.stdout.splitlines()[-1])["summary"]
+        assert warm.returncode == 1 and "warm verifier" in warm.stderr
+        assert summary["verifier_warm"] and summary["startup_seconds"] == 0.0
+        assert summary["cached"] == 1 and summary["failed"] == 1
+        assert f"control_bug.py:{BUG_LINE}:" in warm.stderr
+    finally:
+        stopped = hprl_verify("--stop-warm", "--jobs", "1")
+    assert "stopped the warm verifier" in stopped.stderr
+    assert not path.exists()

@@ -280,6 +280,17 @@ def active_6(s: State, o: Observation) -> bool:
     return s.lane_clearance == 2 and not ((o.target_gap >= 9.0))
 
 
+@Pure
+def met(s: State, o: Observation, c: Control) -> bool:
+    return ((not (s.red_light == 1 and atom_6(o)) or atom_7(c))
+            and (not (s.lon_distance == 1 and not atom_2(o) and not atom_4(o)) or atom_9(c))
+            and (not (s.lat_distance == 1 and not atom_1(o) and not atom_5(o)) or atom_8(c))
+            and (not (s.junction_priority == 0 and atom_3(o) and atom_10(o)) or atom_7(c))
+            and (not (s.junction_priority == 2 and atom_3(o)) or atom_7(c))
+            and (not (s.lane_clearance == 0 and not atom_0(o) and atom_4(o)) or atom_7(c))
+            and (not (s.lane_clearance == 2 and not atom_0(o)) or atom_7(c)))
+
+
 def check_functional_safety(s: State, o: Observation, proposed: Control) -> Tuple[State, Control]:
     Requires(winning(s.red_light, s.lon_distance, s.lat_distance, s.junction_priority, s.lane_clearance))
     Requires(0 <= s.red_light and s.red_light < 3)
@@ -317,33 +328,13 @@ def check_functional_safety(s: State, o: Observation, proposed: Control) -> Tupl
     Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result()[1].brake == proposed.brake))
     Ensures(Implies(not active_0(s, o) and not active_2(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result()[1].steer == proposed.steer))
     Ensures(Implies(Implies(active_0(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_1(s, o), ((proposed.brake == 1.0) and (proposed.throttle == 0.0))) and Implies(active_2(s, o), (proposed.steer == 0.0)) and Implies(active_3(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_4(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_5(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_6(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))), Result()[1] is proposed))
-    p_red_light = next_red_light(s.red_light, o, proposed)
-    p_lon_distance = next_lon_distance(s.lon_distance, o, proposed)
-    p_lat_distance = next_lat_distance(s.lat_distance, o, proposed)
-    p_junction_priority = next_junction_priority(s.junction_priority, o, proposed)
-    p_lane_clearance = next_lane_clearance(s.lane_clearance, o, proposed)
-    if winning(p_red_light, p_lon_distance, p_lat_distance, p_junction_priority, p_lane_clearance):
-        return State(p_red_light, p_lon_distance, p_lat_distance, p_junction_priority, p_lane_clearance), proposed
+    if met(s, o, proposed):
+        return State(next_red_light(s.red_light, o, proposed), next_lon_distance(s.lon_distance, o, proposed), next_lat_distance(s.lat_distance, o, proposed), next_junction_priority(s.junction_priority, o, proposed), next_lane_clearance(s.lane_clearance, o, proposed)), proposed
     r0 = Control(proposed.throttle, proposed.brake, 0.0)
-    n0_red_light = next_red_light(s.red_light, o, r0)
-    n0_lon_distance = next_lon_distance(s.lon_distance, o, r0)
-    n0_lat_distance = next_lat_distance(s.lat_distance, o, r0)
-    n0_junction_priority = next_junction_priority(s.junction_priority, o, r0)
-    n0_lane_clearance = next_lane_clearance(s.lane_clearance, o, r0)
-    if winning(n0_red_light, n0_lon_distance, n0_lat_distance, n0_junction_priority, n0_lane_clearance):
-        return State(n0_red_light, n0_lon_distance, n0_lat_distance, n0_junction_priority, n0_lane_clearance), r0
+    if met(s, o, r0):
+        return State(next_red_light(s.red_light, o, r0), next_lon_distance(s.lon_distance, o, r0), next_lat_distance(s.lat_distance, o, r0), next_junction_priority(s.junction_priority, o, r0), next_lane_clearance(s.lane_clearance, o, r0)), r0
     r1 = Control(0.0, 1.0, proposed.steer)
-    n1_red_light = next_red_light(s.red_light, o, r1)
-    n1_lon_distance = next_lon_distance(s.lon_distance, o, r1)
-    n1_lat_distance = next_lat_distance(s.lat_distance, o, r1)
-    n1_junction_priority = next_junction_priority(s.junction_priority, o, r1)
-    n1_lane_clearance = next_lane_clearance(s.lane_clearance, o, r1)
-    if winning(n1_red_light, n1_lon_distance, n1_lat_distance, n1_junction_priority, n1_lane_clearance):
-        return State(n1_red_light, n1_lon_distance, n1_lat_distance, n1_junction_priority, n1_lane_clearance), r1
+    if met(s, o, r1):
+        return State(next_red_light(s.red_light, o, r1), next_lon_distance(s.lon_distance, o, r1), next_lat_distance(s.lat_distance, o, r1), next_junction_priority(s.junction_priority, o, r1), next_lane_clearance(s.lane_clearance, o, r1)), r1
     r2 = Control(0.0, 1.0, 0.0)
-    n2_red_light = next_red_light(s.red_light, o, r2)
-    n2_lon_distance = next_lon_distance(s.lon_distance, o, r2)
-    n2_lat_distance = next_lat_distance(s.lat_distance, o, r2)
-    n2_junction_priority = next_junction_priority(s.junction_priority, o, r2)
-    n2_lane_clearance = next_lane_clearance(s.lane_clearance, o, r2)
-    return State(n2_red_light, n2_lon_distance, n2_lat_distance, n2_junction_priority, n2_lane_clearance), r2
+    return State(next_red_light(s.red_light, o, r2), next_lon_distance(s.lon_distance, o, r2), next_lat_distance(s.lat_distance, o, r2), next_junction_priority(s.junction_priority, o, r2), next_lane_clearance(s.lane_clearance, o, r2)), r2
