@@ -39,7 +39,11 @@ def test_every_termination_set_lies_in_each_followers_initiation_set() -> None:
 @pytest.mark.parametrize("name", NAMES)
 def test_starts_are_in_the_initiation_set_at_the_trigger_place(name: str) -> None:
     env = TOWN_OPTIONS[name]()
-    assert env.observation_space.shape == env.PAPER_ENV().observation_space.shape
+    # the paper's tuple; drive_straight also sees its heading error (its termination set
+    # asks for alignment)
+    extra = ("d_angle",) if name == "drive_straight" else ()
+    assert env.OBS_NAMES == (*env.PAPER_ENV.OBS_NAMES, *extra)
+    assert env.observation_space.shape == (len(env.OBS_NAMES),)
     assert (env.action_space.low == env.PAPER_ENV().action_space.low).all()
     leads = 0
     for seed in range(12):

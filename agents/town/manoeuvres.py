@@ -216,11 +216,18 @@ class TownDriveStraight(TownOptionEnv):
     (property 1). The hand-back succeeds if the program's emergency stop (full brake,
     8 m/s²) can stop short of the lead's position / the stop line, in a lane state
     drive_straight can resume from after the stop; otherwise it pays r_c. It earns no
-    sub-goal bonus: rushing a lead is not progress."""
+    sub-goal bonus: rushing a lead is not progress.
+
+    The observation is the paper's tuple plus `d_angle`, the heading error on the lane
+    (ours): the termination set asks for a heading within 0.05 rad of the lane's, which the
+    paper's tuple cannot see (models without it missed the box misaligned in 9 of 40
+    test episodes)."""
 
     NAME, PAPER_ENV = "drive_straight", DriveStraightEnv
     THROTTLE, STEER = DriveStraightEnv.THROTTLE, DriveStraightEnv.STEER
-    OBS_NAMES, OBS_BOUNDS = DriveStraightEnv.OBS_NAMES, DriveStraightEnv.OBS_BOUNDS
+    OBS_NAMES = (*DriveStraightEnv.OBS_NAMES, "d_angle")
+    OBS_BOUNDS = ((*DriveStraightEnv.OBS_BOUNDS[0], -np.pi),
+                  (*DriveStraightEnv.OBS_BOUNDS[1], np.pi))
     ROUTES = (("S.s", "S.n"), ("S.w", "U.e"), ("U.s", "U.n"), ("U.e", "S.s"))
     HANDOVER_BEFORE = 3.0  # m, front bumper to the stop line
     DX_TARGET = 0
@@ -306,12 +313,12 @@ class TownDriveStraight(TownOptionEnv):
     def features(self) -> np.ndarray:
         lane = self.road.network.get_lane(self.goal_lane)
         target = lane.position(self.goal_s, 0.0)
-        _, lat, _ = self._lane_coordinates()
+        _, lat, d_angle = self._lane_coordinates()
         return np.array([float(np.linalg.norm(target - self.ego.position)), lat,
-                         self.ego.speed, route_lead_gap(self.road, self.ego)])
+                         self.ego.speed, route_lead_gap(self.road, self.ego), d_angle])
 
     def reward_terms(self) -> dict[str, float]:
-        dx_t, lat, v, gap = self.features()
+        dx_t, lat, v, gap, _ = self.features()
         return straight_terms(lat, v, gap, dx_t, self.start_distance, self.failed(),
                               self.reached_sub_goal(), gap_term=safe_gap)
 
