@@ -251,8 +251,13 @@ def _repairs(parts: _Parts) -> list[dict[str, object]]:
     return repairs
 
 
-def generate_shield(spec: Spec, game: Game) -> str:
-    """The module's source; deterministic in the spec and the game."""
+def generate_shield(spec: Spec, game: Game, use_met: bool | None = None) -> str:
+    """The module's source; deterministic in the spec and the game. Candidates are tested
+    with `met` when the region is a product (`use_met=False` forces the test through each
+    candidate's successors, the general form: `benchmarks/bench_shield_proof.py` compares
+    the two)."""
+    if use_met and not game.is_product():
+        raise CodegenError("met() decides only for a product region")
     parts = _Parts(spec, game)
     props = parts.props
     lines = parts.header(
@@ -272,8 +277,9 @@ def generate_shield(spec: Spec, game: Game) -> str:
     floats_o = [n for n, s in spec.observations.items() if s.type.kind == "float"]
     floats_c = [n for n, s in spec.controls.items() if s.type.kind == "float"]
     product = game.is_product()
+    met = product if use_met is None else use_met
     helpers, contracts = _spec_contracts(parts, product)
-    lines += helpers + (_met(parts) if product else [])
+    lines += helpers + (_met(parts) if met else [])
     lines += ["def check_functional_safety(s: State, o: Observation, proposed: Control"
               ") -> Tuple[State, Control]:",
               f"    Requires(winning({', '.join(f's.{p}' for p in props)}))"]
@@ -316,7 +322,7 @@ def generate_shield(spec: Spec, game: Game) -> str:
     def attempt(var: str, tag: str, last: bool) -> list[str]:
         """Keep control `var` if it meets every active obligation (`met`, a product
         region) or else if each monitor's successor on it is winning."""
-        if product:
+        if met:
             ret = f"return State({after('s', var)}), {var}"
             return [f"    {ret}"] if last else [f"    if met(s, o, {var}):", f"        {ret}"]
         names = [f"{tag}_{p}" for p in props]
