@@ -77,7 +77,9 @@ class OptionSets:
 _STRAIGHT_IN = StateBox(offset=(0.0, 2.0), closing=(-0.2, 0.35), speed=(0.0, 15.0))
 #: Where drive_straight hands over to a turn or lane change: centred, aligned, slow enough.
 _TRIGGER = StateBox(offset=(0.0, 0.4), closing=(-0.05, 0.05), speed=(0.0, 10.0))
-_TURNED = StateBox(offset=(0.0, 1.5), closing=(-0.2, 0.35), speed=(0.0, 15.0))
+#: A turn may end anywhere drive_straight may start (it was 1.5 m: drive_straight now
+#: takes over from the whole of its initiation set, 100% on its own scene).
+_TURNED = _STRAIGHT_IN
 _CHANGED = StateBox(offset=(0.0, 2.0), closing=(0.0, 0.35), speed=(0.0, 15.0))
 
 OPTIONS: dict[str, OptionSets] = {
