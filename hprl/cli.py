@@ -395,8 +395,10 @@ def verify(
         if provision:
             install()
             return
-        if stop_warm:
-            stopped = stop_warm_verifier(install(), jobs)
+        if stop_warm:  # nothing to provision: without the venv no verifier is left running
+            venv = existing(nagini) if nagini is not None else (
+                existing(default_venv()) if default_venv().is_dir() else None)
+            stopped = venv is not None and stop_warm_verifier(venv, jobs)
             say("hprl-verify: " + ("stopped the warm verifier" if stopped
                                    else "no warm verifier was running"))
             return
