@@ -42,7 +42,7 @@ def test_starts_are_in_the_initiation_set_at_the_trigger_place(name: str) -> Non
     # the paper's tuple; drive_straight also sees its heading error (its termination set
     # asks for alignment)
     extra = ("d_angle",) if name == "drive_straight" else ()
-    assert env.OBS_NAMES == (*env.PAPER_ENV.OBS_NAMES, *extra)
+    assert (*env.PAPER_ENV.OBS_NAMES, *extra) == env.OBS_NAMES
     assert env.observation_space.shape == (len(env.OBS_NAMES),)
     assert (env.action_space.low == env.PAPER_ENV().action_space.low).all()
     leads = 0
