@@ -386,7 +386,8 @@ class _Verifier:
 
     def _connect(self, path: Path, command: list[str], timeout: float) -> socket.socket:
         """A connection to the verifier on `path`, starting one when none answers."""
-        deadline, started = time.monotonic() + timeout, False
+        deadline = time.monotonic() + timeout
+        server: subprocess.Popen[str] | None = None
         while True:
             sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
             try:
@@ -394,21 +395,20 @@ class _Verifier:
                 return sock
             except (FileNotFoundError, ConnectionRefusedError):
                 sock.close()
-            if not started:
+            if server is None:
                 path.unlink(missing_ok=True)  # a stale socket of a server that died
-                self._spawn(command, detached=True)
-                started = True
-            if time.monotonic() > deadline:
+                server = self._spawn(command, detached=True)
+            elif server.poll() is not None or time.monotonic() > deadline:
+                # ours died and none answers (had another won the race to bind, it would)
                 raise VerifySetupError(f"error: the Nagini verifier did not start on {path} "
                                        f"(log: {self.log})")
             time.sleep(0.1)
 
     def _read(self) -> None:
-        with_eof: Any = self._out
         try:
-            for line in with_eof:
+            for line in self._out:
                 self._lines.put(line)
-        except (OSError, ValueError):
+        except (OSError, ValueError):  # the connection closed under us: end of messages
             pass
         self._lines.put(None)
 
