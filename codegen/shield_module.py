@@ -148,10 +148,12 @@ def _spec_contracts(parts: _Parts, product: bool) -> tuple[list[str], list[str]]
     """Postconditions that restate the spec inline (atoms written out from the spec, not
     through `atom_<i>`), so a wrong atom, threshold or repair is a failed proof, not a
     consistent change of code and contract: per property the paper's `Implies(obligation,
-    required control)`, and least interference (a control variable no active obligation
-    constrains is sent as proposed; with a product region, no active obligation: the
-    proposal itself, stated when `product`: `Game.is_product`). Each `next_<p>` carries its
-    table (a wrong entry fails there).
+    required control)`, and, when the region is a product (`product`: `Game.is_product`),
+    least interference: a control variable no active obligation constrains is sent as
+    proposed, and with every obligation met the proposal itself. (Otherwise the joint
+    region can forbid what no single obligation does: sending `c` while `e` is seen, in
+    tests/data/interacting.ltl; transparency is then stated through `winning`.) Each
+    `next_<p>` carries its table (a wrong entry fails there).
 
     Returns the `@Pure` predicates `active_<i>(s, o)`, one per obligation (when it is
     active; named, the verifier handles each once), and the `Ensures` lines."""
@@ -175,13 +177,14 @@ def _spec_contracts(parts: _Parts, product: bool) -> tuple[list[str], list[str]]
     active = {id(ob): f"active_{i}(s, o)" for i, ob in enumerate(obligations)}
     lines = [f"    Ensures(Implies({active[id(ob)]}, {required(ob, 'Result()[1]')}))"
              for ob in obligations]
-    for name in spec.controls:
-        reads = [ob for ob in obligations if name in signals_used(
-            spec, [parts.formulas[k] for k, _ in ob.ctrl])]
-        kept = f"Result()[1].{identifier(name)} == proposed.{identifier(name)}"
-        quiet = " and ".join(f"not {active[id(ob)]}" for ob in reads)
-        lines.append(f"    Ensures(Implies({quiet}, {kept}))" if quiet else f"    Ensures({kept})")
-    if product:
+    if product:  # else the joint region may ask more than the obligations say
+        for name in spec.controls:
+            reads = [ob for ob in obligations if name in signals_used(
+                spec, [parts.formulas[k] for k, _ in ob.ctrl])]
+            kept = f"Result()[1].{identifier(name)} == proposed.{identifier(name)}"
+            quiet = " and ".join(f"not {active[id(ob)]}" for ob in reads)
+            lines.append(f"    Ensures(Implies({quiet}, {kept}))" if quiet
+                         else f"    Ensures({kept})")
         met = " and ".join(f"Implies({active[id(ob)]}, {required(ob, 'proposed')})"
                            for ob in obligations) or "True"
         lines.append(f"    Ensures(Implies({met}, Result()[1] is proposed))")
