@@ -24,6 +24,7 @@ checks that each of these contracts is load-bearing.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from hprl.ltl.interpret import Interpreter
@@ -144,7 +145,20 @@ class _Parts:
         return [*lines, f"    return {auto.num_states - 1}", "", ""]
 
 
-def _spec_contracts(parts: _Parts, product: bool) -> tuple[list[str], list[str]]:
+def _when(ob: Obligation, lit: Callable[[str, bool], str]) -> str:
+    """When obligation `ob` is active: its monitor state and observation literals, each
+    literal written by `lit(atom key, polarity)`."""
+    return " and ".join([f"s.{identifier(ob.property)} == {ob.state}",
+                         *(lit(k, pol) for k, pol in ob.obs)])
+
+
+def _required(ob: Obligation, lit: Callable[[str, bool], str]) -> str:
+    """The control `ob` requires: one of its control literals false."""
+    return " or ".join(lit(k, not pol) for k, pol in ob.ctrl)
+
+
+def _spec_contracts(parts: _Parts, obligations: list[Obligation], product: bool
+                    ) -> tuple[list[str], list[str]]:
     """Postconditions that restate the spec inline (atoms written out from the spec, not
     through `atom_<i>`), so a wrong atom, threshold or repair is a failed proof, not a
     consistent change of code and contract: per property the paper's `Implies(obligation,
@@ -157,25 +171,21 @@ def _spec_contracts(parts: _Parts, product: bool) -> tuple[list[str], list[str]]
 
     Returns the `@Pure` predicates `active_<i>(s, o)`, one per obligation (when it is
     active; named, the verifier handles each once), and the `Ensures` lines."""
-    spec, game = parts.spec, parts.game
+    spec = parts.spec
 
-    def lit(key: str, pol: bool, control: str) -> str:
-        text = parts.inline(key, control)
-        return text if pol else f"not ({text})"
+    def inline(control: str) -> Callable[[str, bool], str]:
+        def lit(key: str, pol: bool) -> str:
+            text = parts.inline(key, control)
+            return text if pol else f"not ({text})"
+        return lit
 
-    def required(ob: Obligation, control: str) -> str:
-        return " or ".join(lit(k, not pol, control) for k, pol in ob.ctrl)
-
-    obligations = game.obligations()
     helpers: list[str] = []
     for i, ob in enumerate(obligations):
         helpers += ["@Pure", f"def active_{i}(s: State, o: Observation) -> bool:",
                     f"    # {ob.property} in state {ob.state}, {ob.when()}".replace("\n", " "),
-                    "    return " + " and ".join([f"s.{identifier(ob.property)} == {ob.state}",
-                                                  *(lit(k, pol, "") for k, pol in ob.obs)]),
-                    "", ""]
+                    f"    return {_when(ob, inline(''))}", "", ""]
     active = {id(ob): f"active_{i}(s, o)" for i, ob in enumerate(obligations)}
-    lines = [f"    Ensures(Implies({active[id(ob)]}, {required(ob, 'Result()[1]')}))"
+    lines = [f"    Ensures(Implies({active[id(ob)]}, {_required(ob, inline('Result()[1]'))}))"
              for ob in obligations]
     if product:  # else the joint region may ask more than the obligations say
         for name in spec.controls:
@@ -185,27 +195,22 @@ def _spec_contracts(parts: _Parts, product: bool) -> tuple[list[str], list[str]]
             quiet = " and ".join(f"not {active[id(ob)]}" for ob in reads)
             lines.append(f"    Ensures(Implies({quiet}, {kept}))" if quiet
                          else f"    Ensures({kept})")
-        met = " and ".join(f"Implies({active[id(ob)]}, {required(ob, 'proposed')})"
+        met = " and ".join(f"Implies({active[id(ob)]}, {_required(ob, inline('proposed'))})"
                            for ob in obligations) or "True"
         lines.append(f"    Ensures(Implies({met}, Result()[1] is proposed))")
     return helpers, lines
 
 
-def _met(parts: _Parts) -> list[str]:
+def _met(parts: _Parts, obligations: list[Obligation]) -> list[str]:
     """`met(s, o, c)`: `c` meets every obligation active in `s` under `o`, through the
     code's atoms. With a product region this is "every successor on `c` is winning" (the
-    shield's choice is the same), and it proves about a fifth faster than computing the
-    successors of every candidate (docs/shield.md): the successors are computed once, for
-    the control sent."""
+    shield's choice is the same), and it proves in 0.82-0.93 of the time of computing the
+    successors of every candidate (benchmarks/bench_shield_proof.py): the successors are
+    computed once, for the control sent."""
     def lit(key: str, pol: bool) -> str:
         return parts.call(key) if pol else f"not {parts.call(key)}"
 
-    terms = []
-    for ob in parts.game.obligations():
-        when = " and ".join([f"s.{identifier(ob.property)} == {ob.state}",
-                             *(lit(k, pol) for k, pol in ob.obs)])
-        required = " or ".join(lit(k, not pol) for k, pol in ob.ctrl)
-        terms.append(f"(not ({when}) or {required})")
+    terms = [f"(not ({_when(ob, lit)}) or {_required(ob, lit)})" for ob in obligations]
     return ["@Pure", "def met(s: State, o: Observation, c: Control) -> bool:",
             "    return (" + "\n            and ".join(terms or ["True"]) + ")", "", ""]
 
@@ -259,7 +264,8 @@ def generate_shield(spec: Spec, game: Game, use_met: bool | None = None) -> str:
     with `met` when the region is a product (`use_met=False` forces the test through each
     candidate's successors, the general form: `benchmarks/bench_shield_proof.py` compares
     the two)."""
-    if use_met and not game.is_product():
+    product = game.is_product()
+    if use_met and not product:
         raise CodegenError("met() decides only for a product region")
     parts = _Parts(spec, game)
     props = parts.props
@@ -279,10 +285,10 @@ def generate_shield(spec: Spec, game: Game, use_met: bool | None = None) -> str:
 
     floats_o = [n for n, s in spec.observations.items() if s.type.kind == "float"]
     floats_c = [n for n, s in spec.controls.items() if s.type.kind == "float"]
-    product = game.is_product()
     met = product if use_met is None else use_met
-    helpers, contracts = _spec_contracts(parts, product)
-    lines += helpers + (_met(parts) if met else [])
+    obligations = game.obligations()
+    helpers, contracts = _spec_contracts(parts, obligations, product)
+    lines += helpers + (_met(parts, obligations) if met else [])
     lines += ["def check_functional_safety(s: State, o: Observation, proposed: Control"
               ") -> Tuple[State, Control]:",
               f"    Requires(winning({', '.join(f's.{p}' for p in props)}))"]

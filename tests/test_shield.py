@@ -119,7 +119,7 @@ def test_interacting_properties_are_kept_winning_together() -> None:
     """A region that is not a product (tests/data/interacting.ltl: sending `c` while `e` is
     seen loses, though each monitor alone stays winning): every run of up to four steps of
     observations and proposals, shielded, violates neither property."""
-    spec_ = load_spec(DRIVING.parent.parent / "tests" / "data" / "interacting.ltl")
+    spec_ = load_spec(Path(__file__).resolve().parent / "data" / "interacting.ltl")
     shield = Shield.from_spec(spec_)
     assert not shield.game.is_product()
     letters = [({"e": e}, {"c": c, "d": d}) for e in (False, True)
