@@ -48,14 +48,15 @@ def safe_gap(gap: float) -> float:
 
 def straight_terms(lat: float, speed: float, gap: float, dx_t: float, start_distance: float,
                    failed: bool, success: bool,
-                   gap_term: Callable[[float], float] = saturating_gap) -> dict[str, float]:
-    """Eq 3: collision, lane keeping, speed tracking (β = −1 below V_TARGET, +1 above),
+                   gap_term: Callable[[float], float] = saturating_gap,
+                   v_target: float = V_TARGET) -> dict[str, float]:
+    """Eq 3: collision, lane keeping, speed tracking (β = −1 below `v_target`, +1 above),
     following gap, progress to the way-point, sub-goal."""
-    beta = -1.0 if speed <= V_TARGET else 1.0
+    beta = -1.0 if speed <= v_target else 1.0
     return {
         "r_c": -C1 if failed else 0.0,
         "r_l": -abs(lat),
-        "r_v": beta * (V_TARGET - speed) / V_TARGET,
+        "r_v": beta * (v_target - speed) / v_target,
         "r_lon": gap_term(gap),
         "r_t": -dx_t / start_distance,
         "r_sub_goal": R_SUB_GOAL if success else 0.0,

@@ -11,7 +11,7 @@ import pytest
 from hprl.agents.catalog import NAMES
 from hprl.agents.envs import make_env
 from hprl.agents.rewards import C1, R_SUB_GOAL, safe_gap
-from hprl.agents.town.chains import CHAINS, run_chain
+from hprl.agents.town.chains import CHAINS, run_chain, run_option
 from hprl.agents.town.learning import make_town_env
 from hprl.agents.town.manoeuvres import (
     LANE_CHANGE_AT,
@@ -104,6 +104,44 @@ def test_following_gap_reward_turns_negative_below_the_specs_safe_gap() -> None:
     for gap, sign in ((safe - 3.0, -1.0), (safe + 3.0, 1.0)):
         lead.position = lane.position(s_ego + env.ego.LENGTH + gap, 0.0)
         assert np.sign(env.reward_terms()["r_lon"]) == sign, gap
+
+
+def test_where_the_program_must_brake_at_a_handover_the_option_never_acts() -> None:
+    """A lane change may end close behind a target-lane car: the program brakes there,
+    and the handover succeeds iff the program can stop and resume from that state."""
+    env = TOWN_OPTIONS["drive_straight"]()
+    for seed in range(20):
+        env.reset(seed=seed)
+        if len(env.road.vehicles) > 1:
+            break
+    lane = env.road.network.get_lane(env.ego.lane_index)
+    s_ego = lane.local_coordinates(env.ego.position)[0]
+    env.road.vehicles[1].position = lane.position(s_ego + env.ego.LENGTH + 8.0, 0.0)
+    env.ego.speed = 7.0  # stops within 8 m less the margin
+
+    def never(env: TownOptionEnv, obs: np.ndarray) -> np.ndarray:
+        raise AssertionError("the option acted where the program brakes")
+
+    obs = env.observation_type.observe()
+    heading = float(lane.heading_at(s_ego))
+    for closing, ok in ((0.3, True), (0.5, False)):  # _STRAIGHT_IN closes at <= 0.35 rad
+        env.ego.position = lane.position(s_ego, 1.5)
+        env.ego.heading = heading - closing  # +lat is rightwards: heading back is -
+        assert env.program_takes_over()
+        assert run_option(env, never, obs) is ok, closing
+
+
+def test_drive_straight_tracks_a_speed_its_followers_may_start_at() -> None:
+    env = TOWN_OPTIONS["drive_straight"]()
+    env.reset(seed=0)
+
+    def r_v(speed: float) -> float:
+        env.ego.speed = speed
+        return env.reward_terms()["r_v"]
+
+    best = max(np.linspace(0.0, 15.0, 61), key=r_v)
+    assert all(OPTIONS[n].initiation.speed[0] <= best <= OPTIONS[n].initiation.speed[1] - 1.0
+               for n in FOLLOWERS["drive_straight"]), best
 
 
 def test_handover_places_lie_in_the_followers_start_ranges() -> None:

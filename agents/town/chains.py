@@ -37,7 +37,14 @@ class ChainResult:
 
 
 def run_option(env: TownOptionEnv, policy: Policy, obs: np.ndarray) -> bool:
-    """Step `env` under `policy` until its option terminates or times out; success?"""
+    """Step `env` under `policy` until its option terminates or times out; success?
+
+    Where the program must brake already at the handover (drive_straight's `to_program`
+    cases, e.g. a lane change that ends 8 m behind a target-lane car), the program
+    brakes instead of triggering the option: the option does not act, and the handover
+    succeeds if the program can stop and resume from there (`handed_back`)."""
+    if env.sets.to_program is not None and env.program_takes_over():
+        return env.handed_back()
     for _ in range(env.TIME_LIMIT):
         obs, _, terminated, _, info = env.step(policy(env, obs))
         if terminated:

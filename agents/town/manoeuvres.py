@@ -240,6 +240,10 @@ class TownDriveStraight(TownOptionEnv):
     BRAKE_PROBABILITY = 0.5  # the lead brakes during the episode
     BRAKE_AT = (1.0, 8.0)  # s after the start
     BRAKE_TO = (0.0, 0.5)  # × its speed
+    #: m/s, the speed it tracks (ours): 2 m/s under the trigger box's 10 m/s, so that it
+    #: hands over to a turn or lane change inside that box (tracking 10 m/s, the DQN
+    #: arrived at 10.04-10.16 m/s in 4 of 50 drive_straight > right_turn chains)
+    V_TARGET = OPTIONS["left_turn"].initiation.speed[1] - 2.0
 
     def _add_lead(self, route: Route, leg: int, s: float, speed: float) -> None:
         """A lead that keeps its speed or, with BRAKE_PROBABILITY, brakes."""
@@ -320,7 +324,8 @@ class TownDriveStraight(TownOptionEnv):
     def reward_terms(self) -> dict[str, float]:
         dx_t, lat, v, gap, _ = self.features()
         return straight_terms(lat, v, gap, dx_t, self.start_distance, self.failed(),
-                              self.reached_sub_goal(), gap_term=safe_gap)
+                              self.reached_sub_goal(), gap_term=safe_gap,
+                              v_target=self.V_TARGET)
 
 
 class _TownTurn(TownOptionEnv):
