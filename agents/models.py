@@ -31,9 +31,9 @@ def model_path(agent: str, algo: str, scene: str = "scenes") -> Path:
     return MODEL_DIR / f"{prefix}{agent}_{algo}.zip"
 
 
-def shipped_models() -> list[tuple[str, str]]:
-    """(agent, algo) pairs whose model file is present, in canonical order."""
-    return [(a, g) for a in NAMES for g in ALGO_NAMES if model_path(a, g).is_file()]
+def shipped_models(scene: str = "scenes") -> list[tuple[str, str]]:
+    """(agent, algo) pairs whose model file for `scene` is present, in canonical order."""
+    return [(a, g) for a in NAMES for g in ALGO_NAMES if model_path(a, g, scene).is_file()]
 
 
 def load_model(agent: str, algo: str, path: Path | None = None,

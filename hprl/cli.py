@@ -229,7 +229,7 @@ def demo(
 
     Checks the shipped driving spec and compiles its monitors and shield, monitors the
     shipped example trace, runs every shipped agent for a few seeded episodes, then again
-    behind the shield with the spec's monitors watching.
+    behind the shield with the spec's monitors watching, then the shipped town agents.
     """
     from hprl.agents.catalog import ALGO_NAMES, NAMES
     from hprl.agents.models import ModelError, load_model
@@ -282,6 +282,18 @@ def demo(
                 f"collisions {s.collision_rate:6.1%}  shield changed {s.interventions:4d} of "
                 f"{s.steps:4d} controls, violations {s.violations}"
             )
+
+    from hprl.agents.models import shipped_models
+
+    town = shipped_models("town")
+    missing = [f"{a} {g}" for a in NAMES for g in ALGO_NAMES if (a, g) not in town]
+    typer.echo(f"== 6. the town's option agents in their town scenes ({len(town)} shipped"
+               + (f"; not yet: {', '.join(missing)}" if missing else "") + ")")
+    for agent, algo in town:
+        r = evaluate(load_model(agent, algo, scene="town"), agent, algo, episodes, 10_000,
+                     scene="town")
+        typer.echo(f"  {agent:<18} {algo:<5} success {r.success_rate:6.1%}  "
+                   f"collisions {r.collision_rate:6.1%}  mean return {r.mean_return:8.2f}")
 
 
 # `hprl train` / `hprl eval` live with the agents (hprl.agents.cli imports nothing heavy)
