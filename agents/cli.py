@@ -214,7 +214,9 @@ def _evaluate_chain(chain: str, algo: str, episodes: int, first_seed: int, scene
     if as_json:
         typer.echo(json.dumps({"chain": names, "algo": algo, "episodes": episodes,
                                "first_seed": first_seed, "success_rate": stats.success_rate,
-                               "completed": stats.completed}))
+                               "completed": stats.completed,
+                               "with_program_stops": stats.with_stops}))
     else:
         typer.echo(f"{' > '.join(names)} {algo}: {episodes} episodes from seed {first_seed}: "
-                   f"success {stats.success_rate:.1%}, options completed: {stats.completed}")
+                   f"success {stats.success_rate:.1%}, options completed: {stats.completed}, "
+                   f"episodes with a program stop: {stats.with_stops}")

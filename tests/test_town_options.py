@@ -11,7 +11,7 @@ import pytest
 from hprl.agents.catalog import NAMES
 from hprl.agents.envs import make_env
 from hprl.agents.rewards import C1, R_SUB_GOAL, safe_gap
-from hprl.agents.town.chains import CHAINS, run_chain, run_option
+from hprl.agents.town.chains import CHAINS, program_stop, run_chain, run_option
 from hprl.agents.town.learning import make_town_env
 from hprl.agents.town.manoeuvres import (
     LANE_CHANGE_AT,
@@ -129,6 +129,33 @@ def test_where_the_program_must_brake_at_a_handover_the_option_never_acts() -> N
         env.ego.heading = heading - closing  # +lat is rightwards: heading back is -
         assert env.program_takes_over()
         assert run_option(env, never, obs) is ok, closing
+
+
+def test_the_programs_stop_brakes_until_it_may_resume() -> None:
+    env = TOWN_OPTIONS["drive_straight"]()
+    for seed in range(20):
+        env.reset(seed=seed)
+        if len(env.road.vehicles) > 1:
+            break
+    lane = env.road.network.get_lane(env.ego.lane_index)
+    s_ego = lane.local_coordinates(env.ego.position)[0]
+    env.road.vehicles[1].position = lane.position(s_ego + env.ego.LENGTH + 8.0, 0.0)
+    env.ego.speed = 7.0
+    assert env.program_takes_over()
+    assert program_stop(env)
+    assert not env.program_takes_over() and not env.ego.crashed
+    assert env.ego.speed < 7.0
+
+
+def test_a_hand_back_before_a_later_option_is_followed_by_a_stop_and_a_resume() -> None:
+    """drive_straight hands back behind a braking lead far before the turn: the program
+    stops, drive_straight resumes and reaches the trigger point (seeds found with the
+    reference controllers; the turn itself may then fail)."""
+    names, start = CHAINS["drive_straight>right_turn"]
+    policies = [lambda env, obs, n=n: REFERENCE[n](env) for n in names]
+    for seed in (1001, 1009):
+        result = run_chain(names, policies, seed, start)
+        assert result.stops >= 1 and result.completed >= 1, (seed, result)
 
 
 def test_drive_straight_tracks_a_speed_its_followers_may_start_at() -> None:

@@ -4,6 +4,8 @@ straight, turn → straight, straight → turn, straight → lane change → str
 
 A chain succeeds when every option reaches its termination set; the first failure
 (collision, off the road, time limit, or goal reached outside the termination set) ends it.
+Where drive_straight hands the ego back to the program before a later option, the program
+stops it and triggers drive_straight again (`run_chain`), as the program P does.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from gymnasium import ActionWrapper, ObservationWrapper
 
+from hprl.agents.control import EMERGENCY_STOP
 from hprl.agents.town.learning import make_town_env
 from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
 
@@ -30,6 +33,8 @@ class ChainResult:
     names: tuple[str, ...]
     #: how many options of the chain reached their termination set, in order
     completed: int
+    #: hand-backs to the program on the way (each followed by its stop and a resume)
+    stops: int = 0
 
     @property
     def success(self) -> bool:
@@ -52,24 +57,64 @@ def run_option(env: TownOptionEnv, policy: Policy, obs: np.ndarray) -> bool:
     return False
 
 
+#: Policy steps (5 Hz, 60 s) the program may hold the ego at its stop after a hand-back
+#: (a red phase, a lead that braked) before the chain counts as not completed (ours).
+PROGRAM_WAIT = 300
+#: Hand-backs (program stops) one option of a chain may make before it must reach its
+#: sub-goal (ours).
+MAX_STOPS = 3
+
+
+def program_stop(env: TownOptionEnv) -> bool:
+    """The program's side of a hand-back: the emergency stop (`EMERGENCY_STOP`) for as long
+    as it must brake (a lead within SAFE_GAP_LON, a red light close ahead), at most
+    PROGRAM_WAIT steps. Whether the ego came through unharmed and may resume."""
+    for _ in range(PROGRAM_WAIT):
+        if not env.program_takes_over():
+            return True
+        env.step(EMERGENCY_STOP)
+        if env.ego.crashed or not env.ego.on_road:
+            return False
+    return False
+
+
 def run_chain(names: Sequence[str], policies: Sequence[Policy], seed: int,
               start: dict[str, Any]) -> ChainResult:
     """Run the options `names` in turn, the first one started from its initiation set
     (seeded; `start` are its reset options, e.g. the route), each later one taking over
-    the world."""
-    envs = [TOWN_OPTIONS[name]() for name in names]
-    obs, _ = envs[0].reset(seed=seed, options=start)
-    completed = 0
-    for i, (env, policy) in enumerate(zip(envs, policies, strict=True)):
-        if i:
-            env.reset(seed=seed)
-            obs = env.continue_from(envs[i - 1])
-        if not run_option(env, policy, obs):
-            break
-        completed += 1
-    for env in envs:
-        env.close()
-    return ChainResult(tuple(names), completed)
+    the world. A hand-back to the program (drive_straight's braking cases) is in the
+    option's termination set, so it ends the chain's last option; before a later option,
+    the program first stops the ego and then triggers the same option again from there
+    (`options.RESUMES`, the only option that hands back), up to MAX_STOPS times, until
+    it reaches the sub-goal where the next option is triggered."""
+    envs: list[TownOptionEnv] = []
+    completed = stops = 0
+    try:
+        for k, (name, policy) in enumerate(zip(names, policies, strict=True)):
+            ok = False
+            for _ in range(MAX_STOPS + 1):
+                env = TOWN_OPTIONS[name]()
+                if envs:
+                    env.reset(seed=seed)
+                    obs = env.continue_from(envs[-1])
+                else:
+                    obs, _ = env.reset(seed=seed, options=start)
+                envs.append(env)
+                if not run_option(env, policy, obs):
+                    break
+                if env.reached_sub_goal() or k == len(names) - 1:
+                    ok = True
+                    break
+                stops += 1
+                if not program_stop(env):
+                    break
+            if not ok:
+                break
+            completed += 1
+    finally:
+        for env in envs:
+            env.close()
+    return ChainResult(tuple(names), completed, stops)
 
 
 def learner_policy(model: BaseAlgorithm, name: str, algo: str) -> Policy:
@@ -93,6 +138,8 @@ class ChainStats:
     success_rate: float
     #: options completed -> episodes (how far failed chains got)
     completed: dict[int, int]
+    #: episodes with at least one program stop on the way
+    with_stops: int = 0
 
 
 def evaluate_chain(names: Sequence[str], policies: Sequence[Policy], episodes: int,
@@ -103,7 +150,8 @@ def evaluate_chain(names: Sequence[str], policies: Sequence[Policy], episodes: i
                for seed in range(first_seed, first_seed + episodes)]
     done = Counter(r.completed for r in results)
     return ChainStats(tuple(names), episodes, first_seed,
-                      sum(r.success for r in results) / episodes, dict(sorted(done.items())))
+                      sum(r.success for r in results) / episodes, dict(sorted(done.items())),
+                      sum(r.stops > 0 for r in results))
 
 
 def chain_start(names: Sequence[str]) -> dict[str, Any]:
