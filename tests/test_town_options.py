@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from hprl.agents.catalog import NAMES
+from hprl.agents.control import DRAG, MAX_THROTTLE_ACCEL
 from hprl.agents.envs import make_env
 from hprl.agents.rewards import C1, R_SUB_GOAL, safe_gap
 from hprl.agents.town.chains import CHAINS, program_stop, run_chain, run_option
@@ -169,6 +170,10 @@ def test_drive_straight_tracks_a_speed_its_followers_may_start_at() -> None:
     best = max(np.linspace(0.0, 15.0, 61), key=r_v)
     assert all(OPTIONS[n].initiation.speed[0] <= best <= OPTIONS[n].initiation.speed[1] - 1.0
                for n in FOLLOWERS["drive_straight"]), best
+    grid = make_town_env("drive_straight", "dqn")
+    settles = {round(float(grid.action(a)[0]) * MAX_THROTTLE_ACCEL / DRAG, 6)
+               for a in range(int(grid.action_space.n))}
+    assert best in settles, (best, settles)  # the DQN can hold it
 
 
 def test_handover_places_lie_in_the_followers_start_ranges() -> None:

@@ -28,4 +28,5 @@ def make_town_env(name: str, algo: str | None = None,
                   config: dict[str, Any] | None = None) -> gym.Env[Any, Any]:
     """A town option env (raw with `algo=None`, else in the learner's wrappers)."""
     env = gym.make(town_env_id(name), config=config or {})
-    return env if algo is None else learner_view(env, algo, SPECS[name][2], GridAction)
+    bins = TOWN_OPTIONS[name].DQN_BINS or SPECS[name][2]
+    return env if algo is None else learner_view(env, algo, bins, GridAction)

@@ -64,6 +64,8 @@ class TownOptionEnv(TownEnv):
     LEAD_SPEED: ClassVar[tuple[float, float] | None] = None
     #: (entry, exit) routes the option is triggered on
     ROUTES: ClassVar[tuple[tuple[str, str], ...]]
+    #: DQN grid (throttle, steer) where it differs from the scene env's (`envs.SPECS`)
+    DQN_BINS: ClassVar[tuple[int, int] | None] = None
 
     goal_lane: LaneIndex
     goal_s: float
@@ -244,6 +246,10 @@ class TownDriveStraight(TownOptionEnv):
     #: hands over to a turn or lane change inside that box (tracking 10 m/s, the DQN
     #: arrived at 10.04-10.16 m/s in 4 of 50 drive_straight > right_turn chains)
     V_TARGET = OPTIONS["left_turn"].initiation.speed[1] - 2.0
+    #: 5 throttle levels, 0.2 apart (ours): throttle t settles at t * 20 m/s
+    #: (`control.DRAG`), so 0.4 holds V_TARGET; on the scene's 4 levels (0.2, 0.47, ...)
+    #: the DQN hovered at 9-9.5 m/s, where left_turn fails more often after it
+    DQN_BINS = (5, SPECS["drive_straight"][2][1])
 
     def _add_lead(self, route: Route, leg: int, s: float, speed: float) -> None:
         """A lead that keeps its speed or, with BRAKE_PROBABILITY, brakes."""
