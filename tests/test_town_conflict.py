@@ -119,6 +119,10 @@ def test_drive_straight_leads_may_brake_and_start_beyond_the_safe_gap() -> None:
                 for _ in range(20):
                     env.step(np.array([0.2, 0.0]))
                 assert lead.speed < before - 2.0 or env.ego.crashed or env.program_takes_over()
+                slow = lead.speed
+                env.road.signals.time = lead.release_at
+                lead.act()
+                assert lead.target_speed == lead.cruise > slow  # it drives on
     assert braking >= 3
 
 

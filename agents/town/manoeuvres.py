@@ -242,6 +242,9 @@ class TownDriveStraight(TownOptionEnv):
     BRAKE_PROBABILITY = 0.5  # the lead brakes during the episode
     BRAKE_AT = (1.0, 8.0)  # s after the start
     BRAKE_TO = (0.0, 0.5)  # × its speed
+    #: s it stays slow, then drives on (ours: a lead that crawls for good left the
+    #: program stopping and resuming behind it until any chain timed out)
+    BRAKE_FOR = 6.0
     #: m/s, the speed it tracks (ours): 2 m/s under the trigger box's 10 m/s, so that it
     #: hands over to a turn or lane change inside that box (tracking 10 m/s, the DQN
     #: arrived at 10.04-10.16 m/s in 4 of 50 drive_straight > right_turn chains)
@@ -257,9 +260,10 @@ class TownDriveStraight(TownOptionEnv):
         if rng.random() >= self.BRAKE_PROBABILITY:
             super()._add_lead(route, leg, s, speed)
             return
+        brake_at = self.road.signals.time + float(rng.uniform(*self.BRAKE_AT))
         self.road.add(BrakingTraffic, route, s, speed, leg=leg, target_speed=speed,
-                      brake_at=self.road.signals.time + float(rng.uniform(*self.BRAKE_AT)),
-                      brake_to=float(speed * rng.uniform(*self.BRAKE_TO)))
+                      brake_at=brake_at, brake_to=float(speed * rng.uniform(*self.BRAKE_TO)),
+                      release_at=brake_at + self.BRAKE_FOR)
 
     def _lead_gap_range(self) -> tuple[float, float]:
         safe = spec_const("SAFE_GAP_LON")

@@ -55,15 +55,20 @@ class GiveWayTraffic(TownTraffic):
 
 
 class BrakingTraffic(TownTraffic):
-    """`TownTraffic` that slows to `brake_to` m/s from world time `brake_at` s on (IDM
-    brakes at up to its ACC_MAX, 6 m/s²): a lead the ego cannot follow blindly."""
+    """`TownTraffic` that slows to `brake_to` m/s from world time `brake_at` s (IDM brakes
+    at up to its ACC_MAX, 6 m/s²) until `release_at` s, then drives on at the speed it
+    had: a lead the ego cannot follow blindly, but not one that blocks the road for good."""
 
     def __init__(self, *args: Any, brake_at: float = 0.0, brake_to: float = 0.0,
-                 **kwargs: Any) -> None:
+                 release_at: float = float("inf"), **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        self.brake_at, self.brake_to = brake_at, brake_to
+        self.brake_at, self.brake_to, self.release_at = brake_at, brake_to, release_at
+        self.cruise = float(self.target_speed)
 
     def act(self, action: dict[str, float] | str | None = None) -> None:
-        if self.road.signals.time >= self.brake_at:
+        now = self.road.signals.time
+        if self.brake_at <= now < self.release_at:
             self.target_speed = self.brake_to
+        elif now >= self.release_at:
+            self.target_speed = self.cruise
         super().act(action)
