@@ -442,6 +442,17 @@ class _Verifier:
         self._log_file.close()
 
 
+def answers(path: Path) -> bool:
+    """Whether a verifier listens on the socket `path` (a stale file left by one that died
+    does not count)."""
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as sock:
+        try:
+            sock.connect(str(path))
+        except OSError:
+            return False
+    return True
+
+
 def stop_warm(install: NaginiInstall, jobs: int = 2, errors: int = 0) -> bool:
     """Stops the kept-warm verifier for these options; whether one was running."""
     path = warm_socket(install, jobs, errors)
@@ -508,7 +519,7 @@ def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
     if todo:
         check_java()
         errors = options["number_of_errors_to_report"]
-        warm = keep_warm > 0 and warm_socket(nagini, jobs, errors).exists()
+        warm = keep_warm > 0 and answers(warm_socket(nagini, jobs, errors))
         echo(f"hprl-verify: {'using the warm' if warm else 'starting'} Nagini "
              f"{nagini.version} for {len(todo)} module(s) ({total - len(todo)} cached"
              f"{'' if warm else '; the JVM takes ~25 s to start'})...")

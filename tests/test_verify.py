@@ -252,10 +252,12 @@ def test_keep_warm_serves_the_next_run_and_stops_on_request(tmp_path: Path) -> N
         cold = hprl_verify(str(tree), *args)
         assert cold.returncode == 0, cold.stdout + cold.stderr
         assert not json.loads(cold.stdout.splitlines()[-1])["summary"]["verifier_warm"]
+        assert "hprl-verify: starting Nagini" in cold.stderr  # the stale file is no server
         shutil.copy(DATA / "control_bug.py", tree)
         warm = hprl_verify(str(tree), *args)
         summary = json.loads(warm.stdout.splitlines()[-1])["summary"]
         assert warm.returncode == 1 and "warm verifier" in warm.stderr
+        assert "hprl-verify: using the warm Nagini" in warm.stderr
         assert summary["verifier_warm"] and summary["startup_seconds"] == 0.0
         assert summary["cached"] == 1 and summary["failed"] == 1
         assert f"control_bug.py:{BUG_LINE}:" in warm.stderr
