@@ -254,18 +254,20 @@ def demo(
     for line in render_text(spec, report):
         typer.echo(f"  {line}")
 
+    def run_model(agent: str, algo: str, scene: str) -> None:
+        """Load a shipped model of `scene` and print its seeded episodes' figures."""
+        try:
+            model = load_model(agent, algo, scene=scene)
+        except ModelError as err:
+            raise _fail(f"error: {err}") from None
+        r = evaluate(model, agent, algo, episodes, 10_000, scene=scene)
+        typer.echo(f"  {agent:<18} {algo:<5} success {r.success_rate:6.1%}  "
+                   f"collisions {r.collision_rate:6.1%}  mean return {r.mean_return:8.2f}")
+
     typer.echo(f"== 4. loading every shipped agent, {episodes} seeded episodes each")
     for agent in NAMES:
         for algo in ALGO_NAMES:
-            try:
-                model = load_model(agent, algo)
-            except ModelError as err:
-                raise _fail(f"error: {err}") from None
-            r = evaluate(model, agent, algo, episodes, 10_000)
-            typer.echo(
-                f"  {agent:<18} {algo:<5} success {r.success_rate:6.1%}  "
-                f"collisions {r.collision_rate:6.1%}  mean return {r.mean_return:8.2f}"
-            )
+            run_model(agent, algo, "scenes")
 
     from hprl.agents.shielded import run_shielded
     from hprl.shield import Shield
@@ -290,10 +292,7 @@ def demo(
     typer.echo(f"== 6. the town's option agents in their town scenes ({len(town)} shipped"
                + (f"; not yet: {', '.join(missing)}" if missing else "") + ")")
     for agent, algo in town:
-        r = evaluate(load_model(agent, algo, scene="town"), agent, algo, episodes, 10_000,
-                     scene="town")
-        typer.echo(f"  {agent:<18} {algo:<5} success {r.success_rate:6.1%}  "
-                   f"collisions {r.collision_rate:6.1%}  mean return {r.mean_return:8.2f}")
+        run_model(agent, algo, "town")
 
 
 # `hprl train` / `hprl eval` live with the agents (hprl.agents.cli imports nothing heavy)

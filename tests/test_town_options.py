@@ -4,6 +4,7 @@ sets, starts drawn from the initiation set, success only in the termination set.
 from __future__ import annotations
 
 from importlib.resources import files
+from typing import Any
 
 import numpy as np
 import pytest
@@ -88,20 +89,29 @@ def test_lane_change_succeeds_only_inside_the_termination_set(name: str) -> None
         assert isinstance(rewards, dict) and rewards["r_c"] == -C1  # a failed handover
 
 
+def _with_a_lead(gap: float | None = None) -> tuple[TownOptionEnv, Any, float]:
+    """A drive_straight start with a lead (the lead moved to `gap` m ahead of the ego's
+    bumper if given), its lane and the ego's s on it."""
+    env = TOWN_OPTIONS["drive_straight"]()
+    for seed in range(20):
+        env.reset(seed=seed)
+        if len(env.road.vehicles) > 1:
+            break
+    lane = env.road.network.get_lane(env.ego.lane_index)
+    s_ego = float(lane.local_coordinates(env.ego.position)[0])
+    if gap is not None:
+        env.road.vehicles[1].position = lane.position(s_ego + env.ego.LENGTH + gap, 0.0)
+    return env, lane, s_ego
+
+
 def test_following_gap_reward_turns_negative_below_the_specs_safe_gap() -> None:
     text = files("hprl.specs").joinpath("driving.ltl").read_text()
     safe = float(next(line.split("=")[1].split()[0] for line in text.splitlines()
                       if line.startswith("const SAFE_GAP_LON")))
     assert safe_gap(safe) == 0.0
     assert safe_gap(safe - 0.5) < 0.0 < safe_gap(safe + 0.5)
-    env = TOWN_OPTIONS["drive_straight"]()
-    for seed in range(20):
-        env.reset(seed=seed)
-        if len(env.road.vehicles) > 1:
-            break
+    env, lane, s_ego = _with_a_lead()
     lead = env.road.vehicles[1]
-    lane = env.road.network.get_lane(env.ego.lane_index)
-    s_ego = lane.local_coordinates(env.ego.position)[0]
     for gap, sign in ((safe - 3.0, -1.0), (safe + 3.0, 1.0)):
         lead.position = lane.position(s_ego + env.ego.LENGTH + gap, 0.0)
         assert np.sign(env.reward_terms()["r_lon"]) == sign, gap
@@ -110,14 +120,7 @@ def test_following_gap_reward_turns_negative_below_the_specs_safe_gap() -> None:
 def test_where_the_program_must_brake_at_a_handover_the_option_never_acts() -> None:
     """A lane change may end close behind a target-lane car: the program brakes there,
     and the handover succeeds iff the program can stop and resume from that state."""
-    env = TOWN_OPTIONS["drive_straight"]()
-    for seed in range(20):
-        env.reset(seed=seed)
-        if len(env.road.vehicles) > 1:
-            break
-    lane = env.road.network.get_lane(env.ego.lane_index)
-    s_ego = lane.local_coordinates(env.ego.position)[0]
-    env.road.vehicles[1].position = lane.position(s_ego + env.ego.LENGTH + 8.0, 0.0)
+    env, lane, s_ego = _with_a_lead(gap=8.0)
     env.ego.speed = 7.0  # stops within 8 m less the margin
 
     def never(env: TownOptionEnv, obs: np.ndarray) -> np.ndarray:
@@ -133,14 +136,7 @@ def test_where_the_program_must_brake_at_a_handover_the_option_never_acts() -> N
 
 
 def test_the_programs_stop_brakes_until_it_may_resume() -> None:
-    env = TOWN_OPTIONS["drive_straight"]()
-    for seed in range(20):
-        env.reset(seed=seed)
-        if len(env.road.vehicles) > 1:
-            break
-    lane = env.road.network.get_lane(env.ego.lane_index)
-    s_ego = lane.local_coordinates(env.ego.position)[0]
-    env.road.vehicles[1].position = lane.position(s_ego + env.ego.LENGTH + 8.0, 0.0)
+    env, _, _ = _with_a_lead(gap=8.0)
     env.ego.speed = 7.0
     assert env.program_takes_over()
     assert program_stop(env)

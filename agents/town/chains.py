@@ -91,30 +91,37 @@ def run_chain(names: Sequence[str], policies: Sequence[Policy], seed: int,
     completed = stops = 0
     try:
         for k, (name, policy) in enumerate(zip(names, policies, strict=True)):
-            ok = False
-            for _ in range(MAX_STOPS + 1):
-                env = TOWN_OPTIONS[name]()
-                if envs:
-                    env.reset(seed=seed)
-                    obs = env.continue_from(envs[-1])
-                else:
-                    obs, _ = env.reset(seed=seed, options=start)
-                envs.append(env)
-                if not run_option(env, policy, obs):
-                    break
-                if env.reached_sub_goal() or k == len(names) - 1:
-                    ok = True
-                    break
-                stops += 1
-                if not program_stop(env):
-                    break
-            if not ok:
+            done, leg_stops = _run_leg(name, policy, k == len(names) - 1, seed, start, envs)
+            stops += leg_stops
+            if not done:
                 break
             completed += 1
     finally:
         for env in envs:
             env.close()
     return ChainResult(tuple(names), completed, stops)
+
+
+def _run_leg(name: str, policy: Policy, last: bool, seed: int, start: dict[str, Any],
+             envs: list[TownOptionEnv]) -> tuple[bool, int]:
+    """One option of a chain, taking over from `envs[-1]` (or started with `start`), each
+    env it runs appended to `envs`: (whether it terminated where the chain may go on, how
+    many program stops it took)."""
+    for stops in range(MAX_STOPS + 1):
+        env = TOWN_OPTIONS[name]()
+        if envs:
+            env.reset(seed=seed)
+            obs = env.continue_from(envs[-1])
+        else:
+            obs, _ = env.reset(seed=seed, options=start)
+        envs.append(env)
+        if not run_option(env, policy, obs):
+            return False, stops
+        if env.reached_sub_goal() or last:
+            return True, stops
+        if not program_stop(env):
+            return False, stops + 1
+    return False, MAX_STOPS + 1
 
 
 def learner_policy(model: BaseAlgorithm, name: str, algo: str) -> Policy:

@@ -36,7 +36,7 @@ from hprl.agents.rewards import (
     turn_terms,
 )
 from hprl.agents.town.env import TownEnv
-from hprl.agents.town.options import OPTIONS, OptionSets
+from hprl.agents.town.options import FOLLOWERS, OPTIONS, OptionSets
 from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.town.priority import own_light
 from hprl.agents.town.routes import Route
@@ -248,7 +248,7 @@ class TownDriveStraight(TownOptionEnv):
     #: m/s, the speed it tracks (ours): 2 m/s under the trigger box's 10 m/s, so that it
     #: hands over to a turn or lane change inside that box (tracking 10 m/s, the DQN
     #: arrived at 10.04-10.16 m/s in 4 of 50 drive_straight > right_turn chains)
-    V_TARGET = OPTIONS["left_turn"].initiation.speed[1] - 2.0
+    V_TARGET = min(OPTIONS[n].initiation.speed[1] for n in FOLLOWERS["drive_straight"]) - 2.0
     #: 5 throttle levels, 0.2 apart (ours): throttle t settles at t * 20 m/s
     #: (`control.DRAG`), so 0.4 holds V_TARGET; on the scene's 4 levels (0.2, 0.47, ...)
     #: the DQN hovered at 9-9.5 m/s, where left_turn fails more often after it
