@@ -48,5 +48,36 @@ class Control:
         return self.steer * MAX_STEER_ANGLE
 
 
+def coast_distance(speed: float, to_speed: float, throttle: float) -> float:
+    """Road [m] a car covers slowing from `speed` to `to_speed` [m/s] at a constant
+    `throttle` without braking (drag only): 0 if it is already that slow, inf if that
+    throttle settles above `to_speed`. An agent without a brake (Table 1's drive_straight)
+    needs this much room before a point it must reach slowly."""
+    settles = MAX_THROTTLE_ACCEL * throttle / DRAG  # m/s
+    if speed <= to_speed:
+        return 0.0
+    if to_speed <= settles:
+        return math.inf
+    time = math.log((speed - settles) / (to_speed - settles)) / DRAG  # s
+    return settles * time + (speed - to_speed) / DRAG
+
+
+def braking_closure(rear: float, front: float, front_decel: float) -> float:
+    """The most the bumper gap between two cars on one lane shrinks [m] when the rear one,
+    at `rear` m/s, brakes at MAX_BRAKE_DECEL (the emergency stop) and the front one, at
+    `front` m/s, at `front_decel` m/s², both from now to a stop: RSS's longitudinal
+    worst case without reaction time. The emergency stop avoids the front car iff the gap
+    exceeds this; taking the front car as a wall (its speed 0) overstates it."""
+    def travelled(speed: float, decel: float, time: float) -> float:
+        time = min(time, speed / decel)
+        return speed * time - decel * time * time / 2
+
+    times = [rear / MAX_BRAKE_DECEL, front / front_decel]
+    if front_decel != MAX_BRAKE_DECEL:  # the closure peaks where the speeds are equal
+        times.append(max((rear - front) / (MAX_BRAKE_DECEL - front_decel), 0.0))
+    return max(0.0, *(travelled(rear, MAX_BRAKE_DECEL, t) - travelled(front, front_decel, t)
+                      for t in times))
+
+
 #: Full brake, wheels straight: the shield's emergency stop (`e_stop` in specs/driving.ltl).
 EMERGENCY_STOP = Control(throttle=0.0, brake=1.0, steer=0.0)

@@ -7,7 +7,13 @@ import pytest
 from highway_env.envs.intersection_env import IntersectionEnv
 from highway_env.vehicle.behavior import IDMVehicle
 
-from hprl.agents.control import EMERGENCY_STOP, MAX_BRAKE_DECEL, Control
+from hprl.agents.control import (
+    EMERGENCY_STOP,
+    MAX_BRAKE_DECEL,
+    Control,
+    braking_closure,
+    coast_distance,
+)
 from hprl.agents.envs import ManoeuvreEnv, make_env
 from hprl.agents.world import (
     IDM_DEFAULTS,
@@ -55,6 +61,34 @@ def test_throttle_settles_at_bounded_speed() -> None:
     for _ in range(150):
         env.step(Control(throttle=0.5))
     assert env.ego.speed == pytest.approx(10.0, abs=0.3)
+
+
+def test_coast_distance_is_the_integrated_drag() -> None:
+    """Against a fine Euler integration of `Control.acceleration` (the oracle)."""
+    for speed, to_speed, throttle in ((15.0, 8.0, 0.2), (12.0, 10.0, 0.2), (9.0, 7.0, 0.3)):
+        control, v, x, dt = Control(throttle=throttle), speed, 0.0, 1e-4
+        while v > to_speed:
+            x, v = x + v * dt, v + control.acceleration(v) * dt
+        assert coast_distance(speed, to_speed, throttle) == pytest.approx(x, abs=0.01)
+    assert coast_distance(5.0, 8.0, 0.2) == 0.0
+    assert coast_distance(10.0, 3.0, 0.2) == float("inf")  # throttle 0.2 settles at 4 m/s
+
+
+def test_braking_closure_is_the_most_two_braking_cars_close_up() -> None:
+    """Against a fine integration of both cars braking to a stop, over speeds and the
+    front car's deceleration below, at and above the emergency stop's."""
+    dt = 1e-4
+    for rear in (0.0, 5.0, 9.0, 15.0):
+        for front in (0.0, 4.0, 9.0, 14.0):
+            for decel in (4.0, 6.0, MAX_BRAKE_DECEL, 10.0):
+                v_r, v_f, closing, most = rear, front, 0.0, 0.0
+                while v_r > 0.0 or v_f > 0.0:
+                    closing += (v_r - v_f) * dt
+                    most = max(most, closing)
+                    v_r = max(v_r - MAX_BRAKE_DECEL * dt, 0.0)
+                    v_f = max(v_f - decel * dt, 0.0)
+                assert braking_closure(rear, front, decel) == pytest.approx(most, abs=0.01), (
+                    rear, front, decel)
 
 
 def test_phase_cycle() -> None:

@@ -58,6 +58,22 @@ def test_target_lane_gaps_fall_below_and_above_c_eps(cls: type[TownChangeLeftLan
 
 
 @pytest.mark.parametrize("cls", LANE_CHANGES)
+def test_the_lead_keeps_its_lane_where_the_egos_route_changes_lanes(
+        cls: type[TownChangeLeftLane]) -> None:
+    """The lead starts on the ego's lane but on a route of its own: it followed the ego's
+    planned lane change before, and cut into the target lane at the end of the two-lane
+    section, beside the ego (2 of 100 change_right_lane > drive_straight DQN chains)."""
+    env = cls()
+    for seed in range(10):
+        env.reset(seed=seed)
+        lead = next(v for v in env.road.vehicles if v is not env.ego
+                    and v.lane_index == env.ego.lane_index)
+        segments = [lane[:2] for lane in lead.route_plan]
+        assert len(segments) == len(set(segments)), lead.route_plan  # no lane change
+        assert [lane[:2] for lane in env.ego.route_plan].count(env.ego.lane_index[:2]) >= 2
+
+
+@pytest.mark.parametrize("cls", LANE_CHANGES)
 def test_the_shield_holds_the_ego_while_the_target_gap_is_below_c_eps(
         cls: type[TownChangeLeftLane]) -> None:
     env, c_eps = cls(), spec_const("C_EPS")

@@ -75,6 +75,11 @@ def test_planner_changes_lane_only_when_the_goal_needs_it() -> None:
 
 
 
+def test_the_only_merge_is_the_links_taper() -> None:
+    taper = ("L.b", "U.w.app")
+    assert build_town().merges == {(*taper, 0): (*taper, 1), (*taper, 1): (*taper, 0)}
+
+
 def test_renderer_draws_the_town() -> None:
     env = TownEnv(render_mode="rgb_array")
     env.reset(seed=0)

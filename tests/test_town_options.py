@@ -3,6 +3,7 @@ sets, starts drawn from the initiation set, success only in the termination set.
 
 from __future__ import annotations
 
+import itertools
 from importlib.resources import files
 from typing import Any
 
@@ -10,7 +11,13 @@ import numpy as np
 import pytest
 
 from hprl.agents.catalog import NAMES
-from hprl.agents.control import DRAG, MAX_THROTTLE_ACCEL
+from hprl.agents.control import (
+    DRAG,
+    EMERGENCY_STOP,
+    MAX_BRAKE_DECEL,
+    MAX_THROTTLE_ACCEL,
+    coast_distance,
+)
 from hprl.agents.envs import make_env
 from hprl.agents.rewards import C1, R_SUB_GOAL, safe_gap
 from hprl.agents.town.chains import CHAINS, program_stop, run_chain, run_option
@@ -26,8 +33,10 @@ from hprl.agents.town.manoeuvres import (
     TownRightTurn,
 )
 from hprl.agents.town.options import FOLLOWERS, OPTIONS, handover_gaps
+from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.town.priority import junction_signals
 from hprl.agents.town.reference import REFERENCE
+from hprl.agents.town.traffic import BrakingTraffic
 from hprl.agents.world import StopLine
 
 
@@ -142,6 +151,76 @@ def test_the_programs_stop_brakes_until_it_may_resume() -> None:
     assert program_stop(env)
     assert not env.program_takes_over() and not env.ego.crashed
     assert env.ego.speed < 7.0
+
+
+def test_behind_a_lead_the_program_brakes_and_steers_along_the_lane(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A lane change ends 1.2 m off the centre closing at 0.33 rad at 9.5 m/s, 6 m behind
+    a target-lane car: property 2 asks only `e_stop_lon`, so the program steers towards
+    the lane heading while it brakes and the stop ends where drive_straight may resume;
+    with the wheels straight (the full `EMERGENCY_STOP`) the ego crosses the centre and
+    stops turned away from it, outside that set."""
+    ends = {}
+    for wheels_straight in (False, True):
+        env, lane, s_ego = _with_a_lead(gap=6.0)
+        env.ego.speed = env.road.vehicles[1].speed = 9.5
+        env.ego.position = lane.position(s_ego, 1.2)
+        env.ego.heading = float(lane.heading_at(s_ego)) - 0.33  # heading back to the centre
+        assert env.program_takes_over() and env.program_can_stop()
+        sent = env.program_control()
+        assert (sent.throttle, sent.brake, sent.steer) == (0.0, 1.0, env.STEER[1])
+        if wheels_straight:
+            monkeypatch.setattr(env, "program_control", lambda: EMERGENCY_STOP)
+        ends[wheels_straight] = program_stop(env)
+        assert not env.ego.crashed
+    assert ends == {False: True, True: False}
+
+
+def test_at_a_red_light_the_program_sends_the_full_emergency_stop() -> None:
+    env = TownDriveStraight()
+    for seed in range(200):  # a start whose own light is red once 15 m before its line
+        env.reset(seed=seed)
+        lane = env.road.network.get_lane(env.goal_lane)
+        env.place(env.ego, env.goal_lane, lane.length - StopLine.LENGTH - 15.0, speed=5.0)
+        if env.stop_line_ahead() <= env.RED_HANDOVER:
+            break
+    assert env.program_control() == EMERGENCY_STOP
+    assert env.program_takes_over()
+
+
+def test_a_hand_back_counts_on_the_lead_braking_as_hard_as_traffic_can_no_harder() -> None:
+    """Behind a moving lead that brakes at once at its hardest, the program's stop comes
+    through wherever `program_can_stop` said so; and it says so in cases a wall at the
+    lead's position would refuse (the lead moves on while the ego stops)."""
+    verdicts = set()
+    for ego_speed, lead_speed, gap in itertools.product((6.0, 9.0, 14.0), (0.0, 5.0, 9.0),
+                                                        (3.0, 6.0, 10.0)):
+        env = _with_a_lead(gap=gap)[0]
+        env.ego.speed, lead = ego_speed, env.road.vehicles[1]
+        lead.speed = lead_speed
+        if isinstance(lead, BrakingTraffic):
+            lead.cruise = 0.0
+        lead.target_speed = 0.0
+        can = env.program_can_stop()
+        wall = env.ego.speed ** 2 / (2 * MAX_BRAKE_DECEL) <= gap - env.STOP_MARGIN
+        verdicts.add((can, wall))
+        while env.ego.speed > 0.0 and not env.ego.crashed:
+            env.step(EMERGENCY_STOP)
+        assert not can or not env.ego.crashed, (ego_speed, lead_speed, gap)
+        assert not can or route_lead_gap(env.road, env.ego) > 0.0, (ego_speed, lead_speed, gap)
+    assert (True, False) in verdicts and (False, False) in verdicts
+
+
+def test_drive_straight_starts_with_room_to_coast_to_its_target_speed() -> None:
+    """No start where Table 1's least throttle cannot bring the ego down to V_TARGET
+    before the sub-goal; the chain's start 16-19 steps before a lane change at 14 m/s was
+    one (the DQN arrived at 10.1-10.9 m/s)."""
+    env = TownDriveStraight()
+    start = CHAINS["drive_straight>change_right_lane>drive_straight"][1]
+    for seed in range(30):
+        env.reset(seed=seed, options=start if seed % 2 else None)
+        needed = coast_distance(float(env.ego.speed), env.V_TARGET, env.THROTTLE[0])
+        assert env.room_to_slow() and float(env.features()[0]) >= needed
 
 
 def test_a_hand_back_before_a_later_option_is_followed_by_a_stop_and_a_resume() -> None:

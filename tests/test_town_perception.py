@@ -153,6 +153,22 @@ def test_dist_lead_looks_along_the_route_only() -> None:
     assert signals(road, ego)["dist_lead"] == pytest.approx(5.0 + StopLine.LENGTH + 8.0 - 2.5)
 
 
+def test_dist_lead_sees_a_car_on_the_lane_its_lane_merges_with() -> None:
+    """In the link's taper the right lane runs into the left one: a car ahead on the left
+    lane is the ego's lead there, and nowhere before the taper."""
+    road = TownRoad()
+    exit_ = road.town.exits["U.e"]
+    taper_right, taper_left = ("L.b", "U.w.app", 1), ("L.b", "U.w.app", 0)
+    ego = road.add(TownEgo, road.planner.route(taper_right, exit_), 5.0, 8.0)
+    road.add(TownTraffic, road.planner.route(taper_left, exit_), 15.0, 8.0)
+    # measured along the ego's lane, which runs slanted across the taper
+    assert signals(road, ego)["dist_lead"] == pytest.approx(15.0 - 5.0 - 5.0, abs=0.5)
+    road = TownRoad()
+    ego = road.add(TownEgo, road.planner.route(("L.a", "L.b", 1), exit_), 50.0, 8.0)
+    road.add(TownTraffic, road.planner.route(("L.a", "L.b", 0), exit_), 60.0, 8.0)
+    assert signals(road, ego)["dist_lead"] == CAP
+
+
 def test_lane_change_gaps_on_the_link() -> None:
     road = TownRoad()
     r = route(road, "S.w", "U.e")

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from hprl.agents.town.traffic import GiveWayTraffic
-from hprl.agents.town.world import TownRoad
+from hprl.agents.town.world import TownRoad, TownTraffic
 from hprl.agents.world import StopLine
 
 
@@ -46,3 +46,25 @@ def test_mixed_traffic_obeys_lights_without_collisions_and_arrives() -> None:
         road.signals.update(1 / 15)
     assert crossings >= 4
     assert road.vehicles == []  # all reached their exits and left: no deadlock
+
+
+def test_at_the_taper_the_car_behind_lets_the_one_ahead_in() -> None:
+    """Two cars side by side on the link, the right one (its lane tapers into the left)
+    a little behind: it follows the left one through the merge instead of driving into
+    it, and the left one keeps its speed."""
+    road = TownRoad()
+    left, right = ("L.a", "L.b", 0), ("L.a", "L.b", 1)
+    exit_ = road.town.exits["U.e"]
+    ahead = road.add(TownTraffic, road.planner.route(left, exit_), 100.0, 9.0, target_speed=9.0)
+    behind = road.add(TownTraffic, road.planner.route(right, exit_), 98.0, 9.0,
+                      target_speed=9.0)
+    merged = ("U.w.app", "U.w.stop", 0)
+    for _ in range(12 * 15):
+        road.act()
+        road.step(1 / 15)
+        assert not (ahead.crashed or behind.crashed)
+        if behind.lane_index == merged:
+            break
+    assert behind.lane_index == merged
+    # the link runs east: the one ahead is still ahead by more than a car, at its speed
+    assert ahead.position[0] - behind.position[0] > ahead.LENGTH and ahead.speed > 8.5

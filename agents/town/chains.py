@@ -18,9 +18,9 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from gymnasium import ActionWrapper, ObservationWrapper
 
-from hprl.agents.control import EMERGENCY_STOP
 from hprl.agents.town.learning import make_town_env
 from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
+from hprl.agents.town.options import OPTIONS, RESUMES
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -66,13 +66,15 @@ MAX_STOPS = 3
 
 
 def program_stop(env: TownOptionEnv) -> bool:
-    """The program's side of a hand-back: the emergency stop (`EMERGENCY_STOP`) for as long
-    as it must brake (a lead within SAFE_GAP_LON, a red light close ahead), at most
-    PROGRAM_WAIT steps. Whether the ego came through unharmed and may resume."""
+    """The program's side of a hand-back: it brakes (`program_control`) for as long as it
+    must (a lead within SAFE_GAP_LON, a red light close ahead), at most PROGRAM_WAIT
+    steps. Whether the ego came through unharmed, in the initiation set of the option
+    the program resumes."""
+    resume = OPTIONS[RESUMES].initiation
     for _ in range(PROGRAM_WAIT):
         if not env.program_takes_over():
-            return True
-        env.step(EMERGENCY_STOP)
+            return resume.contains(*env.handover_state(env.ego.lane_index))
+        env.step(env.program_control())
         if env.ego.crashed or not env.ego.on_road:
             return False
     return False
@@ -83,10 +85,11 @@ def run_chain(names: Sequence[str], policies: Sequence[Policy], seed: int,
     """Run the options `names` in turn, the first one started from its initiation set
     (seeded; `start` are its reset options, e.g. the route), each later one taking over
     the world. A hand-back to the program (drive_straight's braking cases) is in the
-    option's termination set, so it ends the chain's last option; before a later option,
-    the program first stops the ego and then triggers the same option again from there
-    (`options.RESUMES`, the only option that hands back), up to MAX_STOPS times, until
-    it reaches the sub-goal where the next option is triggered."""
+    option's termination set; the program then stops the ego (`program_stop`), which
+    must come through unharmed. That ends the chain's last option; before a later
+    option, the program triggers the same option again from there (`options.RESUMES`,
+    the only option that hands back), up to MAX_STOPS times, until it reaches the
+    sub-goal where the next option is triggered."""
     envs: list[TownOptionEnv] = []
     completed = stops = 0
     try:
@@ -117,10 +120,12 @@ def _run_leg(name: str, policy: Policy, last: bool, seed: int, start: dict[str, 
         envs.append(env)
         if not run_option(env, policy, obs):
             return False, stops
-        if env.reached_sub_goal() or last:
+        if env.reached_sub_goal():
             return True, stops
         if not program_stop(env):
             return False, stops + 1
+        if last:
+            return True, stops + 1
     return False, MAX_STOPS + 1
 
 

@@ -11,12 +11,19 @@ Starts vary with and without a lead and with the lights at any point of their cy
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, ClassVar, cast
 
 import numpy as np
 from highway_env.road.road import LaneIndex
 
-from hprl.agents.control import EMERGENCY_STOP, MAX_BRAKE_DECEL, Control
+from hprl.agents.control import (
+    EMERGENCY_STOP,
+    MAX_BRAKE_DECEL,
+    Control,
+    braking_closure,
+    coast_distance,
+)
 from hprl.agents.envs import (
     CAP,
     SPECS,
@@ -37,7 +44,7 @@ from hprl.agents.rewards import (
 )
 from hprl.agents.town.env import TownEnv
 from hprl.agents.town.options import FOLLOWERS, OPTIONS, OptionSets
-from hprl.agents.town.perception import route_lead_gap
+from hprl.agents.town.perception import route_lead, route_lead_gap
 from hprl.agents.town.priority import own_light
 from hprl.agents.town.routes import Route
 from hprl.agents.town.tracking import next_on_route
@@ -98,8 +105,8 @@ class TownOptionEnv(TownEnv):
             lane = self.road.network.get_lane(route[leg])
             gap = float(rng.uniform(*self._lead_gap_range())) + self.ego.LENGTH
             v = self._lead_speed(speed)
-            if s + gap < lane.length:
-                self._add_lead(route, leg, s + gap, v)
+            if s + gap < lane.length:  # on its own lane's route: the ego's may change lanes
+                self._add_lead(self.road.planner.route(route[leg], route[-1]), 0, s + gap, v)
         self._aim()
 
     def _add_lead(self, route: Route, leg: int, s: float, speed: float) -> None:
@@ -171,6 +178,10 @@ class TownOptionEnv(TownEnv):
         """Whether the program's emergency stop can still stop in time."""
         return True
 
+    def program_control(self) -> Control:
+        """What the program sends while it has taken over: the emergency stop."""
+        return EMERGENCY_STOP
+
     def reached_sub_goal(self) -> bool:
         """The sub-goal reached inside the termination set (the next option takes over)."""
         return bool(self._goal_reached() and not self.ego.crashed
@@ -216,7 +227,8 @@ class TownDriveStraight(TownOptionEnv):
     0.2-1 and there is no brake): a lead within SAFE_GAP_LON (property 2), or a red light,
     or a yellow one it can still stop for, within RED_HANDOVER of the stop line
     (property 1). The hand-back succeeds if the program's emergency stop (full brake,
-    8 m/s²) can stop short of the lead's position / the stop line, in a lane state
+    8 m/s²) can stop short of the lead, even if the lead brakes as hard as traffic can
+    (`braking_closure`), and of the stop line, in a lane state
     drive_straight can resume from after the stop; otherwise it pays r_c. It earns no
     sub-goal bonus: rushing a lead is not progress.
 
@@ -253,6 +265,27 @@ class TownDriveStraight(TownOptionEnv):
     #: (`control.DRAG`), so 0.4 holds V_TARGET; on the scene's 4 levels (0.2, 0.47, ...)
     #: the DQN hovered at 9-9.5 m/s, where left_turn fails more often after it
     DQN_BINS = (5, SPECS["drive_straight"][2][1])
+
+    #: draws of a start state with room to slow down before a reset gives up (ours: about
+    #: one start in five is drawn again)
+    MAX_DRAWS = 100
+
+    def _build(self) -> None:
+        """A start drawn from the initiation set, again while it lacks `room_to_slow`."""
+        for _ in range(self.MAX_DRAWS):
+            super()._build()
+            if self.room_to_slow():
+                return
+        raise RuntimeError(f"{self.NAME}: no start with room to slow down in "
+                           f"{self.MAX_DRAWS} draws on {self.ego.route_plan}")
+
+    def room_to_slow(self) -> bool:
+        """Part of the initiation set besides the lane-state box: the ego can coast at the
+        least throttle down to V_TARGET before the sub-goal (it has no brake; the program
+        does not trigger it at 15 m/s a few metres before a turn, it slows the ego
+        first). Distance as the crow flies, which is never more than along the road."""
+        needed = coast_distance(float(self.ego.speed), self.V_TARGET, self.THROTTLE[0])
+        return bool(self.features()[0] >= needed)
 
     def _add_lead(self, route: Route, leg: int, s: float, speed: float) -> None:
         """A lead that keeps its speed or, with BRAKE_PROBABILITY, brakes."""
@@ -308,8 +341,26 @@ class TownDriveStraight(TownOptionEnv):
                     or self.stop_line_ahead() <= self.RED_HANDOVER)
 
     def program_can_stop(self) -> bool:
-        gap = route_lead_gap(self.road, self.ego) - self.STOP_MARGIN
-        return self._stop_distance() <= min(gap, self.stop_line_ahead())
+        """The emergency stop ends STOP_MARGIN short of the lead even if the lead brakes
+        as hard as it can from now (traffic's IDM clips at ACC_MAX; an obstacle is at
+        rest), and short of a stop line it must stop at."""
+        gap, speed = route_lead(self.road, self.ego)
+        closure = braking_closure(float(self.ego.speed), speed, TownTraffic.ACC_MAX)
+        return (closure <= gap - self.STOP_MARGIN
+                and self._stop_distance() <= self.stop_line_ahead())
+
+    def program_control(self) -> Control:
+        """The spec's obligation: at a red or yellow light the full emergency stop
+        (property 1: `e_stop`, wheels straight); behind a lead only its longitudinal half
+        (property 2: `e_stop_lon`), and the program steers towards the lane's heading
+        within drive_straight's steer range. With the wheels straight the heading a lane
+        change ends with (up to 0.35 rad) carried the ego across the lane centre and
+        stopped it turned away from it, outside drive_straight's initiation set; with the
+        agent's steer (what the shield would pass through) the DDPG steered further in."""
+        if self.stop_line_ahead() <= self.RED_HANDOVER:
+            return EMERGENCY_STOP
+        heading_error = self.handover_state(self.ego.lane_index)[1]
+        return replace(EMERGENCY_STOP, steer=float(np.clip(-heading_error, *self.STEER)))
 
     def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
         """The next handover point: before the next stop line, or where the next lane

@@ -24,6 +24,7 @@ governs) and an exit lane starting at the junction box.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -92,11 +93,22 @@ class Town:
     exits: dict[str, LaneIndex]
     by_connector: dict[LaneIndex, tuple[Junction, Movement]] = field(init=False)
     by_approach: dict[LaneIndex, Junction] = field(init=False)
+    #: lane -> the lane of its segment it merges with (both end at one point: the link's
+    #: taper). Vehicles on either take those on the other that are ahead as leaders, so
+    #: whoever is ahead goes first (a zipper merge).
+    merges: dict[LaneIndex, LaneIndex] = field(init=False)
 
     def __post_init__(self) -> None:
         self.by_connector = {m.connector: (j, m) for j in self.junctions.values()
                              for m in j.movements}
         self.by_approach = {m.approach: j for j in self.junctions.values() for m in j.movements}
+        self.merges = {}
+        for a, ends in self.network.graph.items():
+            for b, lanes in ends.items():
+                tips = [lane.position(lane.length, 0.0) for lane in lanes]
+                self.merges.update({(a, b, i): (a, b, j)
+                                    for i, j in itertools.permutations(range(len(lanes)), 2)
+                                    if np.allclose(tips[i], tips[j])})
 
     def lane(self, index: LaneIndex) -> AbstractLane:
         return self.network.get_lane(index)

@@ -5,9 +5,11 @@ The state of a handover is the ego on its lane, mirrored so that left and right 
 `offset` = |lateral offset from the lane centre| [m], `closing` = heading error towards the
 centre [rad] (positive: heading back to it; at the centre any error counts as away), and
 speed [m/s]. Each set is a box in that space; the place on the map (which lanes, where along
-them) is the env's. The program chains options (`FOLLOWERS`), so every option's termination
-box must lie inside the initiation box of each option that may follow it:
-`handover_gaps()` lists the violations (none allowed).
+them) is the env's, and so is drive_straight's one condition that couples place and
+speed: room to coast down to its target speed before the sub-goal
+(`TownDriveStraight.room_to_slow`; it has no brake). The program chains options
+(`FOLLOWERS`), so every option's termination box must lie inside the initiation box of
+each option that may follow it: `handover_gaps()` lists the violations (none allowed).
 
 Table 1 shapes the boxes (values ours, from simulating the bicycle model): a lane change
 can only steer towards its target (steer ≥ 0.1), so it cannot end aligned — at minimum

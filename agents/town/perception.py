@@ -28,25 +28,33 @@ def lanes_ahead(ego: TownEgo) -> list[LaneIndex]:
     return lanes
 
 
-def route_lead_gap(road: TownRoad, ego: TownEgo) -> float:
-    """Bumper gap to the nearest vehicle or obstacle ahead along the route (stop lines
-    excluded), capped at CAP: vehicles count on the lane they track, obstacles where they
-    lie."""
-    gap, offset = CAP, 0.0
+def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
+    """(bumper gap [m], speed [m/s]) of the nearest vehicle or obstacle ahead along the
+    route (stop lines excluded), (CAP, 0) if none within CAP: vehicles count on the lane
+    they track and on a lane it merges with, obstacles where they lie (at rest)."""
+    nearest, offset = (CAP, 0.0), 0.0
     s_ego = road.network.get_lane(ego.lane_index).local_coordinates(ego.position)[0]
     for index in lanes_ahead(ego):
         lane = road.network.get_lane(index)
-        present = [v for v in road.vehicles if v is not ego and v.lane_index == index]
+        merges = road.town.merges.get(index)  # the other lane of a taper
+        present = [v for v in road.vehicles
+                   if v is not ego and v.lane_index in (index, merges)]
         present += [o for o in road.objects
                     if not isinstance(o, StopLine) and lane.on_lane(o.position, margin=0.5)]
         for other in present:
             s = offset + lane.local_coordinates(other.position)[0]
-            if s > s_ego:
-                gap = min(gap, float(s - s_ego - (ego.LENGTH + other.LENGTH) / 2))
+            gap = float(s - s_ego - (ego.LENGTH + other.LENGTH) / 2)
+            if s > s_ego and gap < nearest[0]:
+                nearest = gap, float(other.speed)
         offset += float(lane.length)
         if offset - s_ego > CAP:
             break
-    return gap
+    return nearest
+
+
+def route_lead_gap(road: TownRoad, ego: TownEgo) -> float:
+    """Bumper gap to the nearest vehicle or obstacle ahead along the route (`route_lead`)."""
+    return route_lead(road, ego)[0]
 
 
 class TownPerception:

@@ -118,7 +118,9 @@ class TownEgo(RouteFollowing, EgoVehicle):
 
 
 class TownTraffic(RouteFollowing, Traffic):
-    """IDM traffic on a route (steers along the route's lanes, segment by segment)."""
+    """IDM traffic on a route (steers along the route's lanes, segment by segment). In the
+    link's taper highway-env's leader search goes by position, so a car follows the one
+    ahead on the lane it merges with (tests/test_town_traffic.py)."""
 
     def follow(self, route: Route, leg: int = 0) -> None:
         super().follow(route, leg)
