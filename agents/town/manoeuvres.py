@@ -266,8 +266,8 @@ class TownDriveStraight(TownOptionEnv):
     #: the DQN hovered at 9-9.5 m/s, where left_turn fails more often after it
     DQN_BINS = (5, SPECS["drive_straight"][2][1])
 
-    #: draws of a start state with room to slow down before a reset gives up (ours: about
-    #: one start in five is drawn again)
+    #: draws of a start state with room to slow down before a reset gives up (ours: the
+    #: scene's starts never lack room; 9 in 100 of the three-leg chain's are drawn again)
     MAX_DRAWS = 100
 
     def _build(self) -> None:
