@@ -77,7 +77,11 @@ def test_planner_changes_lane_only_when_the_goal_needs_it() -> None:
 
 def test_the_only_merge_is_the_links_taper() -> None:
     taper = ("L.b", "U.w.app")
-    assert build_town().merges == {(*taper, 0): (*taper, 1), (*taper, 1): (*taper, 0)}
+    merges = build_town().merges
+    assert {lane: m.partner for lane, m in merges.items()} == {(*taper, 0): (*taper, 1),
+                                                               (*taper, 1): (*taper, 0)}
+    # the lanes start 4 m apart and meet after 30 m: half a lane apart halfway
+    assert all(m.conflict_s == pytest.approx(15.0, abs=0.3) for m in merges.values())
 
 
 def test_renderer_draws_the_town() -> None:

@@ -155,14 +155,19 @@ def test_dist_lead_looks_along_the_route_only() -> None:
 
 def test_dist_lead_sees_a_car_on_the_lane_its_lane_merges_with() -> None:
     """In the link's taper the right lane runs into the left one: a car ahead on the left
-    lane is the ego's lead there, and nowhere before the taper."""
-    road = TownRoad()
-    exit_ = road.town.exits["U.e"]
+    lane is the ego's lead from where the lanes meet (half a lane apart) on, its bumper
+    gap once the ego is there; nowhere before the taper."""
+    exit_ = town_model().town.exits["U.e"]
     taper_right, taper_left = ("L.b", "U.w.app", 1), ("L.b", "U.w.app", 0)
-    ego = road.add(TownEgo, road.planner.route(taper_right, exit_), 5.0, 8.0)
-    road.add(TownTraffic, road.planner.route(taper_left, exit_), 15.0, 8.0)
-    # measured along the ego's lane, which runs slanted across the taper
-    assert signals(road, ego)["dist_lead"] == pytest.approx(15.0 - 5.0 - 5.0, abs=0.5)
+    meet = town_model().town.merges[taper_right].conflict_s
+    assert 14.0 < meet < 16.0  # 30 m of taper, the lanes 4 m apart at its start
+    for s_ego, s_car, gap in ((2.0, 4.0, meet - 2.0 - 2.5),  # beside, at the start
+                              (meet, meet + 8.0, 8.0 - 5.0)):  # ahead, where they meet
+        road = TownRoad()
+        ego = road.add(TownEgo, road.planner.route(taper_right, exit_), s_ego, 8.0)
+        road.add(TownTraffic, road.planner.route(taper_left, exit_), s_car, 8.0)
+        # measured along the ego's lane, which runs slanted across the taper
+        assert signals(road, ego)["dist_lead"] == pytest.approx(gap, abs=0.5), s_ego
     road = TownRoad()
     ego = road.add(TownEgo, road.planner.route(("L.a", "L.b", 1), exit_), 50.0, 8.0)
     road.add(TownTraffic, road.planner.route(("L.a", "L.b", 0), exit_), 60.0, 8.0)

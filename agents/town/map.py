@@ -82,6 +82,24 @@ class Junction:
         return next(m for m in self.movements if m.connector[:2] == (stop, exit_))
 
 
+@dataclass(frozen=True)
+class Merge:
+    """Where a lane runs into another one: a vehicle on `partner` ahead of one on this lane
+    is in its way from `conflict_s` on (m along this lane, where the two centres come
+    within half a lane width, a car's width, of each other)."""
+
+    partner: LaneIndex
+    conflict_s: float
+
+
+def _closer_than(lane: AbstractLane, other: AbstractLane, distance: float) -> float:
+    """First s along `lane` (0.1 m steps) whose centre is within `distance` of `other`'s."""
+    for s in np.arange(0.0, lane.length, 0.1):
+        if abs(other.local_coordinates(lane.position(s, 0.0))[1]) < distance:
+            return float(s)
+    return float(lane.length)
+
+
 @dataclass
 class Town:
     """The network plus what the world needs to know about it."""
@@ -93,10 +111,9 @@ class Town:
     exits: dict[str, LaneIndex]
     by_connector: dict[LaneIndex, tuple[Junction, Movement]] = field(init=False)
     by_approach: dict[LaneIndex, Junction] = field(init=False)
-    #: lane -> the lane of its segment it merges with (both end at one point: the link's
-    #: taper). Vehicles on either take those on the other that are ahead as leaders, so
-    #: whoever is ahead goes first (a zipper merge).
-    merges: dict[LaneIndex, LaneIndex] = field(init=False)
+    #: lane -> where it merges with another lane of its segment (both end at one point:
+    #: the link's taper)
+    merges: dict[LaneIndex, Merge] = field(init=False)
 
     def __post_init__(self) -> None:
         self.by_connector = {m.connector: (j, m) for j in self.junctions.values()
@@ -106,9 +123,10 @@ class Town:
         for a, ends in self.network.graph.items():
             for b, lanes in ends.items():
                 tips = [lane.position(lane.length, 0.0) for lane in lanes]
-                self.merges.update({(a, b, i): (a, b, j)
-                                    for i, j in itertools.permutations(range(len(lanes)), 2)
-                                    if np.allclose(tips[i], tips[j])})
+                for i, j in itertools.permutations(range(len(lanes)), 2):
+                    if np.allclose(tips[i], tips[j]):
+                        self.merges[a, b, i] = Merge((a, b, j), _closer_than(
+                            lanes[i], lanes[j], WIDTH / 2))
 
     def lane(self, index: LaneIndex) -> AbstractLane:
         return self.network.get_lane(index)

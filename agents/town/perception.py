@@ -31,19 +31,26 @@ def lanes_ahead(ego: TownEgo) -> list[LaneIndex]:
 def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
     """(bumper gap [m], speed [m/s]) of the nearest vehicle or obstacle ahead along the
     route (stop lines excluded), (CAP, 0) if none within CAP: vehicles count on the lane
-    they track and on a lane it merges with, obstacles where they lie (at rest)."""
+    they track, obstacles where they lie (at rest). In a taper a vehicle ahead on the
+    other lane counts too, but only from where the lanes meet (`Merge.conflict_s`): one
+    beside the ego at the taper's start is no lead yet, and the ego may stop short of
+    the merge behind it."""
     nearest, offset = (CAP, 0.0), 0.0
     s_ego = road.network.get_lane(ego.lane_index).local_coordinates(ego.position)[0]
     for index in lanes_ahead(ego):
         lane = road.network.get_lane(index)
-        merges = road.town.merges.get(index)  # the other lane of a taper
-        present = [v for v in road.vehicles
-                   if v is not ego and v.lane_index in (index, merges)]
+        merge = road.town.merges.get(index)  # the other lane of a taper
+        present = [v for v in road.vehicles if v is not ego and v.lane_index == index]
         present += [o for o in road.objects
                     if not isinstance(o, StopLine) and lane.on_lane(o.position, margin=0.5)]
-        for other in present:
+        ahead = [(other, -CAP) for other in present]
+        if merge is not None:  # in the ego's way from where the lanes meet on
+            meet = float(offset + merge.conflict_s - s_ego - ego.LENGTH / 2)
+            ahead += [(v, meet) for v in road.vehicles
+                      if v is not ego and v.lane_index == merge.partner]
+        for other, least in ahead:
             s = offset + lane.local_coordinates(other.position)[0]
-            gap = float(s - s_ego - (ego.LENGTH + other.LENGTH) / 2)
+            gap = max(float(s - s_ego - (ego.LENGTH + other.LENGTH) / 2), least)
             if s > s_ego and gap < nearest[0]:
                 nearest = gap, float(other.speed)
         offset += float(lane.length)
