@@ -68,6 +68,9 @@ def braking_closure(rear: float, front: float, front_decel: float) -> float:
     `front` m/s, at `front_decel` m/s², both from now to a stop: RSS's longitudinal
     worst case without reaction time. The emergency stop avoids the front car iff the gap
     exceeds this; taking the front car as a wall (its speed 0) overstates it."""
+    if not front_decel > 0.0:
+        raise ValueError(f"front_decel must be positive [m/s²], got {front_decel!r}")
+
     def travelled(speed: float, decel: float, time: float) -> float:
         time = min(time, speed / decel)
         return speed * time - decel * time * time / 2

@@ -89,6 +89,8 @@ def test_braking_closure_is_the_most_two_braking_cars_close_up() -> None:
                     v_f = max(v_f - decel * dt, 0.0)
                 assert braking_closure(rear, front, decel) == pytest.approx(most, abs=0.01), (
                     rear, front, decel)
+    with pytest.raises(ValueError, match="front_decel"):
+        braking_closure(9.0, 5.0, 0.0)  # the worst case is the front car braking: > 0
 
 
 def test_phase_cycle() -> None:
