@@ -389,12 +389,9 @@ class _Verifier:
         deadline = time.monotonic() + timeout
         server: subprocess.Popen[str] | None = None
         while True:
-            sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-            try:
-                sock.connect(str(path))
+            sock = _dial(path)
+            if sock is not None:
                 return sock
-            except (FileNotFoundError, ConnectionRefusedError):
-                sock.close()
             if server is None:
                 path.unlink(missing_ok=True)  # a stale socket of a server that died
                 server = self._spawn(command, detached=True)
@@ -442,26 +439,41 @@ class _Verifier:
         self._log_file.close()
 
 
+def _dial(path: Path) -> socket.socket | None:
+    """A connection to the verifier's socket `path`; None when none listens there (no
+    file, or a stale one left by a verifier that died). Any other failure (the path
+    unusable, permission denied) is a set-up error, not "no verifier": starting one
+    would fail on the same path."""
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        sock.connect(str(path))
+    except (FileNotFoundError, ConnectionRefusedError):
+        sock.close()
+        return None
+    except OSError as err:
+        sock.close()
+        raise VerifySetupError(f"error: cannot reach the Nagini verifier's socket {path}: "
+                               f"{err.strerror or err}") from None
+    return sock
+
+
 def answers(path: Path) -> bool:
-    """Whether a verifier listens on the socket `path` (a stale file left by one that died
-    does not count)."""
-    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as sock:
-        try:
-            sock.connect(str(path))
-        except OSError:
-            return False
+    """Whether a verifier listens on the socket `path`."""
+    sock = _dial(path)
+    if sock is None:
+        return False
+    sock.close()
     return True
 
 
 def stop_warm(install: NaginiInstall, jobs: int = 2, errors: int = 0) -> bool:
     """Stops the kept-warm verifier for these options; whether one was running."""
     path = warm_socket(install, jobs, errors)
-    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as sock:
-        try:
-            sock.connect(str(path))
-        except (FileNotFoundError, ConnectionRefusedError):
-            path.unlink(missing_ok=True)
-            return False
+    dialled = _dial(path)
+    if dialled is None:
+        path.unlink(missing_ok=True)
+        return False
+    with dialled as sock:
         sock.sendall(b'{"stop": true}\n')
         sock.shutdown(socket.SHUT_WR)
         while sock.recv(4096):  # the hello, then EOF once it has stopped

@@ -230,6 +230,27 @@ def test_set_up_errors_are_one_line_exit_2(tmp_path: Path) -> None:
         assert (out.returncode, out.stdout, out.stderr) == (2, "", message + "\n"), args
 
 
+def test_an_unusable_verifier_socket_is_a_set_up_error(tmp_path: Path) -> None:
+    """A socket path the system refuses (here: longer than a Unix socket address holds,
+    from a long TMPDIR) is one clear error and exit 2 for the run and for --stop-warm,
+    not a traceback and not "no verifier running"."""
+    long_tmp = tmp_path / ("d" * 110)
+    long_tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(long_tmp)}
+    tree = tmp_path / "tree"
+    tree.mkdir()
+    shutil.copy(DATA / "limits.py", tree)
+    for args in (("--stop-warm", "--jobs", "1"),
+                 (str(tree), "--jobs", "1", "--cache-dir", str(tmp_path / "cache"),
+                  "--keep-warm", "60")):
+        out = hprl_verify(*args, env=env)
+        assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
+        last = out.stderr.splitlines()[-1]
+        assert last.startswith("error: cannot reach the Nagini verifier's socket "
+                               f"{long_tmp}/hprl-verify-"), out.stderr
+        assert last.endswith(": AF_UNIX path too long"), out.stderr
+
+
 def test_keep_warm_serves_the_next_run_and_stops_on_request(tmp_path: Path) -> None:
     """--keep-warm leaves the verifier on its socket (a stale socket file from a dead
     server is replaced); the next run is served warm, without a JVM start, with the same
