@@ -259,6 +259,34 @@ def test_handover_places_lie_in_the_followers_start_ranges() -> None:
         assert change.START_S[0] <= LANE_CHANGE_AT <= change.START_S[1]
 
 
+@pytest.mark.parametrize(("turn", "speed"), list(itertools.product(
+    (TownLeftTurn, TownRightTurn), (1.0, 5.0, 10.0))))
+def test_a_turn_can_start_from_the_farthest_corner_of_its_initiation_set(
+        turn: type[TownLeftTurn | TownRightTurn], speed: float) -> None:
+    """Table 1 lets a turn only steer towards its side, so it turns from its first step.
+    From the farthest start, 0.4 m and 0.05 rad towards the inside at the speed bound's
+    either end, the least steer (the least it can turn) must keep it on the road through
+    the junction: otherwise no policy could do the turn from there."""
+    env = turn()
+    env.reset(seed=0)
+    approach = env.road.network.get_lane(env.ego.lane_index)
+    s = approach.length - StopLine.LENGTH - env.ego.LENGTH / 2 - turn.START_BEFORE[1]
+    inside = -1.0 if turn is TownLeftTurn else 1.0  # +lat and +heading are rightwards
+    box = OPTIONS[turn.NAME].initiation
+    env.ego.position = approach.position(s, inside * box.offset[1])
+    env.ego.heading = float(approach.heading_at(s)) + inside * box.closing[1]
+    env.ego.speed = speed
+    for vehicle in [v for v in env.road.vehicles if v is not env.ego]:
+        env.road.vehicles.remove(vehicle)  # the road's geometry alone
+    least = min(turn.STEER, key=abs)
+    for _ in range(turn.TIME_LIMIT):
+        _, _, terminated, _, _ = env.step(np.array([turn.THROTTLE[0], least]))
+        assert not env.is_off_road(), (env.ego.lane_index, env.ego.position)
+        if terminated:
+            break
+    assert env._goal_reached()
+
+
 @pytest.mark.parametrize("chain", ["change_left_lane>drive_straight",
                                    "right_turn>drive_straight", "drive_straight>right_turn",
                                    "drive_straight>change_right_lane>drive_straight"])

@@ -222,7 +222,7 @@ class TownOptionEnv(TownEnv):
 
 
 class TownDriveStraight(TownOptionEnv):
-    """From anywhere on a feed lane to the handover point 3 m before the stop line, or
+    """From anywhere on a feed lane to the handover point 2 m before the stop line, or
     back to the program where it must brake (this agent cannot: Table 1's throttle is
     0.2-1 and there is no brake): a lead within SAFE_GAP_LON (property 2), or a red light,
     or a yellow one it can still stop for, within RED_HANDOVER of the stop line
@@ -243,7 +243,9 @@ class TownDriveStraight(TownOptionEnv):
     OBS_BOUNDS = ((*DriveStraightEnv.OBS_BOUNDS[0], -np.pi),
                   (*DriveStraightEnv.OBS_BOUNDS[1], np.pi))
     ROUTES = (("S.s", "S.n"), ("S.w", "U.e"), ("U.s", "U.n"), ("U.e", "S.s"))
-    HANDOVER_BEFORE = 3.0  # m, front bumper to the stop line
+    #: m, front bumper to the stop line where a turn takes over: no farther than a turn
+    #: can start from (`_TownTurn.START_BEFORE`)
+    HANDOVER_BEFORE = 2.0
     DX_TARGET = 0
     TIME_LIMIT = SPECS["drive_straight"][1]
     LEAD_GAP = (2.0, 30.0)  # m, start bumper gap above SAFE_GAP_LON (initiation: D_lon)
@@ -396,8 +398,14 @@ class _TownTurn(TownOptionEnv):
     OBS_NAMES, OBS_BOUNDS = LeftTurnEnv.OBS_NAMES, LeftTurnEnv.OBS_BOUNDS
     THROTTLE = LeftTurnEnv.THROTTLE
     DX_TARGET = 1
-    #: m, front bumper to the stop line at the start: covers drive_straight's handover
-    START_BEFORE = (0.0, 3.0)
+    #: m, front bumper to the stop line at the start: covers drive_straight's handover.
+    #: No farther: a turn steers at least 0.2 towards its side from the start (Table 1),
+    #: so it is already turning on the approach. From 2-3 m before the line, 0.05 rad and
+    #: 0.4 m towards the inside (the corner of the initiation set), even the least steer
+    #: cuts inside the left-turn arc off the road (9.6% of 500 starts drawn in that band;
+    #: none from 0-2 m; from 2 m the corner clears the edge by 0.07 m), and the models
+    #: failed more there. drive_straight hands over at 2 m: at ≤ 10 m/s it ends 0-2 m.
+    START_BEFORE = (0.0, 2.0)
     CROSS_PROBABILITY = 0.7
     ENTER_TIME = 3.5  # s, the longest the ego takes from its start into the junction box
     TIME_LIMIT = SPECS["left_turn"][1]
