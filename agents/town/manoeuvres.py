@@ -468,6 +468,10 @@ class _TownTurn(TownOptionEnv):
 class TownLeftTurn(_TownTurn):
     NAME, PAPER_ENV, STEER = "left_turn", LeftTurnEnv, LeftTurnEnv.STEER
     ROUTES = (("S.s", "S.w"), ("U.s", "S.s"))
+    #: 11 steer levels, 0.03 apart (ours; the scene env's 6 are 0.06 apart): the DQN's
+    #: misses on 6 reached the exit lane 0.00-0.06 rad short of drive_straight's heading
+    #: bound (94.7% of 1000 validation starts; on 11, 96.8%)
+    DQN_BINS = (3, 11)
 
 
 class TownRightTurn(_TownTurn):
