@@ -31,6 +31,7 @@ from hprl.agents.town.manoeuvres import (
     TownLeftTurn,
     TownOptionEnv,
     TownRightTurn,
+    short_of_line,
 )
 from hprl.agents.town.options import FOLLOWERS, OPTIONS, handover_gaps
 from hprl.agents.town.perception import route_lead_gap
@@ -269,13 +270,12 @@ def test_a_turn_can_start_from_the_farthest_corner_of_its_initiation_set(
     the junction: otherwise no policy could do the turn from there."""
     env = turn()
     env.reset(seed=0)
-    approach = env.road.network.get_lane(env.ego.lane_index)
-    s = approach.length - StopLine.LENGTH - env.ego.LENGTH / 2 - turn.START_BEFORE[1]
+    approach = env.ego.lane_index
     inside = -1.0 if turn is TownLeftTurn else 1.0  # +lat and +heading are rightwards
     box = OPTIONS[turn.NAME].initiation
-    env.ego.position = approach.position(s, inside * box.offset[1])
-    env.ego.heading = float(approach.heading_at(s)) + inside * box.closing[1]
-    env.ego.speed = speed
+    env.place(env.ego, approach, short_of_line(env.road.network.get_lane(approach),
+                                               turn.START_BEFORE[1]),
+              inside * box.offset[1], inside * box.closing[1], speed)
     for vehicle in [v for v in env.road.vehicles if v is not env.ego]:
         env.road.vehicles.remove(vehicle)  # the road's geometry alone
     least = min(turn.STEER, key=abs)

@@ -15,6 +15,7 @@ from dataclasses import replace
 from typing import Any, ClassVar, cast
 
 import numpy as np
+from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex
 
 from hprl.agents.control import (
@@ -57,6 +58,11 @@ LANE_CHANGE_AT = 30.0
 #: m, free target-lane gap a tight-lead start gets: C_EPS plus a car length of slack (ours)
 C_EPS_ROOM = 14.0
 
+
+def short_of_line(approach: AbstractLane, gap: float) -> float:
+    """s on `approach` of the ego's centre with its front bumper `gap` m short of the stop
+    line (where drive_straight hands over, a turn starts, a red light stops it)."""
+    return float(approach.length - StopLine.LENGTH - TownEgo.LENGTH / 2 - gap)
 
 class TownOptionEnv(TownEnv):
     """Common start sampling and termination; subclasses say where and towards what."""
@@ -327,8 +333,7 @@ class TownDriveStraight(TownOptionEnv):
             return CAP
         light = own_light(self.road, self.ego)
         lane = self.road.network.get_lane(self.goal_lane)
-        line = float(lane.length - StopLine.LENGTH - self.ego.LENGTH / 2
-                     - lane.local_coordinates(self.ego.position)[0])
+        line = float(short_of_line(lane, 0.0) - lane.local_coordinates(self.ego.position)[0])
         if light == "red" or (light == "yellow" and self._stop_distance() <= line):
             return line
         return CAP
@@ -370,8 +375,7 @@ class TownDriveStraight(TownOptionEnv):
         for i in range(leg, len(route)):
             lane = self.road.network.get_lane(route[i])
             if route[i] in self.road.town.by_approach:
-                return route[i], (float(lane.length) - StopLine.LENGTH
-                                  - self.HANDOVER_BEFORE - TownEgo.LENGTH / 2)
+                return route[i], short_of_line(lane, self.HANDOVER_BEFORE)
             if i + 1 < len(route) and route[i + 1][:2] == route[i][:2]:
                 return route[i], LANE_CHANGE_AT
         last = self.road.network.get_lane(route[-1])
@@ -415,8 +419,8 @@ class _TownTurn(TownOptionEnv):
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
         approach = self.road.network.get_lane(route[1])
-        return route, 1, float(approach.length - StopLine.LENGTH - TownEgo.LENGTH / 2
-                               - self.np_random.uniform(*self.START_BEFORE))
+        return route, 1, short_of_line(approach,
+                                       float(self.np_random.uniform(*self.START_BEFORE)))
 
     def _build(self) -> None:
         super()._build()
@@ -470,7 +474,7 @@ class TownLeftTurn(_TownTurn):
     ROUTES = (("S.s", "S.w"), ("U.s", "S.s"))
     #: 11 steer levels, 0.03 apart (ours; the scene env's 6 are 0.06 apart): the DQN's
     #: misses on 6 reached the exit lane 0.00-0.06 rad short of drive_straight's heading
-    #: bound (94.7% of 1000 validation starts; on 11, 96.8%)
+    #: bound (94.7% of 1000 validation starts; on 11, 96.8% and 99.3% for two seeds)
     DQN_BINS = (3, 11)
 
 
