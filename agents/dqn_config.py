@@ -24,4 +24,5 @@ HYPERPARAMS: dict[str, Any] = {
     "target_update_interval": 500,  # ours
     "train_freq": 1,
     "gradient_steps": 1,
+    "n_steps": 1,  # paper: one-step Q-learning targets (SB3's n-step returns when > 1)
 }

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -52,7 +53,12 @@ def load_model(agent: str, algo: str, path: Path | None = None,
         raise ModelError(f"model file not found: {path}")
     env = learner_env(agent, algo, scene)
     try:
-        model = ALGOS[algo].load(path, device="cpu")
+        with warnings.catch_warnings():
+            # SB3 2.9 saves the NStepReplayBuffer it chose for an n-step DQN and then warns,
+            # loading it, that n_steps is ignored for a custom buffer (DLR-RM/
+            # stable-baselines3#2274): the buffer is the right one, and playing needs none.
+            warnings.filterwarnings("ignore", r"`n_steps=\d+` is ignored because a custom")
+            model = ALGOS[algo].load(path, device="cpu")
     except Exception as exc:
         raise ModelError(f"{path}: not a loadable {algo} model ({exc})") from exc
     for kind, mine, theirs in (("observation", model.observation_space, env.observation_space),

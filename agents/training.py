@@ -44,7 +44,7 @@ def learner_env(name: str, algo: str, scene: str = "scenes") -> gym.Env[Any, Any
 
 
 TUNABLE = ("learning_rate", "exploration_fraction", "exploration_final_eps",
-           "target_update_interval", "batch_size", "gamma", "tau", "learning_starts")
+           "target_update_interval", "batch_size", "gamma", "tau", "learning_starts", "n_steps")
 
 
 def hyperparams(algo: str, overrides: Mapping[str, float] | None = None) -> dict[str, Any]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
@@ -83,6 +84,8 @@ def test_cli_train_then_eval_json(tmp_path: Path) -> None:
     (["train", "left_turn", "--set", "batch_size=6.5"], "'batch_size' is a whole number"),
     (["train", "left_turn", "--algo", "ddpg", "--set", "exploration_fraction=0.5"],
      "'exploration_fraction' cannot be set for ddpg"),
+    (["train", "left_turn", "--algo", "ddpg", "--set", "n_steps=3"],
+     "'n_steps' cannot be set for ddpg"),
     (["train", "left_turn", "--select-seed", str(2**32 - 50), "--select-every", "5"],
      "--select-seed: seed 4294967246 (with the 99 after it) is out of range"),
     (["eval"], "missing AGENT (or --chain A,B,...)"),
@@ -111,14 +114,16 @@ def test_checkpoint_selection_keeps_the_best_on_validation_seeds(tmp_path: Path)
     out = tmp_path / "m.zip"
     res = runner.invoke(app, ["train", "change_right_lane", "--steps", "900", "--select-every",
                               "300", "--out", str(out), "--set", "learning_rate=0.0005",
-                              "--scene", "town"])
+                              "--set", "n_steps=3", "--scene", "town"])
     assert res.exit_code == 0, res.output
     log = json.loads((tmp_path / "m.selection.json").read_text())
     assert [r["steps"] for r in log] == [300, 600, 900]
     assert {r["first_seed"] for r in log} == {5000} and {r["episodes"] for r in log} == {100}
     best = max(log, key=lambda r: (r["success_rate"], -r["collision_rate"], r["mean_return"]))
-    model = load_model("change_right_lane", "dqn", out, scene="town")
-    assert model.learning_rate == 0.0005
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an n-step model loads without SB3's false alarm
+        model = load_model("change_right_lane", "dqn", out, scene="town")
+    assert model.learning_rate == 0.0005 and model.n_steps == 3
     again = evaluate(model, "change_right_lane", "dqn", 100, 5000, "town")
     assert again.as_dict() | {"steps": best["steps"]} == best
 

@@ -75,7 +75,7 @@ def program_stop(env: TownOptionEnv) -> bool:
         if not env.program_takes_over():
             return resume.contains(*env.handover_state(env.ego.lane_index))
         env.step(env.program_control())
-        if env.ego.crashed or not env.ego.on_road:
+        if env.ego.crashed or env.is_off_road():  # the envs' own off-road test
             return False
     return False
 
