@@ -3,7 +3,8 @@ cache, no JVM) and a run with one module changed (one that no other imports), ea
 user runs the command; then the same with `--keep-warm` (the verifier outlives each run),
 where "changed" is also a code change: a local variable of the module renamed, so the
 method that holds it is verified again (ViperServer's per-member cache may answer a
-comment-only change from the members it already proved).
+comment-only change from the members it already proved); and, warm, each other module
+changed in turn.
 
     .venv/bin/python benchmarks/bench_verify.py [DIR]
 
@@ -99,6 +100,10 @@ def main() -> None:
             changed.write_text(changed.read_text() + "# changed\n")
             w_one, s_w_one = _timed(tree, warm_cache, *warm_args)
             w_code = _timed(tree, warm_cache, *warm_args)[0] if _rename_local(changed) else None
+            w_each = {}  # every other module changed in turn (a comment), warm
+            for m in (m.path for m in modules if m.path != changed):
+                m.write_text(m.read_text() + "# changed\n")
+                w_each[m.name] = _timed(tree, warm_cache, *warm_args)[0]
         finally:
             subprocess.run([str(BIN / "hprl-verify"), "--stop-warm"], capture_output=True,
                            check=False)
@@ -119,6 +124,9 @@ def main() -> None:
         print(f"one module changed (code)      {w_code:7.2f} s  (a local renamed)")
         print(f"ratio code-changed warm / cold {w_code / cold:.3f}")
     print(f"ratio comment-changed warm / cold {w_one / cold:.3f}")
+    for name, seconds in w_each.items():
+        print(f"{name} changed (comment), warm {seconds:7.2f} s  "
+              f"ratio to cold {seconds / cold:.3f}")
 
 
 if __name__ == "__main__":
