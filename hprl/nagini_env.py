@@ -104,6 +104,16 @@ def check_java() -> None:
             "Java 11+): install a JDK, e.g. `apt-get install openjdk-17-jre-headless`")
 
 
+def check_z3() -> None:
+    """Nagini's Silicon runs the z3 named by $Z3_EXE when it is set; a wrong one would
+    only show as a verifier error per module, with the reason in ViperServer's journal."""
+    z3 = os.environ.get("Z3_EXE")
+    if z3 and not (Path(z3).is_file() and os.access(z3, os.X_OK)):
+        raise VerifySetupError(
+            f"error: Z3_EXE={z3} is not an executable file (the prover Nagini's Silicon "
+            f"runs): fix it, or unset Z3_EXE to use the z3 installed with Nagini")
+
+
 def _requirements_digest() -> str:
     return hashlib.sha256(REQUIREMENTS.read_bytes()).hexdigest()
 

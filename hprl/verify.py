@@ -31,7 +31,14 @@ from enum import StrEnum
 from pathlib import Path
 from typing import IO, Any
 
-from hprl.nagini_env import NAGINI_VERSION, SERVER, NaginiInstall, VerifySetupError, check_java
+from hprl.nagini_env import (
+    NAGINI_VERSION,
+    SERVER,
+    NaginiInstall,
+    VerifySetupError,
+    check_java,
+    check_z3,
+)
 
 OPTIONS: dict[str, Any] = {"float_encoding": "real", "number_of_errors_to_report": 0,
                            "backend": "silicon"}  # what nagini_server.py runs with
@@ -530,6 +537,7 @@ def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
             todo[index] = (module, key)
     if todo:
         check_java()
+        check_z3()
         errors = options["number_of_errors_to_report"]
         warm = keep_warm > 0 and answers(warm_socket(nagini, jobs, errors))
         echo(f"hprl-verify: {'using the warm' if warm else 'starting'} Nagini "

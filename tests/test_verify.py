@@ -215,6 +215,11 @@ def test_set_up_errors_are_one_line_exit_2(tmp_path: Path) -> None:
          "error: Java not found on PATH or in $JAVA_HOME (Nagini's Viper backends need "
          "Java 11+): install a JDK, e.g. `apt-get install openjdk-17-jre-headless`"),
     ]
+    cases.append(((str(fresh), "--cache-dir", str(tmp_path / "cache")),
+                  {**os.environ, "Z3_EXE": str(tmp_path / "z3")},
+                  f"error: Z3_EXE={tmp_path / 'z3'} is not an executable file (the prover "
+                  f"Nagini's Silicon runs): fix it, or unset Z3_EXE to use the z3 installed "
+                  f"with Nagini"))
     no_python = {**os.environ, "PATH": str(tmp_path / "empty-bin"),
                  "PYENV_ROOT": str(tmp_path / "no-pyenv"),
                  "HPRL_NAGINI_VENV": str(tmp_path / "venv")}  # not provisioned yet
