@@ -101,9 +101,9 @@ def main() -> None:
             w_one, s_w_one = _timed(tree, warm_cache, *warm_args)
             w_code = _timed(tree, warm_cache, *warm_args)[0] if _rename_local(changed) else None
             w_each = {}  # every other module changed in turn (a comment), warm
-            for m in (m.path for m in modules if m.path != changed):
-                m.write_text(m.read_text() + "# changed\n")
-                w_each[m.name] = _timed(tree, warm_cache, *warm_args)[0]
+            for other in (m.path for m in modules if m.path != changed):
+                other.write_text(other.read_text() + "# changed\n")
+                w_each[other.name] = _timed(tree, warm_cache, *warm_args)[0]
         finally:
             subprocess.run([str(BIN / "hprl-verify"), "--stop-warm"], capture_output=True,
                            check=False)

@@ -64,6 +64,7 @@ def short_of_line(approach: AbstractLane, gap: float) -> float:
     line (where drive_straight hands over, a turn starts, a red light stops it)."""
     return float(approach.length - StopLine.LENGTH - TownEgo.LENGTH / 2 - gap)
 
+
 class TownOptionEnv(TownEnv):
     """Common start sampling and termination; subclasses say where and towards what."""
 
