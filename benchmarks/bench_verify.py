@@ -25,6 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from hprl.mutants import ENTRY
 from hprl.nagini_env import VerifySetupError
 from hprl.verify import dependencies, discover
 
@@ -63,12 +64,13 @@ def _timed(tree: Path, cache: Path, *extra: str) -> tuple[float, dict[str, objec
     return seconds, summary
 
 
-def _rename_local(path: Path) -> bool:
-    """Rename the first local variable of a non-@Pure function (a code change that keeps
-    the proof); False when the module has none."""
+def _rename_local(path: Path, function: str | None = None) -> bool:
+    """Rename the first local variable of a non-@Pure function (the first that has one,
+    or `function`): a code change that keeps the proof; False when there is none."""
     text = path.read_text()
     for node in ast.walk(ast.parse(text)):
-        if isinstance(node, ast.FunctionDef) and not node.decorator_list:
+        if (isinstance(node, ast.FunctionDef) and not node.decorator_list
+                and function in (None, node.name)):
             names = [n.id for n in ast.walk(node)
                      if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)]
             if names:
@@ -100,6 +102,8 @@ def main() -> None:
             changed.write_text(changed.read_text() + "# changed\n")
             w_one, s_w_one = _timed(tree, warm_cache, *warm_args)
             w_code = _timed(tree, warm_cache, *warm_args)[0] if _rename_local(changed) else None
+            w_entry = (_timed(tree, warm_cache, *warm_args)[0]  # a generated shield's entry
+                       if _rename_local(changed, ENTRY) else None)
             w_each = {}  # every other module changed in turn (a comment), warm
             for other in (m.path for m in modules if m.path != changed):
                 other.write_text(other.read_text() + "# changed\n")
@@ -123,6 +127,9 @@ def main() -> None:
     if w_code is not None:
         print(f"one module changed (code)      {w_code:7.2f} s  (a local renamed)")
         print(f"ratio code-changed warm / cold {w_code / cold:.3f}")
+    if w_entry is not None:
+        print(f"one module changed (code)      {w_entry:7.2f} s  (a local of {ENTRY} renamed)")
+        print(f"ratio entry-changed warm / cold {w_entry / cold:.3f}")
     print(f"ratio comment-changed warm / cold {w_one / cold:.3f}")
     for name, seconds in w_each.items():
         print(f"{name} changed (comment), warm {seconds:7.2f} s  "

@@ -23,6 +23,7 @@ from hprl.nagini_env import NaginiInstall
 from hprl.verify import ModuleResult, Status, default_cache_dir, run
 
 ENTRY = "check_functional_safety"
+REPAIR = "repair"  # the candidate chain the entry calls
 OPERATORS = ("drop-override", "negate-condition", "flip-comparison", "shift-threshold",
              "repair-constant", "skip-update", "corrupt-update", "swap-table")
 _FLIP = {ast.GtE: ">", ast.Gt: ">=", ast.LtE: "<", ast.Lt: "<=", ast.Eq: "!=", ast.NotEq: "=="}
@@ -127,24 +128,25 @@ def mutants(source: str) -> list[Mutant]:
     tree = ast.parse(source)
     text = _Text(source)
     functions = {f.name: f for f in tree.body if isinstance(f, ast.FunctionDef)}
-    if ENTRY not in functions:
-        raise ValueError(f"not a generated shield: no {ENTRY}()")
-    found = [*_overrides(text, functions[ENTRY]), *_obligations(text, functions.get("met")),
+    if ENTRY not in functions or REPAIR not in functions:
+        raise ValueError(f"not a generated shield: no {ENTRY}() and {REPAIR}()")
+    found = [*_overrides(text, functions[REPAIR]), *_obligations(text, functions.get("met")),
              *_atoms(text, [f for n, f in functions.items() if n.startswith("atom_")]),
-             *_repairs(text, functions[ENTRY]),
+             *_repairs(text, functions[REPAIR]),
              *_updates(text, functions[ENTRY]),
              *_tables(text, [f for n, f in functions.items() if n.startswith("next_")])]
     rank = {op: i for i, op in enumerate(OPERATORS)}
     return sorted(found, key=lambda m: (rank[m.operator], m.line, m.description))
 
 
-def _overrides(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
-    """Each `if winning(...): return ...` of the entry: deleted, and negated."""
-    for stmt in entry.body:
+def _overrides(text: _Text, repair: ast.FunctionDef) -> Iterator[Mutant]:
+    """Each `if met(...): return ...` (or `if winning(...)`) of the repair chain: deleted,
+    and negated."""
+    for stmt in repair.body:
         if isinstance(stmt, ast.If):
             ret = stmt.body[0]
-            assert isinstance(ret, ast.Return) and isinstance(ret.value, ast.Tuple)
-            what = ast.unparse(ret.value.elts[1])  # the control it returns
+            assert isinstance(ret, ast.Return) and ret.value is not None
+            what = ast.unparse(ret.value)  # the control it returns
             yield Mutant("drop-override", stmt.lineno, f"delete the branch returning {what}",
                          text.delete_lines(stmt))
             yield Mutant("negate-condition", stmt.lineno,
@@ -181,9 +183,9 @@ def _atoms(text: _Text, atoms: list[ast.FunctionDef]) -> Iterator[Mutant]:
                              text.replace(node, repr(_shifted(value))))
 
 
-def _repairs(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
+def _repairs(text: _Text, repair: ast.FunctionDef) -> Iterator[Mutant]:
     """Each constant of each repair `rK = Control(...)` shifted by `SHIFT`."""
-    for stmt in entry.body:
+    for stmt in repair.body:
         if (isinstance(stmt, ast.Assign) and isinstance(stmt.value, ast.Call)
                 and isinstance(stmt.value.func, ast.Name) and stmt.value.func.id == "Control"):
             target = ast.unparse(stmt.targets[0])
@@ -196,24 +198,18 @@ def _repairs(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
 
 
 def _updates(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
-    """In the pass-through `return State(...)`, each monitor's update skipped (its old
-    state kept); in the final one, each corrupted (the initial state 0 instead)."""
-    returns = [n for n in ast.walk(entry) if isinstance(n, ast.Return)
-               and isinstance(n.value, ast.Tuple) and isinstance(n.value.elts[0], ast.Call)]
-    if not returns:
-        return
-    returns.sort(key=lambda n: n.lineno)
-    for ret, operator in ((returns[0], "skip-update"), (returns[-1], "corrupt-update")):
-        state = ret.value.elts[0]  # type: ignore[union-attr]
-        assert isinstance(state, ast.Call)
-        for arg in state.args:
-            name = ast.unparse(arg)
-            # `next_<p>(s.<p>, o, c)` (product region) or a successor `<tag>_<p>` computed before
-            prop = (arg.func.id.removeprefix("next_") if isinstance(arg, ast.Call)
-                    and isinstance(arg.func, ast.Name) else name.split("_", 1)[1])
-            new = f"s.{prop}" if operator == "skip-update" else "0"
-            if new != name:
-                yield Mutant(operator, ret.lineno, f"State field {prop}: {name} -> {new}",
+    """In the entry's `return Step(State(...), sent)`, each monitor's update skipped (its
+    old state kept) and corrupted (the initial state 0 instead)."""
+    for ret in ast.walk(entry):
+        if not (isinstance(ret, ast.Return) and isinstance(ret.value, ast.Call)
+                and ret.value.args and isinstance(ret.value.args[0], ast.Call)):
+            continue
+        for arg in ret.value.args[0].args:  # `next_<p>(s.<p>, o, sent)`
+            assert isinstance(arg, ast.Call) and isinstance(arg.func, ast.Name)
+            prop = arg.func.id.removeprefix("next_")
+            for operator, new in (("skip-update", f"s.{prop}"), ("corrupt-update", "0")):
+                yield Mutant(operator, ret.lineno,
+                             f"State field {prop}: {ast.unparse(arg)} -> {new}",
                              text.replace(arg, new))
 
 

@@ -58,7 +58,7 @@ class _Module:
     def _block(self, body: list[ast.stmt], env: dict[str, Any]) -> Any:
         for i, st in enumerate(body):
             if isinstance(st, ast.Expr) and isinstance(st.value, ast.Call):
-                continue  # Requires / Ensures: contracts, not behaviour
+                continue  # Requires / Ensures, a lemma's call: contracts, not behaviour
             if isinstance(st, ast.Assign) and isinstance(st.targets[0], ast.Name):
                 env = {**env, st.targets[0].id: self._expr(st.value, env)}
             elif isinstance(st, ast.Return) and st.value is not None:
@@ -202,7 +202,8 @@ def bmc(spec: Spec, properties: tuple[str, ...], source: str, k: int = 20
         prop = {n: z3.Const(f"{n}@{i}", back.vars[n].sort()) for n in spec.controls}
         for n, v in {**obs, **prop}.items():
             solver.add(*back.domain_of(n, v))
-        state, sent = module.call("check_functional_safety", [state, obs, prop])
+        step = module.call("check_functional_safety", [state, obs, prop])
+        state, sent = step["state"], step["control"]
         step_back = _StepZ3(spec, ctx, {**obs, **sent})
         walks.append(Interpreter(step_back, spec.signals, spec.consts, spec.props))
         steps_obs.append(obs)

@@ -58,7 +58,7 @@ class _Specifications(ast.NodeTransformer):
 
     def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
         self.generic_visit(node)
-        node.body = node.body or [ast.Pass()]  # a function of contracts only
+        node.body = node.body or [ast.copy_location(ast.Pass(), node)]  # a lemma
         return node
 
 
@@ -141,7 +141,8 @@ class Shield:
                 raise SignalError(f"control {name!r}: {problem}")
         c = self.module.Control(**{n: values[n] for n, _ in self._controls})
         before = self.state
-        self.state, sent = self.module.check_functional_safety(before, o, c)
+        step = self.module.check_functional_safety(before, o, c)
+        self.state, sent = step.state, step.control
         if sent is c:
             return Decision(proposed, ())
         moved = tuple(p for p, step in self._next

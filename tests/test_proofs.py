@@ -46,7 +46,7 @@ def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) ->
                       "interacting/interacting_shield.py": "proved",
                       "mutant/driving_shield.py": "failed"}, out.stderr
     assert out.returncode == 1
-    assert "Postcondition of check_functional_safety might not hold" in out.stdout + out.stderr
+    assert "Postcondition of repair might not hold" in out.stdout + out.stderr
     assert certified(tree / "driving_shield.py") and not certified(bad / "driving_shield.py")
 
     shield = Shield.load(tree / "driving_shield.py", SPEC)
@@ -117,8 +117,10 @@ def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive
 
     source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
     lines = source.splitlines(keepends=True)
-    # the contracts that restate the spec are those over the obligations `active_<i>`
-    weak = "".join(x for x in lines if not (x.startswith("    Ensures(") and "active_" in x))
+    # the contracts that restate the spec are those over the obligations `active_<i>` and
+    # `allowed` (which is written with them)
+    weak = "".join(x for x in lines if not (x.startswith("    Ensures(")
+                                            and ("active_" in x or "allowed(" in x)))
     assert weak != source
     (tree / "driving_shield.py").write_text(weak, encoding="utf-8")
     outcomes = run_mutants([tree / "driving_shield.py"],

@@ -202,7 +202,8 @@ def test_repair_values_are_inside_the_declared_ranges() -> None:
                 and -1 <= w["steer"] <= 1)  # type: ignore[operator]
     assert all(inside(dict(w)) for w in ranged.game.ctrl.witness.values())
     assert not all(inside(dict(w)) for w in loose.game.ctrl.witness.values())
-    assert "Ensures(-1.0 <= Result()[1].steer and Result()[1].steer <= 1.0)" in ranged.source
+    sent = "Result().control.steer"
+    assert f"Ensures(-1.0 <= {sent} and {sent} <= 1.0)" in ranged.source
     shield = Shield(ranged.spec, ranged.game, ranged.source)
     d = shield.step({"light": "green"}, {"throttle": 0.2, "brake": 0.0, "steer": 0.0})
     assert d.interventions == ("q",) and -1 <= d.control["steer"] <= 1
@@ -326,7 +327,8 @@ def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() ->
     verdicts = {}
     for o, c in cex.steps:
         obs = module.Observation(**{**o, "light": members[str(o["light"])]})
-        state, sent = module.check_functional_safety(state, obs, module.Control(**c))
+        step = module.check_functional_safety(state, obs, module.Control(**c))
+        state, sent = step.state, step.control
         verdicts = monitor.step({**o, "throttle": sent.throttle, "brake": sent.brake,
                                  "steer": sent.steer})
     assert verdicts[cex.property] is Verdict.VIOLATED

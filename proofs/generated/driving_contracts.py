@@ -5,7 +5,6 @@ Import these in a controller's contracts and prove it with Nagini. Do not edit.
 """
 
 from dataclasses import dataclass
-from typing import Tuple
 
 from nagini_contracts.contracts import Ensures, Implies, Pure, Requires, Result
 

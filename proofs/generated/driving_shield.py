@@ -5,7 +5,6 @@ Proved with Nagini (`hprl-verify`); run by `hprl.shield` as it is. Do not edit.
 """
 
 from dataclasses import dataclass
-from typing import Tuple
 
 from nagini_contracts.contracts import Ensures, Implies, Pure, Requires, Result, isNaN
 
@@ -38,6 +37,12 @@ class State:
     lat_distance: int
     junction_priority: int
     lane_clearance: int
+
+
+@dataclass(frozen=True)
+class Step:
+    state: State
+    control: Control
 
 
 @Pure
@@ -109,11 +114,6 @@ def atom_10(o: Observation) -> bool:
 @Pure
 def next_red_light(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_6(o))), Result() == 1))
-    Ensures(Implies(s == 0 and ((atom_6(o))), Result() == 0))
-    Ensures(Implies(s == 1 and ((not atom_6(o)) or (atom_6(o) and atom_7(c))), Result() == 1))
-    Ensures(Implies(s == 1 and ((atom_6(o) and not atom_7(c))), Result() == 2))
-    Ensures(Implies(s == 2 and ((True)), Result() == 2))
     if s == 0:
         if (not atom_6(o)):
             return 1
@@ -130,12 +130,6 @@ def next_red_light(s: int, o: Observation, c: Control) -> int:
 @Pure
 def next_lon_distance(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_2(o))), Result() == 0))
-    Ensures(Implies(s == 0 and ((atom_2(o))), Result() == 1))
-    Ensures(Implies(s == 1 and ((not atom_2(o) and not atom_4(o) and not atom_9(c))), Result() == 2))
-    Ensures(Implies(s == 1 and ((atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c))), Result() == 1))
-    Ensures(Implies(s == 1 and ((not atom_2(o) and atom_4(o))), Result() == 0))
-    Ensures(Implies(s == 2 and ((True)), Result() == 2))
     if s == 0:
         if (not atom_2(o)):
             return 0
@@ -154,12 +148,6 @@ def next_lon_distance(s: int, o: Observation, c: Control) -> int:
 @Pure
 def next_lat_distance(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_1(o))), Result() == 0))
-    Ensures(Implies(s == 0 and ((atom_1(o))), Result() == 1))
-    Ensures(Implies(s == 1 and ((not atom_1(o) and not atom_5(o) and not atom_8(c))), Result() == 2))
-    Ensures(Implies(s == 1 and ((atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c))), Result() == 1))
-    Ensures(Implies(s == 1 and ((not atom_1(o) and atom_5(o))), Result() == 0))
-    Ensures(Implies(s == 2 and ((True)), Result() == 2))
     if s == 0:
         if (not atom_1(o)):
             return 0
@@ -178,13 +166,6 @@ def next_lat_distance(s: int, o: Observation, c: Control) -> int:
 @Pure
 def next_junction_priority(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_3(o)) or (atom_3(o) and not atom_10(o))), Result() == 0))
-    Ensures(Implies(s == 0 and ((atom_3(o) and not atom_7(c) and atom_10(o))), Result() == 1))
-    Ensures(Implies(s == 0 and ((atom_3(o) and atom_7(c) and atom_10(o))), Result() == 2))
-    Ensures(Implies(s == 1 and ((True)), Result() == 1))
-    Ensures(Implies(s == 2 and ((not atom_3(o))), Result() == 0))
-    Ensures(Implies(s == 2 and ((atom_3(o) and not atom_7(c))), Result() == 1))
-    Ensures(Implies(s == 2 and ((atom_3(o) and atom_7(c))), Result() == 2))
     if s == 0:
         if (not atom_3(o)) or (atom_3(o) and not atom_10(o)):
             return 0
@@ -205,13 +186,6 @@ def next_junction_priority(s: int, o: Observation, c: Control) -> int:
 @Pure
 def next_lane_clearance(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_0(o) and not atom_4(o)) or (atom_0(o))), Result() == 0))
-    Ensures(Implies(s == 0 and ((not atom_0(o) and atom_4(o) and not atom_7(c))), Result() == 1))
-    Ensures(Implies(s == 0 and ((not atom_0(o) and atom_4(o) and atom_7(c))), Result() == 2))
-    Ensures(Implies(s == 1 and ((True)), Result() == 1))
-    Ensures(Implies(s == 2 and ((not atom_0(o) and not atom_7(c))), Result() == 1))
-    Ensures(Implies(s == 2 and ((atom_0(o))), Result() == 0))
-    Ensures(Implies(s == 2 and ((not atom_0(o) and atom_7(c))), Result() == 2))
     if s == 0:
         if (not atom_0(o) and not atom_4(o)) or (atom_0(o)):
             return 0
@@ -281,6 +255,17 @@ def active_6(s: State, o: Observation) -> bool:
 
 
 @Pure
+def allowed(s: State, o: Observation, c: Control) -> bool:
+    return ((not active_0(s, o) or (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0)))
+            and (not active_1(s, o) or ((c.brake == 1.0) and (c.throttle == 0.0)))
+            and (not active_2(s, o) or (c.steer == 0.0))
+            and (not active_3(s, o) or (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0)))
+            and (not active_4(s, o) or (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0)))
+            and (not active_5(s, o) or (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0)))
+            and (not active_6(s, o) or (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0))))
+
+
+@Pure
 def met(s: State, o: Observation, c: Control) -> bool:
     return ((not (s.red_light == 1 and atom_6(o)) or atom_7(c))
             and (not (s.lon_distance == 1 and not atom_2(o) and not atom_4(o)) or atom_9(c))
@@ -291,7 +276,80 @@ def met(s: State, o: Observation, c: Control) -> bool:
             and (not (s.lane_clearance == 2 and not atom_0(o)) or atom_7(c)))
 
 
-def check_functional_safety(s: State, o: Observation, proposed: Control) -> Tuple[State, Control]:
+def table_red_light(s: int, o: Observation, c: Control) -> None:
+    Requires(0 <= s and s < 3)
+    Ensures(Implies(s == 0 and ((not atom_6(o))), next_red_light(s, o, c) == 1))
+    Ensures(Implies(s == 0 and ((atom_6(o))), next_red_light(s, o, c) == 0))
+    Ensures(Implies(s == 1 and ((not atom_6(o)) or (atom_6(o) and atom_7(c))), next_red_light(s, o, c) == 1))
+    Ensures(Implies(s == 1 and ((atom_6(o) and not atom_7(c))), next_red_light(s, o, c) == 2))
+    Ensures(Implies(s == 2 and ((True)), next_red_light(s, o, c) == 2))
+
+
+def table_lon_distance(s: int, o: Observation, c: Control) -> None:
+    Requires(0 <= s and s < 3)
+    Ensures(Implies(s == 0 and ((not atom_2(o))), next_lon_distance(s, o, c) == 0))
+    Ensures(Implies(s == 0 and ((atom_2(o))), next_lon_distance(s, o, c) == 1))
+    Ensures(Implies(s == 1 and ((not atom_2(o) and not atom_4(o) and not atom_9(c))), next_lon_distance(s, o, c) == 2))
+    Ensures(Implies(s == 1 and ((atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c))), next_lon_distance(s, o, c) == 1))
+    Ensures(Implies(s == 1 and ((not atom_2(o) and atom_4(o))), next_lon_distance(s, o, c) == 0))
+    Ensures(Implies(s == 2 and ((True)), next_lon_distance(s, o, c) == 2))
+
+
+def table_lat_distance(s: int, o: Observation, c: Control) -> None:
+    Requires(0 <= s and s < 3)
+    Ensures(Implies(s == 0 and ((not atom_1(o))), next_lat_distance(s, o, c) == 0))
+    Ensures(Implies(s == 0 and ((atom_1(o))), next_lat_distance(s, o, c) == 1))
+    Ensures(Implies(s == 1 and ((not atom_1(o) and not atom_5(o) and not atom_8(c))), next_lat_distance(s, o, c) == 2))
+    Ensures(Implies(s == 1 and ((atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c))), next_lat_distance(s, o, c) == 1))
+    Ensures(Implies(s == 1 and ((not atom_1(o) and atom_5(o))), next_lat_distance(s, o, c) == 0))
+    Ensures(Implies(s == 2 and ((True)), next_lat_distance(s, o, c) == 2))
+
+
+def table_junction_priority(s: int, o: Observation, c: Control) -> None:
+    Requires(0 <= s and s < 3)
+    Ensures(Implies(s == 0 and ((not atom_3(o)) or (atom_3(o) and not atom_10(o))), next_junction_priority(s, o, c) == 0))
+    Ensures(Implies(s == 0 and ((atom_3(o) and not atom_7(c) and atom_10(o))), next_junction_priority(s, o, c) == 1))
+    Ensures(Implies(s == 0 and ((atom_3(o) and atom_7(c) and atom_10(o))), next_junction_priority(s, o, c) == 2))
+    Ensures(Implies(s == 1 and ((True)), next_junction_priority(s, o, c) == 1))
+    Ensures(Implies(s == 2 and ((not atom_3(o))), next_junction_priority(s, o, c) == 0))
+    Ensures(Implies(s == 2 and ((atom_3(o) and not atom_7(c))), next_junction_priority(s, o, c) == 1))
+    Ensures(Implies(s == 2 and ((atom_3(o) and atom_7(c))), next_junction_priority(s, o, c) == 2))
+
+
+def table_lane_clearance(s: int, o: Observation, c: Control) -> None:
+    Requires(0 <= s and s < 3)
+    Ensures(Implies(s == 0 and ((not atom_0(o) and not atom_4(o)) or (atom_0(o))), next_lane_clearance(s, o, c) == 0))
+    Ensures(Implies(s == 0 and ((not atom_0(o) and atom_4(o) and not atom_7(c))), next_lane_clearance(s, o, c) == 1))
+    Ensures(Implies(s == 0 and ((not atom_0(o) and atom_4(o) and atom_7(c))), next_lane_clearance(s, o, c) == 2))
+    Ensures(Implies(s == 1 and ((True)), next_lane_clearance(s, o, c) == 1))
+    Ensures(Implies(s == 2 and ((not atom_0(o) and not atom_7(c))), next_lane_clearance(s, o, c) == 1))
+    Ensures(Implies(s == 2 and ((atom_0(o))), next_lane_clearance(s, o, c) == 0))
+    Ensures(Implies(s == 2 and ((not atom_0(o) and atom_7(c))), next_lane_clearance(s, o, c) == 2))
+
+
+def winning_kept(s: State, o: Observation, c: Control) -> None:
+    Requires(winning(s.red_light, s.lon_distance, s.lat_distance, s.junction_priority, s.lane_clearance))
+    Requires(0 <= s.red_light and s.red_light < 3)
+    Requires(0 <= s.lon_distance and s.lon_distance < 3)
+    Requires(0 <= s.lat_distance and s.lat_distance < 3)
+    Requires(0 <= s.junction_priority and s.junction_priority < 3)
+    Requires(0 <= s.lane_clearance and s.lane_clearance < 3)
+    Requires(met(s, o, c))
+    Ensures(winning(next_red_light(s.red_light, o, c), next_lon_distance(s.lon_distance, o, c), next_lat_distance(s.lat_distance, o, c), next_junction_priority(s.junction_priority, o, c), next_lane_clearance(s.lane_clearance, o, c)))
+
+
+def met_obliges(s: State, o: Observation, c: Control) -> None:
+    Requires(met(s, o, c))
+    Ensures(Implies(active_0(s, o), (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0))))
+    Ensures(Implies(active_1(s, o), ((c.brake == 1.0) and (c.throttle == 0.0))))
+    Ensures(Implies(active_2(s, o), (c.steer == 0.0)))
+    Ensures(Implies(active_3(s, o), (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0))))
+    Ensures(Implies(active_4(s, o), (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0))))
+    Ensures(Implies(active_5(s, o), (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0))))
+    Ensures(Implies(active_6(s, o), (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0))))
+
+
+def repair(s: State, o: Observation, proposed: Control) -> Control:
     Requires(winning(s.red_light, s.lon_distance, s.lat_distance, s.junction_priority, s.lane_clearance))
     Requires(0 <= s.red_light and s.red_light < 3)
     Requires(0 <= s.lon_distance and s.lon_distance < 3)
@@ -308,33 +366,64 @@ def check_functional_safety(s: State, o: Observation, proposed: Control) -> Tupl
     Requires(0.0 <= proposed.throttle and proposed.throttle <= 1.0)
     Requires(0.0 <= proposed.brake and proposed.brake <= 1.0)
     Requires(-1.0 <= proposed.steer and proposed.steer <= 1.0)
-    Ensures(0.0 <= Result()[1].throttle and Result()[1].throttle <= 1.0)
-    Ensures(0.0 <= Result()[1].brake and Result()[1].brake <= 1.0)
-    Ensures(-1.0 <= Result()[1].steer and Result()[1].steer <= 1.0)
-    Ensures(winning(Result()[0].red_light, Result()[0].lon_distance, Result()[0].lat_distance, Result()[0].junction_priority, Result()[0].lane_clearance))
-    Ensures(Result()[0].red_light == next_red_light(s.red_light, o, Result()[1]))
-    Ensures(Result()[0].lon_distance == next_lon_distance(s.lon_distance, o, Result()[1]))
-    Ensures(Result()[0].lat_distance == next_lat_distance(s.lat_distance, o, Result()[1]))
-    Ensures(Result()[0].junction_priority == next_junction_priority(s.junction_priority, o, Result()[1]))
-    Ensures(Result()[0].lane_clearance == next_lane_clearance(s.lane_clearance, o, Result()[1]))
-    Ensures(Implies(active_0(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(active_1(s, o), ((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0))))
-    Ensures(Implies(active_2(s, o), (Result()[1].steer == 0.0)))
-    Ensures(Implies(active_3(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(active_4(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(active_5(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(active_6(s, o), (((Result()[1].brake == 1.0) and (Result()[1].throttle == 0.0)) and (Result()[1].steer == 0.0))))
-    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result()[1].throttle == proposed.throttle))
-    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result()[1].brake == proposed.brake))
-    Ensures(Implies(not active_0(s, o) and not active_2(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result()[1].steer == proposed.steer))
-    Ensures(Implies(Implies(active_0(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_1(s, o), ((proposed.brake == 1.0) and (proposed.throttle == 0.0))) and Implies(active_2(s, o), (proposed.steer == 0.0)) and Implies(active_3(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_4(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_5(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))) and Implies(active_6(s, o), (((proposed.brake == 1.0) and (proposed.throttle == 0.0)) and (proposed.steer == 0.0))), Result()[1] is proposed))
+    Ensures(0.0 <= Result().throttle and Result().throttle <= 1.0)
+    Ensures(0.0 <= Result().brake and Result().brake <= 1.0)
+    Ensures(-1.0 <= Result().steer and Result().steer <= 1.0)
+    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().throttle == proposed.throttle))
+    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().brake == proposed.brake))
+    Ensures(Implies(not active_0(s, o) and not active_2(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().steer == proposed.steer))
+    Ensures(Implies(allowed(s, o, proposed), Result() is proposed))
+    Ensures(met(s, o, Result()))
     if met(s, o, proposed):
-        return State(next_red_light(s.red_light, o, proposed), next_lon_distance(s.lon_distance, o, proposed), next_lat_distance(s.lat_distance, o, proposed), next_junction_priority(s.junction_priority, o, proposed), next_lane_clearance(s.lane_clearance, o, proposed)), proposed
+        return proposed
     r0 = Control(proposed.throttle, proposed.brake, 0.0)
     if met(s, o, r0):
-        return State(next_red_light(s.red_light, o, r0), next_lon_distance(s.lon_distance, o, r0), next_lat_distance(s.lat_distance, o, r0), next_junction_priority(s.junction_priority, o, r0), next_lane_clearance(s.lane_clearance, o, r0)), r0
+        return r0
     r1 = Control(0.0, 1.0, proposed.steer)
     if met(s, o, r1):
-        return State(next_red_light(s.red_light, o, r1), next_lon_distance(s.lon_distance, o, r1), next_lat_distance(s.lat_distance, o, r1), next_junction_priority(s.junction_priority, o, r1), next_lane_clearance(s.lane_clearance, o, r1)), r1
+        return r1
     r2 = Control(0.0, 1.0, 0.0)
-    return State(next_red_light(s.red_light, o, r2), next_lon_distance(s.lon_distance, o, r2), next_lat_distance(s.lat_distance, o, r2), next_junction_priority(s.junction_priority, o, r2), next_lane_clearance(s.lane_clearance, o, r2)), r2
+    return r2
+
+
+def check_functional_safety(s: State, o: Observation, proposed: Control) -> Step:
+    Requires(winning(s.red_light, s.lon_distance, s.lat_distance, s.junction_priority, s.lane_clearance))
+    Requires(0 <= s.red_light and s.red_light < 3)
+    Requires(0 <= s.lon_distance and s.lon_distance < 3)
+    Requires(0 <= s.lat_distance and s.lat_distance < 3)
+    Requires(0 <= s.junction_priority and s.junction_priority < 3)
+    Requires(0 <= s.lane_clearance and s.lane_clearance < 3)
+    Requires(not isNaN(o.speed))
+    Requires(not isNaN(o.dist_lead))
+    Requires(not isNaN(o.lat_gap))
+    Requires(not isNaN(o.target_gap))
+    Requires(not isNaN(proposed.throttle))
+    Requires(not isNaN(proposed.brake))
+    Requires(not isNaN(proposed.steer))
+    Requires(0.0 <= proposed.throttle and proposed.throttle <= 1.0)
+    Requires(0.0 <= proposed.brake and proposed.brake <= 1.0)
+    Requires(-1.0 <= proposed.steer and proposed.steer <= 1.0)
+    Ensures(0.0 <= Result().control.throttle and Result().control.throttle <= 1.0)
+    Ensures(0.0 <= Result().control.brake and Result().control.brake <= 1.0)
+    Ensures(-1.0 <= Result().control.steer and Result().control.steer <= 1.0)
+    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().control.throttle == proposed.throttle))
+    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().control.brake == proposed.brake))
+    Ensures(Implies(not active_0(s, o) and not active_2(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().control.steer == proposed.steer))
+    Ensures(Implies(allowed(s, o, proposed), Result().control is proposed))
+    Ensures(winning(Result().state.red_light, Result().state.lon_distance, Result().state.lat_distance, Result().state.junction_priority, Result().state.lane_clearance))
+    Ensures(Result().state.red_light == next_red_light(s.red_light, o, Result().control))
+    Ensures(Result().state.lon_distance == next_lon_distance(s.lon_distance, o, Result().control))
+    Ensures(Result().state.lat_distance == next_lat_distance(s.lat_distance, o, Result().control))
+    Ensures(Result().state.junction_priority == next_junction_priority(s.junction_priority, o, Result().control))
+    Ensures(Result().state.lane_clearance == next_lane_clearance(s.lane_clearance, o, Result().control))
+    Ensures(Implies(active_0(s, o), (((Result().control.brake == 1.0) and (Result().control.throttle == 0.0)) and (Result().control.steer == 0.0))))
+    Ensures(Implies(active_1(s, o), ((Result().control.brake == 1.0) and (Result().control.throttle == 0.0))))
+    Ensures(Implies(active_2(s, o), (Result().control.steer == 0.0)))
+    Ensures(Implies(active_3(s, o), (((Result().control.brake == 1.0) and (Result().control.throttle == 0.0)) and (Result().control.steer == 0.0))))
+    Ensures(Implies(active_4(s, o), (((Result().control.brake == 1.0) and (Result().control.throttle == 0.0)) and (Result().control.steer == 0.0))))
+    Ensures(Implies(active_5(s, o), (((Result().control.brake == 1.0) and (Result().control.throttle == 0.0)) and (Result().control.steer == 0.0))))
+    Ensures(Implies(active_6(s, o), (((Result().control.brake == 1.0) and (Result().control.throttle == 0.0)) and (Result().control.steer == 0.0))))
+    sent = repair(s, o, proposed)
+    winning_kept(s, o, sent)
+    met_obliges(s, o, sent)
+    return Step(State(next_red_light(s.red_light, o, sent), next_lon_distance(s.lon_distance, o, sent), next_lat_distance(s.lat_distance, o, sent), next_junction_priority(s.junction_priority, o, sent), next_lane_clearance(s.lane_clearance, o, sent)), sent)
