@@ -1,8 +1,9 @@
 """hprl-verify: a cold run over a folder of annotated modules, the unchanged re-run (the
 cache, no JVM) and a run with one module changed (one that no other imports), each as a
 user runs the command; then the same with `--keep-warm` (the verifier outlives each run),
-where "changed" is also a code change: a local variable of the module renamed, so the
-method that holds it is verified again (ViperServer's per-member cache may answer a
+where "changed" is also a code change: a local variable of the module renamed (of the
+first method that has one, then of a generated shield's `check_functional_safety`), so
+the method that holds it is verified again (ViperServer's per-member cache may answer a
 comment-only change from the members it already proved); and, warm, each other module
 changed in turn.
 
