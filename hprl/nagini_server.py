@@ -25,8 +25,10 @@ import argparse
 import contextlib
 import json
 import os
+import shutil
 import socket
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterable
@@ -36,6 +38,27 @@ from typing import Any, TextIO
 
 # Options of every run; hprl's cache key and certificates record the same values.
 FLOAT_ENCODING = "real"  # the default leaves float operations uninterpreted
+
+
+def _jvm_tmpdir() -> str:
+    """A temporary folder of this process for the JVM (`java.io.tmpdir`, through
+    `JAVA_TOOL_OPTIONS`, read when JPype starts it): ViperServer writes a journal there on
+    every start, which it never removes (one file per run was left in /tmp). `_drop_tmpdir`
+    copies the journal into stderr, the log hprl keeps, and removes the folder."""
+    path = tempfile.mkdtemp(prefix="hprl-viper-")
+    given = os.environ.get("JAVA_TOOL_OPTIONS", "")
+    os.environ["JAVA_TOOL_OPTIONS"] = f"{given} -Djava.io.tmpdir={path}".strip()
+    return path
+
+
+def _drop_tmpdir(path: str) -> None:
+    for journal in sorted(os.listdir(path)):
+        if journal.startswith("viperserver_journal_"):
+            with open(os.path.join(path, journal), errors="replace") as f:
+                text = f.read()
+            if text:
+                sys.stderr.write(f"ViperServer journal {journal}:\n{text}")
+    shutil.rmtree(path, ignore_errors=True)
 
 
 def _report_errors(errors: int) -> None:
@@ -133,6 +156,7 @@ def main() -> None:
     connections = _Connections(args.listen, args.idle) if args.listen else None
 
     start = time.monotonic()
+    tmpdir = _jvm_tmpdir()
     _report_errors(args.errors)
     from nagini_translation.service import VerificationService
 
@@ -150,9 +174,13 @@ def main() -> None:
     def stop() -> None:
         if connections is not None:
             connections.close()
-        service.shutdown()
         out.close()
-        os._exit(0)  # the JVM's non-daemon threads would otherwise keep the process alive
+        _drop_tmpdir(tmpdir)
+        sys.stderr.flush()
+        # no `service.shutdown()`: the process's end stops all it would (the provers see
+        # the end of their input); the JVM's non-daemon threads would keep it alive
+        # without `_exit`
+        os._exit(0)
 
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         if connections is None:

@@ -43,6 +43,7 @@ from hprl.nagini_env import (
 OPTIONS: dict[str, Any] = {"float_encoding": "real", "number_of_errors_to_report": 0,
                            "backend": "silicon"}  # what nagini_server.py runs with
 CERTIFICATE_DIR = "__proofs__"
+CLOSE_GRACE = 2.0  # s a verifier has to end after its last request, before it is killed
 CERTIFICATE_FORMAT = "hprl-proof-certificate/1"
 _SKIP_DIRS = {CERTIFICATE_DIR, "__pycache__"}
 # Calls whose failure Nagini reports at their own position: kind of obligation by name.
@@ -440,9 +441,13 @@ class _Verifier:
         if self._socket is not None:
             self._socket.close()
         if self.process is not None:
-            if self.process.poll() is None:
+            try:  # it ends on the end of its input, its JVM folder dropped first
+                if not self._in.closed:  # closed by `send` unless the start failed
+                    self._in.close()
+                self.process.wait(timeout=CLOSE_GRACE)
+            except subprocess.TimeoutExpired:
                 self.process.kill()
-            self.process.wait()
+                self.process.wait()
         self._log_file.close()
 
 

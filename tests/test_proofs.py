@@ -7,6 +7,7 @@ import json
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -21,6 +22,7 @@ SPEC = load_spec(ROOT / "specs" / "driving.ltl")
 
 
 INTERACTING = ROOT / "tests" / "data" / "interacting.ltl"  # a region that is not a product
+TMP = Path(tempfile.gettempdir())
 
 
 def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) -> None:
@@ -35,9 +37,13 @@ def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) ->
     weak = source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
     assert weak != source
     (bad / "driving_shield.py").write_text(weak, encoding="utf-8")
+    litter = {*TMP.glob("viperserver_journal_*.log"), *TMP.glob("hprl-viper-*")}
     out = subprocess.run([str(Path(sys.executable).parent / "hprl-verify"), str(tree), str(bad),
-                          str(other), "--json"], capture_output=True, text=True, timeout=1200,
-                         check=False)
+                          str(other), "--json", "--cache-dir", str(tmp_path / "cache")],
+                         capture_output=True, text=True, timeout=1200, check=False)
+    # (a fresh cache: the verifier runs.) The JVM's temporary files (ViperServer's
+    # journal) went to a folder of its own, removed
+    assert {*TMP.glob("viperserver_journal_*.log"), *TMP.glob("hprl-viper-*")} == litter
     records = [json.loads(line) for line in out.stdout.splitlines()]
     status = {str(Path(r["path"]).relative_to(tmp_path)): r["status"]
               for r in records if "path" in r}
