@@ -367,7 +367,7 @@ def verify(
     translate, a mutant survives or z3 finds a counterexample, 2 on a set-up error or bad
     arguments.
     """
-    from hprl.mutants import Outcome, is_generated_shield, run_mutants
+    from hprl.mutants import Outcome, is_generated_shield, outdated, run_mutants
     from hprl.nagini_env import VerifySetupError, default_venv, existing, provisioned
     from hprl.verify import ModuleResult, run
     from hprl.verify import stop_warm as stop_warm_verifier
@@ -424,8 +424,13 @@ def verify(
     if junit is not None:
         write_junit(report, junit)
     ok = report.ok
-    shields = [Path(r.path) for r in report.results
-               if is_generated_shield(Path(r.path).read_text(encoding="utf-8"))]
+    sources = {Path(r.path): Path(r.path).read_text(encoding="utf-8") for r in report.results}
+    shields = [path for path, text in sources.items() if is_generated_shield(text)]
+    for path in shields if bmc is not None or mutants else []:
+        problem = outdated(sources[path])
+        if problem is not None:
+            raise _fail(f"{path}: error: a shield of an earlier hprl-ltl ({problem}): "
+                        "regenerate it with `hprl-ltl compile --shield`")
     if bmc is not None:  # an independent check: proved or not
         ok = _bmc_shields(shields, specs, spec is not None, bmc, as_json) and ok
     if mutants:

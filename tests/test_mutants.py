@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from hprl.mutants import OPERATORS, is_generated_shield, mutants
+from hprl.mutants import OPERATORS, is_generated_shield, mutants, outdated
 
 ROOT = Path(__file__).resolve().parent.parent
 SOURCE = (ROOT / "proofs" / "generated" / "driving_shield.py").read_text(encoding="utf-8")
@@ -53,3 +53,8 @@ def test_only_generated_shields_are_mutated() -> None:
     assert is_generated_shield(SOURCE) and not is_generated_shield(contracts)
     with pytest.raises(ValueError, match="not a generated shield"):
         mutants(contracts)
+    earlier = SOURCE.replace("repair(", "choose(")  # an earlier generator's shape
+    assert is_generated_shield(earlier) and outdated(earlier) == "no repair()"
+    assert outdated(SOURCE) is None
+    with pytest.raises(ValueError, match=r"not a generated shield: no repair\(\)"):
+        mutants(earlier)

@@ -97,6 +97,17 @@ def test_bmc_passes_the_shipped_shield_and_finds_the_weakened_one(tmp_path: Path
     assert (f"{unenforceable}: bmc: COUNTEREXAMPLE: {unenforceable}: no shield can enforce "
             "never_red: the environment forces a violation whatever the controls: observe "
             "light == red") in out.stdout
+    # a shield in an earlier generator's shape (no `repair`): one line, exit 2, no traceback
+    earlier = tmp_path / "earlier"
+    earlier.mkdir()
+    (earlier / "driving_shield.py").write_text(source.replace("repair(", "choose("),
+                                               encoding="utf-8")
+    out = subprocess.run([hprl_verify, str(earlier), "--bmc", "3"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=1200, check=False)
+    assert out.returncode == 2, out.stdout + out.stderr
+    assert out.stderr.splitlines()[-1] == (
+        f"{earlier / 'driving_shield.py'}: error: a shield of an earlier hprl-ltl (no "
+        "repair()): regenerate it with `hprl-ltl compile --shield`")
 
 
 def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive(
