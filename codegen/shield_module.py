@@ -186,7 +186,7 @@ class _SpecContracts:
             self.helpers += ["@Pure", f"def active_{i}(s: State, o: Observation) -> bool:",
                              f"    # {ob.property} in state {ob.state}, {ob.when()}"
                              .replace("\n", " "),
-                             f"    return {_when(ob, self._inline('o'))}", "", ""]
+                             f"    return {_when(ob, self._inline(''))}", "", ""]
         if product:
             terms = [f"(not {self.active[id(ob)]} or {self._required(ob, 'c')})"
                      for ob in obligations]
@@ -317,8 +317,9 @@ def generate_shield(spec: Spec, game: Game, use_met: bool | None = None) -> str:
         return ", ".join(f"next_{p}({state}.{p}, o, {ctrl})" for p in props)
 
     met = product if use_met is None else use_met
-    contracts = _SpecContracts(parts, game.obligations(), product)
-    lines += contracts.helpers + (_met(parts, game.obligations()) if met else [])
+    obligations = game.obligations()
+    contracts = _SpecContracts(parts, obligations, product)
+    lines += contracts.helpers + (_met(parts, obligations) if met else [])
     for p, auto in zip(props, game.automata, strict=True):
         lines += [f"def table_{p}(s: int, o: Observation, c: Control) -> None:",
                   f"    Requires(0 <= s and s < {auto.num_states})",
