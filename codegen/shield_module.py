@@ -24,7 +24,7 @@ checks that each of these contracts is load-bearing.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from hprl.ltl.interpret import Interpreter
@@ -129,27 +129,43 @@ class _Parts:
 
     def table(self, p: str, auto: Automaton, value: str) -> list[str]:
         """The automaton's edges as postconditions on `value`, the successor: a wrong entry
-        of `next_<p>` fails their proof."""
-        return [f"    Ensures(Implies(s == {s} and ({self.guard(auto, g)}), {value} == {t}))"
-                for s, out in enumerate(auto.edges) for g, t in out]
+        of `next_<p>` fails their proof. Each is "not in `s`, or its guard false, or the
+        successor is `t`": Silicon checks a disjunction as one term where it branches on an
+        `Implies` and carries both branches through the contracts after it (the shield's
+        proofs take ~20% less time, docs/verify.md); the paper's `Implies` stays for the
+        obligations."""
+        def edge(s: int, guard: Guard, t: int) -> str:
+            text = self.guard(auto, guard)  # "(...)", or "(...) or (...)" for several
+            negated = f"not {text}" if len(guard) == 1 else f"not ({text})"
+            cases = [f"s != {s}", *([] if text == "(True)" else [negated])]
+            return f"    Ensures({' or '.join([*cases, f'{value} == {t}'])})"
+
+        return [edge(s, g, t) for s, out in enumerate(auto.edges) for g, t in out]
 
     def transition(self, p: str, auto: Automaton, table: bool = True) -> list[str]:
         """`next_<p>`, with the automaton's table as its postconditions (`table`; the
         shield states it once in the lemma `table_<p>` instead, which the verifier's
         per-method cache keeps, while a function's postconditions are proved again on every
         run), so that a controller proved against the contract stubs is proved against the
-        table."""
+        table. The body is one conditional expression, the last state and the last edge of
+        each state its `else`s: Silicon checks it in about 60% of the time an `if`/`return`
+        chain takes (a function is checked again on every run, docs/verify.md)."""
+        def successor(out: Sequence[tuple[Guard, int]]) -> str:
+            *guarded, (_, last) = out
+            return " else ".join([*(f"{t} if {self.guard(auto, g)}" for g, t in guarded),
+                                  str(last)])
+
+        states = [f"({successor(out)})" if len(out) > 1 else successor(out)
+                  for out in auto.edges]
+        *tested, final = states
         lines = ["@Pure", f"def next_{p}(s: int, o: Observation, c: Control) -> int:",
                  f"    Requires(0 <= s and s < {auto.num_states})"]
         lines += self.table(p, auto, "Result()") if table else []
-        for s, out in enumerate(auto.edges):
-            lines.append(f"    {'if' if s == 0 else 'elif'} s == {s}:")
-            for k, (guard, t) in enumerate(out):
-                if k == len(out) - 1:
-                    lines.append(f"        return {t}")
-                else:
-                    lines += [f"        if {self.guard(auto, guard)}:", f"            return {t}"]
-        return [*lines, f"    return {auto.num_states - 1}", "", ""]
+        body = [f"{value} if s == {s}" for s, value in enumerate(tested)] + [final]
+        lines.append(f"    return ({body[0]}")
+        lines += [f"            else {value}" for value in body[1:]]
+        lines[-1] += ")"
+        return [*lines, "", ""]
 
 
 def _when(ob: Obligation, lit: Callable[[str, bool], str]) -> str:
@@ -210,7 +226,9 @@ class _SpecContracts:
 
     def interference(self, control: str) -> list[str]:
         """Least interference of `control`, the control sent (a product region only: else
-        the joint region may ask more than the obligations say)."""
+        the joint region may ask more than the obligations say): each variable as
+        proposed unless an obligation on it is active, and the proposal itself if it is
+        allowed. Disjunctions, not `Implies`, as in `_Parts.table`."""
         if not self.product:
             return []
         spec, parts, lines = self.parts.spec, self.parts, []
@@ -218,10 +236,9 @@ class _SpecContracts:
             reads = [ob for ob in self.obligations if name in signals_used(
                 spec, [parts.formulas[k] for k, _ in ob.ctrl])]
             kept = f"{control}.{identifier(name)} == proposed.{identifier(name)}"
-            quiet = " and ".join(f"not {self.active[id(ob)]}" for ob in reads)
-            lines.append(f"    Ensures(Implies({quiet}, {kept}))" if quiet
-                         else f"    Ensures({kept})")
-        return [*lines, f"    Ensures(Implies(allowed(s, o, proposed), {control} is proposed))"]
+            lines.append("    Ensures(" + " or ".join([*(self.active[id(ob)] for ob in reads),
+                                                     kept]) + ")")
+        return [*lines, f"    Ensures(not allowed(s, o, proposed) or {control} is proposed)"]
 
 
 def _met(parts: _Parts, obligations: list[Obligation]) -> list[str]:
@@ -356,8 +373,8 @@ def generate_shield(spec: Spec, game: Game, use_met: bool | None = None) -> str:
         """What both methods say of the control they send."""
         out = [f"    Ensures({inside(control, n)})" for n in ranged_c]
         if not product:  # else transparency is stated over the spec (_SpecContracts)
-            out.append(f"    Ensures(Implies(winning({after('s', 'proposed')}), "
-                       f"{control} is proposed))")
+            out.append(f"    Ensures(not winning({after('s', 'proposed')}) "
+                       f"or {control} is proposed)")
         return out + contracts.interference(control)
 
     keeps = "met(s, o, Result())" if met else f"winning({after('s', 'Result()')})"

@@ -223,36 +223,43 @@ def _updates(text: _Text, entry: ast.FunctionDef) -> Iterator[Mutant]:
 
 
 def _tables(text: _Text, transitions: list[ast.FunctionDef]) -> Iterator[Mutant]:
-    """In each monitor state's branch, the successors of its first two edges with
-    different successors swapped."""
+    """In each monitor state's successor expression, the successors of its first two edges
+    with different successors swapped."""
     for fn in transitions:
-        for node in ast.walk(fn):
-            if not (isinstance(node, ast.If) and isinstance(node.test, ast.Compare)
-                    and ast.unparse(node.test.left) == "s"):
-                continue
-            rets = _edge_returns(node.body)
-            pair = next(((a, b) for i, a in enumerate(rets) for b in rets[i + 1:]
-                         if ast.unparse(a.value) != ast.unparse(b.value)), None)  # type: ignore[arg-type]
+        for state, expr in _states(fn):
+            succ = _successors(expr)
+            pair = next(((a, b) for i, a in enumerate(succ) for b in succ[i + 1:]
+                         if ast.unparse(a) != ast.unparse(b)), None)
             if pair is None:
                 continue
             a, b = pair
-            assert a.value is not None and b.value is not None
-            va, vb = ast.unparse(a.value), ast.unparse(b.value)
-            swapped = _Text(text.replace(b.value, va)).replace(a.value, vb)  # b is after a
+            va, vb = ast.unparse(a), ast.unparse(b)
+            swapped = _Text(text.replace(b, va)).replace(a, vb)  # b is after a
             yield Mutant("swap-table", a.lineno,
-                         f"{fn.name}, {ast.unparse(node.test)}: successors {va} and {vb} swapped",
-                         swapped)
+                         f"{fn.name}, s == {state}: successors {va} and {vb} swapped", swapped)
 
 
-def _edge_returns(body: list[ast.stmt]) -> list[ast.Return]:
-    """The returns of one state's branch: one per edge, the last one unguarded."""
-    out: list[ast.Return] = []
-    for stmt in body:
-        if isinstance(stmt, ast.If) and isinstance(stmt.body[0], ast.Return):
-            out.append(stmt.body[0])
-        elif isinstance(stmt, ast.Return):
-            out.append(stmt)
-    return out
+def _states(fn: ast.FunctionDef) -> list[tuple[int, ast.expr]]:
+    """`next_<p>`'s one conditional expression split by monitor state: `X if s == k else
+    ...`, the last state the final `else`."""
+    ret = fn.body[-1]
+    assert isinstance(ret, ast.Return) and ret.value is not None
+    out: list[tuple[int, ast.expr]] = []
+    expr = ret.value
+    while (isinstance(expr, ast.IfExp) and isinstance(expr.test, ast.Compare)
+           and ast.unparse(expr.test.left) == "s"):
+        out.append((len(out), expr.body))
+        expr = expr.orelse
+    return [*out, (len(out), expr)]
+
+
+def _successors(expr: ast.expr) -> list[ast.expr]:
+    """The successors of one state's edges, `t1 if g1 else t2 if g2 else tk`, in order."""
+    out: list[ast.expr] = []
+    while isinstance(expr, ast.IfExp):
+        out.append(expr.body)
+        expr = expr.orelse
+    return [*out, expr]
 
 
 def _number(node: ast.AST) -> int | float | None:

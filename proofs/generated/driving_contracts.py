@@ -108,22 +108,14 @@ def atom_10(o: Observation) -> bool:
 @Pure
 def next_red_light(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_6(o))), Result() == 1))
-    Ensures(Implies(s == 0 and ((atom_6(o))), Result() == 0))
-    Ensures(Implies(s == 1 and ((not atom_6(o)) or (atom_6(o) and atom_7(c))), Result() == 1))
-    Ensures(Implies(s == 1 and ((atom_6(o) and not atom_7(c))), Result() == 2))
-    Ensures(Implies(s == 2 and ((True)), Result() == 2))
-    if s == 0:
-        if (not atom_6(o)):
-            return 1
-        return 0
-    elif s == 1:
-        if (not atom_6(o)) or (atom_6(o) and atom_7(c)):
-            return 1
-        return 2
-    elif s == 2:
-        return 2
-    return 2
+    Ensures(s != 0 or not (not atom_6(o)) or Result() == 1)
+    Ensures(s != 0 or not (atom_6(o)) or Result() == 0)
+    Ensures(s != 1 or not ((not atom_6(o)) or (atom_6(o) and atom_7(c))) or Result() == 1)
+    Ensures(s != 1 or not (atom_6(o) and not atom_7(c)) or Result() == 2)
+    Ensures(s != 2 or Result() == 2)
+    return ((1 if (not atom_6(o)) else 0) if s == 0
+            else (1 if (not atom_6(o)) or (atom_6(o) and atom_7(c)) else 2) if s == 1
+            else 2)
 
 
 @Pure
@@ -140,25 +132,15 @@ def obliged_red_light(s: int, o: Observation, c: Control) -> bool:
 @Pure
 def next_lon_distance(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_2(o))), Result() == 0))
-    Ensures(Implies(s == 0 and ((atom_2(o))), Result() == 1))
-    Ensures(Implies(s == 1 and ((not atom_2(o) and not atom_4(o) and not atom_9(c))), Result() == 2))
-    Ensures(Implies(s == 1 and ((atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c))), Result() == 1))
-    Ensures(Implies(s == 1 and ((not atom_2(o) and atom_4(o))), Result() == 0))
-    Ensures(Implies(s == 2 and ((True)), Result() == 2))
-    if s == 0:
-        if (not atom_2(o)):
-            return 0
-        return 1
-    elif s == 1:
-        if (not atom_2(o) and not atom_4(o) and not atom_9(c)):
-            return 2
-        if (atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c)):
-            return 1
-        return 0
-    elif s == 2:
-        return 2
-    return 2
+    Ensures(s != 0 or not (not atom_2(o)) or Result() == 0)
+    Ensures(s != 0 or not (atom_2(o)) or Result() == 1)
+    Ensures(s != 1 or not (not atom_2(o) and not atom_4(o) and not atom_9(c)) or Result() == 2)
+    Ensures(s != 1 or not ((atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c))) or Result() == 1)
+    Ensures(s != 1 or not (not atom_2(o) and atom_4(o)) or Result() == 0)
+    Ensures(s != 2 or Result() == 2)
+    return ((0 if (not atom_2(o)) else 1) if s == 0
+            else (2 if (not atom_2(o) and not atom_4(o) and not atom_9(c)) else 1 if (atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c)) else 0) if s == 1
+            else 2)
 
 
 @Pure
@@ -175,25 +157,15 @@ def obliged_lon_distance(s: int, o: Observation, c: Control) -> bool:
 @Pure
 def next_lat_distance(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_1(o))), Result() == 0))
-    Ensures(Implies(s == 0 and ((atom_1(o))), Result() == 1))
-    Ensures(Implies(s == 1 and ((not atom_1(o) and not atom_5(o) and not atom_8(c))), Result() == 2))
-    Ensures(Implies(s == 1 and ((atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c))), Result() == 1))
-    Ensures(Implies(s == 1 and ((not atom_1(o) and atom_5(o))), Result() == 0))
-    Ensures(Implies(s == 2 and ((True)), Result() == 2))
-    if s == 0:
-        if (not atom_1(o)):
-            return 0
-        return 1
-    elif s == 1:
-        if (not atom_1(o) and not atom_5(o) and not atom_8(c)):
-            return 2
-        if (atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c)):
-            return 1
-        return 0
-    elif s == 2:
-        return 2
-    return 2
+    Ensures(s != 0 or not (not atom_1(o)) or Result() == 0)
+    Ensures(s != 0 or not (atom_1(o)) or Result() == 1)
+    Ensures(s != 1 or not (not atom_1(o) and not atom_5(o) and not atom_8(c)) or Result() == 2)
+    Ensures(s != 1 or not ((atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c))) or Result() == 1)
+    Ensures(s != 1 or not (not atom_1(o) and atom_5(o)) or Result() == 0)
+    Ensures(s != 2 or Result() == 2)
+    return ((0 if (not atom_1(o)) else 1) if s == 0
+            else (2 if (not atom_1(o) and not atom_5(o) and not atom_8(c)) else 1 if (atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c)) else 0) if s == 1
+            else 2)
 
 
 @Pure
@@ -210,28 +182,16 @@ def obliged_lat_distance(s: int, o: Observation, c: Control) -> bool:
 @Pure
 def next_junction_priority(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_3(o)) or (atom_3(o) and not atom_10(o))), Result() == 0))
-    Ensures(Implies(s == 0 and ((atom_3(o) and not atom_7(c) and atom_10(o))), Result() == 1))
-    Ensures(Implies(s == 0 and ((atom_3(o) and atom_7(c) and atom_10(o))), Result() == 2))
-    Ensures(Implies(s == 1 and ((True)), Result() == 1))
-    Ensures(Implies(s == 2 and ((not atom_3(o))), Result() == 0))
-    Ensures(Implies(s == 2 and ((atom_3(o) and not atom_7(c))), Result() == 1))
-    Ensures(Implies(s == 2 and ((atom_3(o) and atom_7(c))), Result() == 2))
-    if s == 0:
-        if (not atom_3(o)) or (atom_3(o) and not atom_10(o)):
-            return 0
-        if (atom_3(o) and not atom_7(c) and atom_10(o)):
-            return 1
-        return 2
-    elif s == 1:
-        return 1
-    elif s == 2:
-        if (not atom_3(o)):
-            return 0
-        if (atom_3(o) and not atom_7(c)):
-            return 1
-        return 2
-    return 2
+    Ensures(s != 0 or not ((not atom_3(o)) or (atom_3(o) and not atom_10(o))) or Result() == 0)
+    Ensures(s != 0 or not (atom_3(o) and not atom_7(c) and atom_10(o)) or Result() == 1)
+    Ensures(s != 0 or not (atom_3(o) and atom_7(c) and atom_10(o)) or Result() == 2)
+    Ensures(s != 1 or Result() == 1)
+    Ensures(s != 2 or not (not atom_3(o)) or Result() == 0)
+    Ensures(s != 2 or not (atom_3(o) and not atom_7(c)) or Result() == 1)
+    Ensures(s != 2 or not (atom_3(o) and atom_7(c)) or Result() == 2)
+    return ((0 if (not atom_3(o)) or (atom_3(o) and not atom_10(o)) else 1 if (atom_3(o) and not atom_7(c) and atom_10(o)) else 2) if s == 0
+            else 1 if s == 1
+            else (0 if (not atom_3(o)) else 1 if (atom_3(o) and not atom_7(c)) else 2))
 
 
 @Pure
@@ -248,28 +208,16 @@ def obliged_junction_priority(s: int, o: Observation, c: Control) -> bool:
 @Pure
 def next_lane_clearance(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_0(o) and not atom_4(o)) or (atom_0(o))), Result() == 0))
-    Ensures(Implies(s == 0 and ((not atom_0(o) and atom_4(o) and not atom_7(c))), Result() == 1))
-    Ensures(Implies(s == 0 and ((not atom_0(o) and atom_4(o) and atom_7(c))), Result() == 2))
-    Ensures(Implies(s == 1 and ((True)), Result() == 1))
-    Ensures(Implies(s == 2 and ((not atom_0(o) and not atom_7(c))), Result() == 1))
-    Ensures(Implies(s == 2 and ((atom_0(o))), Result() == 0))
-    Ensures(Implies(s == 2 and ((not atom_0(o) and atom_7(c))), Result() == 2))
-    if s == 0:
-        if (not atom_0(o) and not atom_4(o)) or (atom_0(o)):
-            return 0
-        if (not atom_0(o) and atom_4(o) and not atom_7(c)):
-            return 1
-        return 2
-    elif s == 1:
-        return 1
-    elif s == 2:
-        if (not atom_0(o) and not atom_7(c)):
-            return 1
-        if (atom_0(o)):
-            return 0
-        return 2
-    return 2
+    Ensures(s != 0 or not ((not atom_0(o) and not atom_4(o)) or (atom_0(o))) or Result() == 0)
+    Ensures(s != 0 or not (not atom_0(o) and atom_4(o) and not atom_7(c)) or Result() == 1)
+    Ensures(s != 0 or not (not atom_0(o) and atom_4(o) and atom_7(c)) or Result() == 2)
+    Ensures(s != 1 or Result() == 1)
+    Ensures(s != 2 or not (not atom_0(o) and not atom_7(c)) or Result() == 1)
+    Ensures(s != 2 or not (atom_0(o)) or Result() == 0)
+    Ensures(s != 2 or not (not atom_0(o) and atom_7(c)) or Result() == 2)
+    return ((0 if (not atom_0(o) and not atom_4(o)) or (atom_0(o)) else 1 if (not atom_0(o) and atom_4(o) and not atom_7(c)) else 2) if s == 0
+            else 1 if s == 1
+            else (1 if (not atom_0(o) and not atom_7(c)) else 0 if (atom_0(o)) else 2))
 
 
 @Pure

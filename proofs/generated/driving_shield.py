@@ -114,93 +114,41 @@ def atom_10(o: Observation) -> bool:
 @Pure
 def next_red_light(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    if s == 0:
-        if (not atom_6(o)):
-            return 1
-        return 0
-    elif s == 1:
-        if (not atom_6(o)) or (atom_6(o) and atom_7(c)):
-            return 1
-        return 2
-    elif s == 2:
-        return 2
-    return 2
+    return ((1 if (not atom_6(o)) else 0) if s == 0
+            else (1 if (not atom_6(o)) or (atom_6(o) and atom_7(c)) else 2) if s == 1
+            else 2)
 
 
 @Pure
 def next_lon_distance(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    if s == 0:
-        if (not atom_2(o)):
-            return 0
-        return 1
-    elif s == 1:
-        if (not atom_2(o) and not atom_4(o) and not atom_9(c)):
-            return 2
-        if (atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c)):
-            return 1
-        return 0
-    elif s == 2:
-        return 2
-    return 2
+    return ((0 if (not atom_2(o)) else 1) if s == 0
+            else (2 if (not atom_2(o) and not atom_4(o) and not atom_9(c)) else 1 if (atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c)) else 0) if s == 1
+            else 2)
 
 
 @Pure
 def next_lat_distance(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    if s == 0:
-        if (not atom_1(o)):
-            return 0
-        return 1
-    elif s == 1:
-        if (not atom_1(o) and not atom_5(o) and not atom_8(c)):
-            return 2
-        if (atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c)):
-            return 1
-        return 0
-    elif s == 2:
-        return 2
-    return 2
+    return ((0 if (not atom_1(o)) else 1) if s == 0
+            else (2 if (not atom_1(o) and not atom_5(o) and not atom_8(c)) else 1 if (atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c)) else 0) if s == 1
+            else 2)
 
 
 @Pure
 def next_junction_priority(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    if s == 0:
-        if (not atom_3(o)) or (atom_3(o) and not atom_10(o)):
-            return 0
-        if (atom_3(o) and not atom_7(c) and atom_10(o)):
-            return 1
-        return 2
-    elif s == 1:
-        return 1
-    elif s == 2:
-        if (not atom_3(o)):
-            return 0
-        if (atom_3(o) and not atom_7(c)):
-            return 1
-        return 2
-    return 2
+    return ((0 if (not atom_3(o)) or (atom_3(o) and not atom_10(o)) else 1 if (atom_3(o) and not atom_7(c) and atom_10(o)) else 2) if s == 0
+            else 1 if s == 1
+            else (0 if (not atom_3(o)) else 1 if (atom_3(o) and not atom_7(c)) else 2))
 
 
 @Pure
 def next_lane_clearance(s: int, o: Observation, c: Control) -> int:
     Requires(0 <= s and s < 3)
-    if s == 0:
-        if (not atom_0(o) and not atom_4(o)) or (atom_0(o)):
-            return 0
-        if (not atom_0(o) and atom_4(o) and not atom_7(c)):
-            return 1
-        return 2
-    elif s == 1:
-        return 1
-    elif s == 2:
-        if (not atom_0(o) and not atom_7(c)):
-            return 1
-        if (atom_0(o)):
-            return 0
-        return 2
-    return 2
+    return ((0 if (not atom_0(o) and not atom_4(o)) or (atom_0(o)) else 1 if (not atom_0(o) and atom_4(o) and not atom_7(c)) else 2) if s == 0
+            else 1 if s == 1
+            else (1 if (not atom_0(o) and not atom_7(c)) else 0 if (atom_0(o)) else 2))
 
 
 @Pure
@@ -278,53 +226,53 @@ def met(s: State, o: Observation, c: Control) -> bool:
 
 def table_red_light(s: int, o: Observation, c: Control) -> None:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_6(o))), next_red_light(s, o, c) == 1))
-    Ensures(Implies(s == 0 and ((atom_6(o))), next_red_light(s, o, c) == 0))
-    Ensures(Implies(s == 1 and ((not atom_6(o)) or (atom_6(o) and atom_7(c))), next_red_light(s, o, c) == 1))
-    Ensures(Implies(s == 1 and ((atom_6(o) and not atom_7(c))), next_red_light(s, o, c) == 2))
-    Ensures(Implies(s == 2 and ((True)), next_red_light(s, o, c) == 2))
+    Ensures(s != 0 or not (not atom_6(o)) or next_red_light(s, o, c) == 1)
+    Ensures(s != 0 or not (atom_6(o)) or next_red_light(s, o, c) == 0)
+    Ensures(s != 1 or not ((not atom_6(o)) or (atom_6(o) and atom_7(c))) or next_red_light(s, o, c) == 1)
+    Ensures(s != 1 or not (atom_6(o) and not atom_7(c)) or next_red_light(s, o, c) == 2)
+    Ensures(s != 2 or next_red_light(s, o, c) == 2)
 
 
 def table_lon_distance(s: int, o: Observation, c: Control) -> None:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_2(o))), next_lon_distance(s, o, c) == 0))
-    Ensures(Implies(s == 0 and ((atom_2(o))), next_lon_distance(s, o, c) == 1))
-    Ensures(Implies(s == 1 and ((not atom_2(o) and not atom_4(o) and not atom_9(c))), next_lon_distance(s, o, c) == 2))
-    Ensures(Implies(s == 1 and ((atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c))), next_lon_distance(s, o, c) == 1))
-    Ensures(Implies(s == 1 and ((not atom_2(o) and atom_4(o))), next_lon_distance(s, o, c) == 0))
-    Ensures(Implies(s == 2 and ((True)), next_lon_distance(s, o, c) == 2))
+    Ensures(s != 0 or not (not atom_2(o)) or next_lon_distance(s, o, c) == 0)
+    Ensures(s != 0 or not (atom_2(o)) or next_lon_distance(s, o, c) == 1)
+    Ensures(s != 1 or not (not atom_2(o) and not atom_4(o) and not atom_9(c)) or next_lon_distance(s, o, c) == 2)
+    Ensures(s != 1 or not ((atom_2(o)) or (not atom_2(o) and not atom_4(o) and atom_9(c))) or next_lon_distance(s, o, c) == 1)
+    Ensures(s != 1 or not (not atom_2(o) and atom_4(o)) or next_lon_distance(s, o, c) == 0)
+    Ensures(s != 2 or next_lon_distance(s, o, c) == 2)
 
 
 def table_lat_distance(s: int, o: Observation, c: Control) -> None:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_1(o))), next_lat_distance(s, o, c) == 0))
-    Ensures(Implies(s == 0 and ((atom_1(o))), next_lat_distance(s, o, c) == 1))
-    Ensures(Implies(s == 1 and ((not atom_1(o) and not atom_5(o) and not atom_8(c))), next_lat_distance(s, o, c) == 2))
-    Ensures(Implies(s == 1 and ((atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c))), next_lat_distance(s, o, c) == 1))
-    Ensures(Implies(s == 1 and ((not atom_1(o) and atom_5(o))), next_lat_distance(s, o, c) == 0))
-    Ensures(Implies(s == 2 and ((True)), next_lat_distance(s, o, c) == 2))
+    Ensures(s != 0 or not (not atom_1(o)) or next_lat_distance(s, o, c) == 0)
+    Ensures(s != 0 or not (atom_1(o)) or next_lat_distance(s, o, c) == 1)
+    Ensures(s != 1 or not (not atom_1(o) and not atom_5(o) and not atom_8(c)) or next_lat_distance(s, o, c) == 2)
+    Ensures(s != 1 or not ((atom_1(o)) or (not atom_1(o) and not atom_5(o) and atom_8(c))) or next_lat_distance(s, o, c) == 1)
+    Ensures(s != 1 or not (not atom_1(o) and atom_5(o)) or next_lat_distance(s, o, c) == 0)
+    Ensures(s != 2 or next_lat_distance(s, o, c) == 2)
 
 
 def table_junction_priority(s: int, o: Observation, c: Control) -> None:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_3(o)) or (atom_3(o) and not atom_10(o))), next_junction_priority(s, o, c) == 0))
-    Ensures(Implies(s == 0 and ((atom_3(o) and not atom_7(c) and atom_10(o))), next_junction_priority(s, o, c) == 1))
-    Ensures(Implies(s == 0 and ((atom_3(o) and atom_7(c) and atom_10(o))), next_junction_priority(s, o, c) == 2))
-    Ensures(Implies(s == 1 and ((True)), next_junction_priority(s, o, c) == 1))
-    Ensures(Implies(s == 2 and ((not atom_3(o))), next_junction_priority(s, o, c) == 0))
-    Ensures(Implies(s == 2 and ((atom_3(o) and not atom_7(c))), next_junction_priority(s, o, c) == 1))
-    Ensures(Implies(s == 2 and ((atom_3(o) and atom_7(c))), next_junction_priority(s, o, c) == 2))
+    Ensures(s != 0 or not ((not atom_3(o)) or (atom_3(o) and not atom_10(o))) or next_junction_priority(s, o, c) == 0)
+    Ensures(s != 0 or not (atom_3(o) and not atom_7(c) and atom_10(o)) or next_junction_priority(s, o, c) == 1)
+    Ensures(s != 0 or not (atom_3(o) and atom_7(c) and atom_10(o)) or next_junction_priority(s, o, c) == 2)
+    Ensures(s != 1 or next_junction_priority(s, o, c) == 1)
+    Ensures(s != 2 or not (not atom_3(o)) or next_junction_priority(s, o, c) == 0)
+    Ensures(s != 2 or not (atom_3(o) and not atom_7(c)) or next_junction_priority(s, o, c) == 1)
+    Ensures(s != 2 or not (atom_3(o) and atom_7(c)) or next_junction_priority(s, o, c) == 2)
 
 
 def table_lane_clearance(s: int, o: Observation, c: Control) -> None:
     Requires(0 <= s and s < 3)
-    Ensures(Implies(s == 0 and ((not atom_0(o) and not atom_4(o)) or (atom_0(o))), next_lane_clearance(s, o, c) == 0))
-    Ensures(Implies(s == 0 and ((not atom_0(o) and atom_4(o) and not atom_7(c))), next_lane_clearance(s, o, c) == 1))
-    Ensures(Implies(s == 0 and ((not atom_0(o) and atom_4(o) and atom_7(c))), next_lane_clearance(s, o, c) == 2))
-    Ensures(Implies(s == 1 and ((True)), next_lane_clearance(s, o, c) == 1))
-    Ensures(Implies(s == 2 and ((not atom_0(o) and not atom_7(c))), next_lane_clearance(s, o, c) == 1))
-    Ensures(Implies(s == 2 and ((atom_0(o))), next_lane_clearance(s, o, c) == 0))
-    Ensures(Implies(s == 2 and ((not atom_0(o) and atom_7(c))), next_lane_clearance(s, o, c) == 2))
+    Ensures(s != 0 or not ((not atom_0(o) and not atom_4(o)) or (atom_0(o))) or next_lane_clearance(s, o, c) == 0)
+    Ensures(s != 0 or not (not atom_0(o) and atom_4(o) and not atom_7(c)) or next_lane_clearance(s, o, c) == 1)
+    Ensures(s != 0 or not (not atom_0(o) and atom_4(o) and atom_7(c)) or next_lane_clearance(s, o, c) == 2)
+    Ensures(s != 1 or next_lane_clearance(s, o, c) == 1)
+    Ensures(s != 2 or not (not atom_0(o) and not atom_7(c)) or next_lane_clearance(s, o, c) == 1)
+    Ensures(s != 2 or not (atom_0(o)) or next_lane_clearance(s, o, c) == 0)
+    Ensures(s != 2 or not (not atom_0(o) and atom_7(c)) or next_lane_clearance(s, o, c) == 2)
 
 
 def winning_kept(s: State, o: Observation, c: Control) -> None:
@@ -369,10 +317,10 @@ def repair(s: State, o: Observation, proposed: Control) -> Control:
     Ensures(0.0 <= Result().throttle and Result().throttle <= 1.0)
     Ensures(0.0 <= Result().brake and Result().brake <= 1.0)
     Ensures(-1.0 <= Result().steer and Result().steer <= 1.0)
-    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().throttle == proposed.throttle))
-    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().brake == proposed.brake))
-    Ensures(Implies(not active_0(s, o) and not active_2(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().steer == proposed.steer))
-    Ensures(Implies(allowed(s, o, proposed), Result() is proposed))
+    Ensures(active_0(s, o) or active_1(s, o) or active_3(s, o) or active_4(s, o) or active_5(s, o) or active_6(s, o) or Result().throttle == proposed.throttle)
+    Ensures(active_0(s, o) or active_1(s, o) or active_3(s, o) or active_4(s, o) or active_5(s, o) or active_6(s, o) or Result().brake == proposed.brake)
+    Ensures(active_0(s, o) or active_2(s, o) or active_3(s, o) or active_4(s, o) or active_5(s, o) or active_6(s, o) or Result().steer == proposed.steer)
+    Ensures(not allowed(s, o, proposed) or Result() is proposed)
     Ensures(met(s, o, Result()))
     if met(s, o, proposed):
         return proposed
@@ -406,10 +354,10 @@ def check_functional_safety(s: State, o: Observation, proposed: Control) -> Step
     Ensures(0.0 <= Result().control.throttle and Result().control.throttle <= 1.0)
     Ensures(0.0 <= Result().control.brake and Result().control.brake <= 1.0)
     Ensures(-1.0 <= Result().control.steer and Result().control.steer <= 1.0)
-    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().control.throttle == proposed.throttle))
-    Ensures(Implies(not active_0(s, o) and not active_1(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().control.brake == proposed.brake))
-    Ensures(Implies(not active_0(s, o) and not active_2(s, o) and not active_3(s, o) and not active_4(s, o) and not active_5(s, o) and not active_6(s, o), Result().control.steer == proposed.steer))
-    Ensures(Implies(allowed(s, o, proposed), Result().control is proposed))
+    Ensures(active_0(s, o) or active_1(s, o) or active_3(s, o) or active_4(s, o) or active_5(s, o) or active_6(s, o) or Result().control.throttle == proposed.throttle)
+    Ensures(active_0(s, o) or active_1(s, o) or active_3(s, o) or active_4(s, o) or active_5(s, o) or active_6(s, o) or Result().control.brake == proposed.brake)
+    Ensures(active_0(s, o) or active_2(s, o) or active_3(s, o) or active_4(s, o) or active_5(s, o) or active_6(s, o) or Result().control.steer == proposed.steer)
+    Ensures(not allowed(s, o, proposed) or Result().control is proposed)
     Ensures(winning(Result().state.red_light, Result().state.lon_distance, Result().state.lat_distance, Result().state.junction_priority, Result().state.lane_clearance))
     Ensures(Result().state.red_light == next_red_light(s.red_light, o, Result().control))
     Ensures(Result().state.lon_distance == next_lon_distance(s.lon_distance, o, Result().control))
