@@ -4,8 +4,9 @@ It runs under Python 3.12+ with only Nagini installed (its pins clash with hprl'
 imports nothing from hprl. JPype allows one JVM per process, so one process verifies every
 module: the JVM start and Viper's prelude (~25 s cold) are paid once, not per file.
 
-Protocol, JSON lines: the client sends requests `{"id": N, "path": P, "base_dir": D}` until
-EOF (D, the module's folder, is where its imports are looked up); the server sends
+Protocol, JSON lines: the client sends requests `{"id": N, "path": P, "base_dir": D,
+"viper_args": A}` until EOF (D, the module's folder, is where its imports are looked up; A,
+optional, Silicon flags of this module from `VIPER_FLAGS`); the server sends
 `{"ready": true, "nagini": VERSION, "seconds": S, "warm": W}` once the JVM is up, then one
 `{"id": N, "result": {...}}` (Nagini's `VerifyResult.to_dict()`) or `{"id": N, "error": M}`
 per request, in completion order. Everything else (the JVM's and Nagini's chatter) goes
@@ -38,6 +39,9 @@ from typing import Any, TextIO
 
 # Options of every run; hprl's cache key and certificates record the same values.
 FLOAT_ENCODING = "real"  # the default leaves float operations uninterpreted
+# Silicon flags a request may add for its module (hprl.verify.viper_args).
+VIPER_FLAGS = frozenset({"--disableShortCircuitingEvaluations"})
+_REQUEST = threading.local()  # `viper_args` of the request the thread is verifying
 
 
 def _jvm_tmpdir() -> str:
@@ -61,12 +65,13 @@ def _drop_tmpdir(path: str) -> None:
     shutil.rmtree(path, ignore_errors=True)
 
 
-def _report_errors(errors: int) -> None:
+def _silicon_args(errors: int) -> None:
     """Nagini's service API builds Silicon's command line without extra Viper arguments;
     append ours where both of its backends (ViperServer and direct Silicon) read it:
-    `errors` per method, 0 for every error (the default reports the first), and branches
+    `errors` per method, 0 for every error (the default reports the first), branches
     explored in parallel (the shield's repair chain: 47 -> 43 s cold, 48 -> 32 s for a
-    changed shield, docs/verify.md)."""
+    changed shield, docs/verify.md) and the request's own flags (`_REQUEST`: Nagini builds
+    the line in the thread that verifies)."""
     import nagini_translation.verifier as verifier
     import nagini_translation.viper_server as viper_server
 
@@ -74,7 +79,8 @@ def _report_errors(errors: int) -> None:
 
     def with_ours(viper_args: list[str], *rest: Any) -> list[str]:
         result: list[str] = build([*viper_args, f"--numberOfErrorsToReport={errors}",
-                                   "--parallelizeBranches"], *rest)
+                                   "--parallelizeBranches",
+                                   *getattr(_REQUEST, "viper_args", ())], *rest)
         return result
 
     verifier.build_silicon_backend_args = with_ours
@@ -157,7 +163,7 @@ def main() -> None:
 
     start = time.monotonic()
     tmpdir = _jvm_tmpdir()
-    _report_errors(args.errors)
+    _silicon_args(args.errors)
     from nagini_translation.service import VerificationService
 
     service = VerificationService(float_encoding=FLOAT_ENCODING)
@@ -165,6 +171,10 @@ def main() -> None:
              "warm": False}
 
     def verify(request: dict[str, Any]) -> dict[str, Any]:
+        flags = list(request.get("viper_args") or [])
+        if not VIPER_FLAGS.issuperset(flags):
+            return {"id": request["id"], "error": f"unknown Silicon flags {flags}"}
+        _REQUEST.viper_args = flags
         try:
             result = service.verify(request["path"], base_dir=request.get("base_dir"))
             return {"id": request["id"], "result": result.to_dict()}
