@@ -360,8 +360,8 @@ def _syntax_result(module: Module) -> ModuleResult:
 
 
 def warm_socket(install: NaginiInstall, jobs: int, errors: int) -> Path:
-    """Where a kept-warm verifier for this install and these options listens (short: a
-    Unix socket path must fit in 108 bytes)."""
+    """Where a kept-warm verifier for this install, these options and this server code
+    listens (short: a Unix socket path must fit in 108 bytes)."""
     key = f"{install.python.resolve()}|{jobs}|{errors}|{_sha256(SERVER.read_bytes())}".encode()
     return Path(tempfile.gettempdir()) / (f"hprl-verify-{os.getuid()}-"
                                           f"{hashlib.sha256(key).hexdigest()[:16]}.sock")

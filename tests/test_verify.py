@@ -21,7 +21,7 @@ from xml.etree import ElementTree as ET
 
 import pytest
 
-from hprl.nagini_env import default_venv, provisioned
+from hprl.nagini_env import NaginiInstall, default_venv, provisioned
 from hprl.verify import (
     Module,
     Status,
@@ -300,6 +300,21 @@ def test_an_unusable_verifier_socket_is_a_set_up_error(tmp_path: Path) -> None:
         assert last.startswith("error: cannot reach the Nagini verifier's socket "
                                f"{long_tmp}/hprl-verify-"), out.stderr
         assert last.endswith(": AF_UNIX path too long"), out.stderr
+
+
+def test_a_changed_server_never_answers_for_the_new_one(tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """The warm socket is keyed by the server's code: a verifier kept warm by an older
+    hprl is not asked to verify for a newer one (it would ignore what it does not know)."""
+    import hprl.verify as verify
+
+    install = NaginiInstall(Path(sys.executable), "1.3.1")
+    before = verify.warm_socket(install, jobs=2, errors=0)
+    assert verify.warm_socket(install, jobs=2, errors=0) == before
+    changed = tmp_path / "nagini_server.py"
+    changed.write_bytes(verify.SERVER.read_bytes() + b"# another version\n")
+    monkeypatch.setattr(verify, "SERVER", changed)
+    assert verify.warm_socket(install, jobs=2, errors=0) != before
 
 
 def test_keep_warm_serves_the_next_run_and_stops_on_request(tmp_path: Path) -> None:
