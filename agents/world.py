@@ -76,13 +76,20 @@ class _LocalLaneTracking(Vehicle):
             self.lane = self.road.network.get_lane(self.lane_index)
 
 
-class EgoVehicle(_LocalLaneTracking):
-    """The agent's car: a bicycle model driven by a `Control`, re-evaluated every sim frame.
-
-    Speed never goes negative (no reverse gear): braking stops the car, it does not back it up.
-    """
+class _NoReverse(Vehicle):
+    """Speed never goes negative (no reverse gear): braking stops the car, it does not back
+    it up (highway-env lets speed fall to -40 m/s; IDM queues crept backwards into the car
+    behind)."""
 
     speed: float
+
+    def step(self, dt: float) -> None:
+        super().step(dt)
+        self.speed = max(self.speed, 0.0)
+
+
+class EgoVehicle(_NoReverse, _LocalLaneTracking):
+    """The agent's car: a bicycle model driven by a `Control`, re-evaluated every sim frame."""
 
     def __init__(self, road: Road, position: Sequence[float], heading: float = 0.0,
                  speed: float = 0.0) -> None:
@@ -94,13 +101,10 @@ class EgoVehicle(_LocalLaneTracking):
         super().act({"acceleration": self.control.acceleration(self.speed),
                      "steering": self.control.steering_angle})
 
-    def step(self, dt: float) -> None:
-        super().step(dt)
-        self.speed = max(self.speed, 0.0)
 
-
-class Traffic(_LocalLaneTracking, IDMVehicle):
-    """IDM traffic with the library's default constants pinned, immune to global mutation."""
+class Traffic(_NoReverse, _LocalLaneTracking, IDMVehicle):
+    """IDM traffic with the library's default constants pinned, immune to global mutation,
+    and no reverse gear."""
 
     DISTANCE_WANTED = IDM_DEFAULTS["DISTANCE_WANTED"]
     COMFORT_ACC_MAX = IDM_DEFAULTS["COMFORT_ACC_MAX"]

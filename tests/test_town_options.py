@@ -31,13 +31,13 @@ from hprl.agents.town.manoeuvres import (
     TownLeftTurn,
     TownOptionEnv,
     TownRightTurn,
-    short_of_line,
 )
 from hprl.agents.town.options import FOLLOWERS, OPTIONS, handover_gaps
 from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.town.priority import junction_signals
 from hprl.agents.town.reference import REFERENCE
 from hprl.agents.town.traffic import BrakingTraffic
+from hprl.agents.town.world import short_of_line
 from hprl.agents.world import StopLine
 
 

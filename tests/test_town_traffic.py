@@ -1,13 +1,17 @@
-"""Town traffic over 170 s (two signal cycles): IDM cars on routes from every entry obey
+"""Town traffic: over 170 s (two signal cycles) IDM cars on routes from every entry obey
 the lights at S, do not collide (queues spill back across lane ends), and all leave the map
-at their exits (no deadlock). Giving way is tested on its own in test_town_signals."""
+at their exits; the leader search across lane ends survives an env reset; no car reverses;
+four cars arriving together at U never deadlock; no car blocks a junction box. Giving way
+is tested on its own in test_town_signals."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from hprl.agents.town.env import TownEnv
 from hprl.agents.town.traffic import GiveWayTraffic
-from hprl.agents.town.world import TownRoad, TownTraffic
+from hprl.agents.town.world import TownRoad, TownTraffic, short_of_line
 from hprl.agents.world import StopLine
 
 
@@ -68,3 +72,90 @@ def test_at_the_taper_the_car_behind_lets_the_one_ahead_in() -> None:
     assert behind.lane_index == merged
     # the link runs east: the one ahead is still ahead by more than a car, at its speed
     assert ahead.position[0] - behind.position[0] > ahead.LENGTH and ahead.speed > 8.5
+
+
+def _frames(road: TownRoad, seconds: float) -> None:
+    for _ in range(round(seconds * 15)):
+        road.act()
+        road.step(1 / 15)
+        road.signals.update(1 / 15)
+
+
+def test_traffic_sees_its_leader_on_the_next_lane_after_an_env_reset() -> None:
+    """`AbstractEnv.reset` copies the env config over the road: the town env's config must
+    keep the next-lane leader search on, or a car runs into a queue tail that starts just
+    past the end of its lane (seen: 17 steps without a leader, a crash 6.8 m in)."""
+    env = TownEnv()
+    env.reset(seed=0)
+    road = env.road
+    assert road.neighbour_vehicles_connected_lanes
+    r = road.planner.between("U.n", "U.s")  # feed lane, then U's north approach
+    feed = road.network.get_lane(r[0])
+    tail = road.add(TownTraffic, r, 2.0, 0.0, leg=1, target_speed=0.0)  # stopped, just in
+    follower = road.add(TownTraffic, r, feed.length - 40.0, 10.0, target_speed=10.0)
+    assert road.neighbour_vehicles(follower)[0] is tail
+    for _ in range(40):  # 8 s of policy steps; the ego idles far away
+        env.step(np.array([0.0, 0.0]))
+        assert not follower.crashed
+    assert follower.speed < 0.5 and tail.position[1] - follower.position[1] > follower.LENGTH
+
+
+def test_queued_traffic_never_reverses() -> None:
+    """IDM lets speed go negative (down to -40 m/s): a queue at a red crept backwards into
+    the car behind. Traffic, like the ego, has no reverse gear."""
+    road = TownRoad(signal_start=30.0)  # S.s red for the next ~50 s
+    r = road.planner.between("S.s", "S.n")
+    cars = [road.add(GiveWayTraffic, r, s, 10.0, leg=1, target_speed=12.0)
+            for s in (5.0, 18.0, 31.0)]
+    lowest = np.inf
+    for _ in range(30 * 15):
+        _frames(road, 1 / 15)
+        lowest = min(lowest, *(car.speed for car in cars))
+        assert not any(car.crashed for car in cars)
+    assert lowest == 0.0  # they did queue, at rest, not backwards
+
+
+@pytest.mark.parametrize(("to_line", "speed"), [(1.0, 0.0), (8.0, 3.0), (20.0, 6.0)])
+@pytest.mark.parametrize("seed", range(6))
+def test_four_cars_arriving_together_at_u_go_through(seed: int, to_line: float,
+                                                     speed: float) -> None:
+    """Four cars going straight on U's four approaches, within 0-3 m of each other (at
+    rest at the line, or arriving): each crosses the paths of the two beside it, and under
+    a pairwise nearer-goes-first rule they waited for each other in a circle for good.
+    Priority is one order over the junction's vehicles, so someone always goes first."""
+    rng = np.random.default_rng(seed)
+    road = TownRoad()
+    u = road.town.junctions["U"]
+    u_lanes = {lane for m in u.movements for lane in (m.approach, m.connector)}
+    cars = []
+    for entry, exit_ in {"U.s": "U.n", "U.n": "U.s", "U.e": "S.w", "S.w": "U.e"}.items():
+        r = road.planner.between(entry, exit_)
+        leg = next(i for i, lane in enumerate(r) if road.town.by_approach.get(lane) is u)
+        lane = road.network.get_lane(r[leg])
+        s = short_of_line(lane, to_line + float(rng.uniform(0.0, 3.0)))
+        cars.append(road.add(GiveWayTraffic, r, s, speed, leg=leg, target_speed=8.0))
+    for _ in range(40 * 15):
+        _frames(road, 1 / 15)
+        assert not any(car.crashed for car in cars)
+        if all("U" in car.entered and car.lane_index not in u_lanes for car in cars):
+            break
+    else:
+        pytest.fail("still waiting at U after 40 s: "
+                    + ", ".join(f"{c.lane_index} at {c.speed:.1f} m/s" for c in cars))
+
+
+def test_traffic_waits_rather_than_block_the_box() -> None:
+    """A car whose exit lane is full waits at its stop line, even with priority: stuck in
+    the box, it would hold up every movement that crosses it."""
+    road = TownRoad()
+    r = road.planner.between("U.s", "U.n")
+    exit_lane = road.town.exits["U.n"]
+    blocker = road.add(TownTraffic, road.planner.route(exit_lane, exit_lane), 3.0, 0.0,
+                       target_speed=0.0)
+    car = road.add(GiveWayTraffic, r, 20.0, 8.0, leg=1, target_speed=8.0)
+    _frames(road, 8.0)
+    assert car.lane_index == r[1] and car.speed < 0.5 and 0.0 < car.to_stop_line() < 10.0
+    road.vehicles.remove(blocker)
+    road.moved()
+    _frames(road, 6.0)
+    assert car.lane_index[0] in ("U.s.stop", "U.n.exit")  # gone on once there was room

@@ -1,9 +1,12 @@
-"""The town as a highway-env env: the ego on a route through the town, the lights cycling.
+"""The town as a highway-env env: the ego on a route through the town, the lights cycling,
+and `config["vehicles"]` rule-abiding traffic cars (`density.Spawner`, 0 by default).
 
-`TownEnv` is the world the option-style manoeuvre envs will specialise (start distribution
-= initiation set, termination set = sub-goal); on its own it drives a route from one
+`TownEnv` is the world the option-style manoeuvre envs specialise (start distribution =
+initiation set, termination set = sub-goal); on its own it drives a route from one
 boundary point to another with the full `Control` range and a route-following
-observation, so the world can be stepped, rendered and benchmarked.
+observation, so the world can be stepped, rendered and benchmarked. Its config keeps
+highway-env's next-lane leader search on (`AbstractEnv.reset` copies the config's
+`neighbour_vehicles_connected_lanes` over the road at every reset).
 """
 
 from __future__ import annotations
@@ -11,8 +14,11 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
+from highway_env.road.road import LaneIndex
+from highway_env.vehicle.kinematics import Vehicle
 
 from hprl.agents.envs import CAP, ManoeuvreEnv
+from hprl.agents.town.density import Spawner
 from hprl.agents.town.map import WIDTH
 from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.town.world import TownEgo, TownRoad
@@ -36,8 +42,23 @@ class TownEnv(ManoeuvreEnv):
         config = super().default_config()
         config.update({"route": ("S.s", "U.e"), "start_s": 20.0, "start_speed": 8.0,
                        "signal_start": 0.0, "screen_width": 800, "screen_height": 600,
-                       "scaling": 3.0})
+                       "scaling": 3.0, "vehicles": 0,
+                       "neighbour_vehicles_connected_lanes": True})
         return config
+
+    def _reset(self) -> None:
+        """The scene (`_build`), then `config["vehicles"]` traffic cars, none close to the
+        ego."""
+        super()._reset()
+        count = int(self.config["vehicles"])
+        if count:
+            self.road.spawner = Spawner(self.road, count, around=[self.ego])
+            self.road.spawner.populate()
+
+    def place(self, vehicle: Vehicle, lane_index: LaneIndex, s: float, lat: float = 0.0,
+              heading_error: float = 0.0, speed: float | None = None) -> None:
+        super().place(vehicle, lane_index, s, lat, heading_error, speed)
+        self.road.moved()
 
     def _build(self) -> None:
         self.road = TownRoad(np_random=self.np_random,

@@ -15,7 +15,6 @@ from dataclasses import replace
 from typing import Any, ClassVar, cast
 
 import numpy as np
-from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex
 
 from hprl.agents.control import (
@@ -50,19 +49,19 @@ from hprl.agents.town.priority import own_light
 from hprl.agents.town.routes import Route
 from hprl.agents.town.tracking import next_on_route
 from hprl.agents.town.traffic import BrakingTraffic, GiveWayTraffic
-from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
+from hprl.agents.town.world import (
+    TownEgo,
+    TownRoad,
+    TownTraffic,
+    short_of_line,
+    town_model,
+)
 from hprl.agents.world import StopLine, wrap_angle
 
 #: m along the two-lane section where drive_straight hands over to a planned lane change
 LANE_CHANGE_AT = 30.0
 #: m, free target-lane gap a tight-lead start gets: C_EPS plus a car length of slack (ours)
 C_EPS_ROOM = 14.0
-
-
-def short_of_line(approach: AbstractLane, gap: float) -> float:
-    """s on `approach` of the ego's centre with its front bumper `gap` m short of the stop
-    line (where drive_straight hands over, a turn starts, a red light stops it)."""
-    return float(approach.length - StopLine.LENGTH - TownEgo.LENGTH / 2 - gap)
 
 
 class TownOptionEnv(TownEnv):

@@ -27,6 +27,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from highway_env.road.lane import AbstractLane, CircularLane, LineType, StraightLane
@@ -72,9 +73,15 @@ class Junction:
     signalised: bool
     movements: tuple[Movement, ...]
 
-    @property
+    @cached_property
     def approaches(self) -> tuple[LaneIndex, ...]:
+        """Approach lanes in arm order: also the junction's fixed order for priority."""
         return tuple(dict.fromkeys(m.approach for m in self.movements))
+
+    @cached_property
+    def rank(self) -> dict[LaneIndex, int]:
+        """Approach lane -> its place in `approaches`."""
+        return {lane: k for k, lane in enumerate(self.approaches)}
 
     def movement(self, approach_arm: str, exit_arm: str) -> Movement:
         """The movement from one arm to another, e.g. `movement("s", "w")` (a left turn)."""

@@ -2,11 +2,15 @@
 
 `in_junction` (J_e,v) holds when the ego is on the way through a junction (its approach lane
 or a connector) and so is another vehicle whose movement conflicts with the ego's and who
-may move: a vehicle held at its red light is not a rival. Between the two, the one that
-entered the junction box first goes first; if neither has entered (or both in the same
-frame), the one nearer, along its own path, to the start of the conflict zone goes first;
-an exact tie goes to the other vehicle (the ego waits). Against several rivals the ego
-goes first only if it goes first against each.
+may move: a vehicle held at its red light is not a rival. Who goes first is one order over
+all vehicles at the junction, so waiting never goes round in a circle (four cars arriving
+together at an unsignalised junction would otherwise each wait for the next): the one
+that entered the junction box first; else the one that arrived first (front bumper within
+`RouteFollowing.ARRIVAL` of its stop line); else the one nearer, along its path, to its
+stop line; else the one on the approach that comes first in the junction's fixed order
+(`Junction.approaches`). Two vehicles on different approaches never tie, so exactly one
+of any two rivals goes first. Against several rivals the ego goes first only if it goes
+first against each.
 """
 
 from __future__ import annotations
@@ -25,10 +29,7 @@ def own_light(road: TownRoad, vehicle: RouteFollowing) -> LightState:
     """The light of the vehicle's approach lane until its front bumper crosses the stop
     line; "green" where no light governs it (the spec's `light` has no "none")."""
     light = road.signals.light_for(vehicle.lane_index)
-    if light is None:
-        return "green"
-    s = road.network.get_lane(vehicle.lane_index).local_coordinates(vehicle.position)[0]
-    if s + vehicle.LENGTH / 2 >= light.stop_s(road):
+    if light is None or vehicle.to_stop_line() <= 0.0:
         return "green"
     return light.state(road.signals.time)
 
@@ -53,6 +54,28 @@ def distance_to(road: TownRoad, vehicle: RouteFollowing, connector: LaneIndex,
     return float(lane.length) - s + s_zone
 
 
+def order(road: TownRoad, vehicle: RouteFollowing, junction: Junction,
+          movement: Movement) -> tuple[float, float, float, int]:
+    """The vehicle's place in the junction's order (smaller goes first): entered, arrived,
+    distance to the connector, approach rank."""
+    return (vehicle.entered.get(junction.name, math.inf),
+            vehicle.arrived_at.get(junction.name, math.inf),
+            distance_to(road, vehicle, movement.connector, 0.0),
+            junction.rank[movement.approach])
+
+
+def approaching(road: TownRoad) -> dict[str, list[tuple[RouteFollowing, Movement]]]:
+    """Junction name -> (vehicle, its movement) of every route-following vehicle on the
+    way through it, in road order (once a frame: `TownRoad.memo`)."""
+    found: dict[str, list[tuple[RouteFollowing, Movement]]] = {}
+    for vehicle in road.vehicles:
+        if isinstance(vehicle, RouteFollowing):
+            ahead = movement_ahead(road, vehicle)
+            if ahead is not None:
+                found.setdefault(ahead[0].name, []).append((vehicle, ahead[1]))
+    return found
+
+
 def rivals(road: TownRoad, ego: RouteFollowing) -> list[tuple[RouteFollowing, bool]]:
     """(vehicle, whether the ego goes first) for every vehicle the ego must negotiate
     with at its junction: conflicting movement, allowed to move."""
@@ -61,20 +84,16 @@ def rivals(road: TownRoad, ego: RouteFollowing) -> list[tuple[RouteFollowing, bo
         return []
     junction, movement = mine
     found = []
-    for other in road.vehicles:
-        if other is ego or not isinstance(other, RouteFollowing):
+    ego_order: tuple[float, float, float, int] | None = None
+    for other, their_movement in road.memo(approaching).get(junction.name, ()):
+        if other is ego:
             continue
-        theirs = movement_ahead(road, other)
-        if theirs is None or theirs[0] is not junction:
+        if ((movement.connector, their_movement.connector) not in road.conflicts
+                or own_light(road, other) == "red"):
             continue
-        zone = road.conflicts.get((movement.connector, theirs[1].connector))
-        if zone is None or own_light(road, other) == "red":
-            continue
-        key_ego = (ego.entered.get(junction.name, math.inf),
-                   distance_to(road, ego, movement.connector, zone.s_first))
-        key_other = (other.entered.get(junction.name, math.inf),
-                     distance_to(road, other, theirs[1].connector, zone.s_second))
-        found.append((other, key_ego < key_other))
+        if ego_order is None:
+            ego_order = order(road, ego, junction, movement)
+        found.append((other, ego_order < order(road, other, junction, their_movement)))
     return found
 
 

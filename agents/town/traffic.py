@@ -11,19 +11,19 @@ from __future__ import annotations
 
 from typing import Any
 
-from highway_env.road.road import LaneIndex
-
-from hprl.agents.town.priority import junction_signals
+from hprl.agents.town.priority import junction_signals, movement_ahead
 from hprl.agents.town.world import TownTraffic
 from hprl.agents.world import StopLine
 
 
 class GiveWayTraffic(TownTraffic):
-    """`TownTraffic` that waits at the stop line for vehicles with priority."""
+    """`TownTraffic` that waits at the stop line for vehicles with priority, and while its
+    exit lane has no room for it (it never blocks the junction box: a car stuck in the box
+    would hold up every movement it crosses)."""
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self._lines: dict[LaneIndex, StopLine] = {}
+    #: m of free exit lane a car needs before it enters the box: its length and IDM's
+    #: standstill distance
+    EXIT_ROOM = TownTraffic.LENGTH + TownTraffic.DISTANCE_WANTED
 
     def act(self, action: dict[str, float] | str | None = None) -> None:
         line = self._give_way_line()
@@ -37,21 +37,23 @@ class GiveWayTraffic(TownTraffic):
             self.road.objects.remove(line)
 
     def _give_way_line(self) -> StopLine | None:
-        """The stop line to wait at now, or None (not before a junction, or priority)."""
-        index = self.lane_index
-        if index not in self.road.town.by_approach:
-            return None
-        lane = self.road.network.get_lane(index)
-        stop_s = float(lane.length) - StopLine.LENGTH
-        if lane.local_coordinates(self.position)[0] + self.LENGTH / 2 > stop_s:
-            return None  # past the line: go on
+        """The stop line to wait at now, or None (not before a junction, or its turn)."""
+        if self.to_stop_line() <= 0.0:
+            return None  # past the line (or not before one): go on
         in_junction, priority_ego, priority_other = junction_signals(self.road, self)
-        if not (in_junction and priority_other > priority_ego):
+        if not (in_junction and priority_other > priority_ego) and self._exit_has_room():
             return None
-        if index not in self._lines:
-            self._lines[index] = StopLine(self.road, lane.position(stop_s, 0.0),
-                                          float(lane.heading_at(stop_s)))
-        return self._lines[index]
+        return self.road.give_way_line(self.lane_index)
+
+    def _exit_has_room(self) -> bool:
+        """Whether the exit lane of its movement has EXIT_ROOM free at its start."""
+        ahead = movement_ahead(self.road, self)
+        if ahead is None:
+            return True
+        exit_lane = self.road.network.get_lane(ahead[1].exit)
+        return all(float(exit_lane.local_coordinates(v.position)[0]) - v.LENGTH / 2
+                   >= self.EXIT_ROOM for v in self.road.vehicles
+                   if v is not self and v.lane_index == ahead[1].exit)
 
 
 class BrakingTraffic(TownTraffic):

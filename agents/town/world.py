@@ -4,21 +4,35 @@ that follow routes (lane tracking by `tracking.track`, junction entry times reco
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numpy as np
+from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, Road
 from highway_env.vehicle.kinematics import Vehicle
+from highway_env.vehicle.objects import Landmark, RoadObject
 
 from hprl.agents.town.conflicts import Conflict, junction_conflicts
 from hprl.agents.town.map import Town, build_town
 from hprl.agents.town.routes import Planner, Route
 from hprl.agents.town.signals import SignalPlan, plan_signals
+from hprl.agents.town.spatial import Grid, cell_of, collision_reach
 from hprl.agents.town.tracking import track
-from hprl.agents.world import EgoVehicle, SignalController, Traffic
+from hprl.agents.world import EgoVehicle, SignalController, StopLine, Traffic
+
+if TYPE_CHECKING:
+    from hprl.agents.town.density import Spawner
 
 _V = TypeVar("_V", bound="RouteFollowing")
+_T = TypeVar("_T")
+
+
+def short_of_line(approach: AbstractLane, gap: float) -> float:
+    """s on `approach` of a car's centre with its front bumper `gap` m short of the stop
+    line (where drive_straight hands over, a turn starts, a red light stops it)."""
+    return float(approach.length - StopLine.LENGTH - Vehicle.LENGTH / 2 - gap)
 
 
 class TownModel:
@@ -54,8 +68,8 @@ class TownRoad(Road):
     vehicles: list[Vehicle]
 
     def __init__(self, model: TownModel | None = None,
-                 np_random: np.random.Generator | None = None, signal_start: float = 0.0
-                 ) -> None:
+                 np_random: np.random.Generator | None = None, signal_start: float = 0.0,
+                 indexed: bool = True) -> None:
         self.model = model or town_model()
         self.town, self.planner = self.model.town, self.model.planner
         self.conflicts = self.model.conflicts
@@ -63,13 +77,110 @@ class TownRoad(Road):
                          neighbour_vehicles_connected_lanes=True)
         self.signals = SignalController(self, [light for plan in self.model.plans.values()
                                                for light in plan.lights(signal_start)])
+        #: spatial index of the searches (`spatial.Grid`); False: highway-env's own loops
+        self.indexed = indexed
+        self.grid = Grid(self.network)
+        self._grid_stale = True
+        self._memo: dict[Callable[[TownRoad], Any], Any] = {}
+        self._give_way_lines: dict[LaneIndex, StopLine] = {}
+        #: keeps the traffic density (`density.Spawner`), if any
+        self.spawner: Spawner | None = None
+
+    def give_way_line(self, index: LaneIndex) -> StopLine:
+        """The stop line a car waits at on approach `index` when it must give way (one per
+        approach, put on the road only while that car decides: `GiveWayTraffic.act`)."""
+        line = self._give_way_lines.get(index)
+        if line is None:
+            lane = self.network.get_lane(index)
+            stop_s = float(lane.length) - StopLine.LENGTH
+            line = self._give_way_lines[index] = StopLine(
+                self, lane.position(stop_s, 0.0), float(lane.heading_at(stop_s)))
+        return line
+
+    def moved(self) -> None:
+        """Vehicles were added, removed or moved: re-index before the next search, and
+        forget what `memo` computed from them."""
+        self._grid_stale = True
+        self._memo.clear()
+
+    def memo(self, compute: Callable[[TownRoad], _T]) -> _T:
+        """`compute(self)`, computed once until the vehicles next move (`moved`): for what
+        every car asks each frame about the others (who approaches which junction)."""
+        if compute not in self._memo:
+            self._memo[compute] = compute(self)
+        return cast(_T, self._memo[compute])
+
+    def _fresh_grid(self) -> Grid:
+        if self._grid_stale:
+            self.grid.rebuild(self.vehicles)
+            self._grid_stale = False
+        return self.grid
+
+    def act(self) -> None:
+        self.moved()  # positions may have been set by hand since the last step
+        super().act()
+
+    def neighbour_vehicles(self, vehicle: Vehicle, lane_index: LaneIndex | None = None
+                           ) -> tuple[RoadObject | None, RoadObject | None]:
+        """highway-env's leader search (`Road.neighbour_vehicles`: the first searched lane
+        a vehicle or object is on gives its s; the nearest ahead and behind win, ties to
+        the later one ahead and the earlier one behind), with the vehicles on each lane
+        taken from the grid; objects, which change during `act`, are read as they are."""
+        lane_index = lane_index or vehicle.lane_index
+        if not self.indexed or not lane_index:
+            return cast(tuple[RoadObject | None, RoadObject | None],
+                        super().neighbour_vehicles(vehicle, lane_index))
+        grid = self._fresh_grid()
+        searched, cells = grid.search(lane_index, self.neighbour_vehicles_connected_lanes)
+        s = searched[0][0].local_coordinates(vehicle.position)[0]
+        found: dict[int, float] = {}  # road position -> s in the lane's frame (first lane)
+        for lane, offset in searched:
+            for k, s_other in grid.on_lane(lane):
+                found.setdefault(k, s_other + offset)
+        candidates: list[tuple[float, RoadObject]] = [
+            (found[k], grid.vehicles[k]) for k in sorted(found)]
+        for obj in self.objects:
+            if isinstance(obj, Landmark) or cell_of(obj.position) not in cells:
+                continue
+            for lane, offset in searched:
+                s_obj = grid.object_s(lane, obj)
+                if s_obj is not None:
+                    candidates.append((s_obj + offset, obj))
+                    break
+        front = rear = None
+        s_front = s_rear = 0.0
+        for s_other, other in candidates:
+            if other is vehicle:
+                continue
+            if s <= s_other and (front is None or s_other <= s_front):
+                front, s_front = other, s_other
+            if s_other < s and (rear is None or s_other > s_rear):
+                rear, s_rear = other, s_other
+        return front, rear
 
     def step(self, dt: float) -> None:
-        """Step every vehicle; traffic at the end of its route leaves the map (the sinks
-        have no successor, and cars driving on past a lane's end lose their leader)."""
-        super().step(dt)
+        """Step every vehicle and check collisions (`Road.step`'s, on nearby pairs when
+        indexed); traffic at the end of its route leaves the map (the sinks have no
+        successor, and cars driving on past a lane's end lose their leader), and the
+        spawner, if any, starts new cars at the entries."""
+        if self.indexed:
+            for vehicle in self.vehicles:
+                vehicle.step(dt)
+            self.moved()
+            grid = self._fresh_grid()
+            reach = collision_reach(self.vehicles, self.objects, dt)
+            for vehicle, others, objects in grid.collision_candidates(self.objects, reach):
+                for other in others:
+                    vehicle.handle_collisions(other, dt)
+                for obj in objects:
+                    vehicle.handle_collisions(obj, dt)
+        else:
+            super().step(dt)
         self.vehicles = [v for v in self.vehicles
                          if not (isinstance(v, TownTraffic) and v.arrived())]
+        if self.spawner is not None:
+            self.spawner.refill()
+        self.moved()
 
     def add(self, cls: type[_V], route: Route, s: float, speed: float, lat: float = 0.0,
             heading_error: float = 0.0, leg: int = 0, **kwargs: Any) -> _V:
@@ -79,11 +190,17 @@ class TownRoad(Road):
                       speed, **kwargs)
         vehicle.follow(route, leg)
         self.vehicles.append(vehicle)
+        self.moved()
         return vehicle
 
 
 class RouteFollowing(Vehicle):
-    """A vehicle on a route: tracked lane, route progress and junction entry times."""
+    """A vehicle on a route: tracked lane, route progress, and the times it arrived at and
+    entered each junction (for priority: `priority.rivals`)."""
+
+    #: m, front bumper to the stop line from where a vehicle has arrived at its junction
+    #: (ours: drive_straight hands over to a turn 2 m short of the line)
+    ARRIVAL = 3.0
 
     road: TownRoad
     route_plan: Route
@@ -92,7 +209,9 @@ class RouteFollowing(Vehicle):
     def follow(self, route: Route, leg: int = 0) -> None:
         """Start following `route` from `route[leg]` (where the vehicle is)."""
         self.route_plan, self.leg = tuple(route), leg
-        #: junction name -> world time [s] the vehicle first entered its box
+        #: junction name -> world time [s] the vehicle first came within ARRIVAL of its
+        #: stop line / first entered its box
+        self.arrived_at: dict[str, float] = {}
         self.entered: dict[str, float] = {}
         self.lane_index = route[leg]
         self.lane = self.road.network.get_lane(self.lane_index)
@@ -104,13 +223,25 @@ class RouteFollowing(Vehicle):
         s = self.lane.local_coordinates(self.position)[0]
         return bool(s >= self.lane.length - self.LENGTH)
 
+    def to_stop_line(self) -> float:
+        """m from the front bumper to the stop line of the approach lane it is on (negative
+        past it); inf off the approaches."""
+        if self.lane_index not in self.road.town.by_approach:
+            return float("inf")
+        return short_of_line(self.lane, 0.0) - float(
+            self.lane.local_coordinates(self.position)[0])
+
     def on_state_update(self) -> None:
         self.lane_index, self.leg = track(self.road.network, self.route_plan, self.leg,
                                           self.lane_index, self.position, self.heading)
         self.lane = self.road.network.get_lane(self.lane_index)
-        inside = self.road.town.by_connector.get(self.lane_index)
+        now, town = self.road.signals.time, self.road.town
+        inside = town.by_connector.get(self.lane_index)
         if inside is not None:
-            self.entered.setdefault(inside[0].name, self.road.signals.time)
+            self.entered.setdefault(inside[0].name, now)
+            self.arrived_at.setdefault(inside[0].name, now)
+        elif self.to_stop_line() <= self.ARRIVAL:
+            self.arrived_at.setdefault(town.by_approach[self.lane_index].name, now)
 
 
 class TownEgo(RouteFollowing, EgoVehicle):

@@ -1,0 +1,174 @@
+"""A uniform grid over the town for highway-env's two O(n²) searches, with its semantics.
+
+highway-env's `Road.neighbour_vehicles` tests every vehicle and object against every lane
+it searches, and `Road.step` tests every pair for a collision: at 120 cars that is most
+of a step. Here vehicles are bucketed by grid cell once per frame. Each lane knows the
+cells its `on_lane` region can touch (computed once from its geometry, padded), so the
+leader search runs highway-env's own code on only the vehicles in those cells, and the
+collision pass tests only pairs in neighbouring cells (the cell is at least as wide as
+the farthest two vehicles can be apart and still collide). Both are supersets of what
+can match, visited in the road's order, so results, ties included, are highway-env's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+from highway_env.road.lane import AbstractLane
+from highway_env.road.road import LaneIndex, RoadNetwork
+from highway_env.vehicle.kinematics import Vehicle
+from highway_env.vehicle.objects import RoadObject
+
+Cell = tuple[int, int]
+
+#: m, side of a grid cell (ours: about two car lengths; a lane of 100 m touches ~20 cells)
+CELL = 10.0
+#: m, highway-env's `on_lane` margin in the leader search, and its longitudinal reach
+#: (`AbstractLane.VEHICLE_LENGTH` before and after the lane)
+SEARCH_MARGIN = 1.0
+#: m between samples along a lane when its cells are computed
+SAMPLE_STEP = 1.0
+
+
+def cell_of(point: np.ndarray) -> Cell:
+    return math.floor(point[0] / CELL), math.floor(point[1] / CELL)
+
+
+def _cells_around(point: np.ndarray, radius: float) -> set[Cell]:
+    """Cells of every point within `radius` (a square, so a superset) of `point`."""
+    lo = np.floor((point - radius) / CELL).astype(int)
+    hi = np.floor((point + radius) / CELL).astype(int)
+    return {(i, j) for i in range(lo[0], hi[0] + 1) for j in range(lo[1], hi[1] + 1)}
+
+
+def lane_cells(lane: AbstractLane) -> frozenset[Cell]:
+    """Every cell a point `lane.on_lane(point, margin=SEARCH_MARGIN)` accepts can lie in:
+    samples along the centre line (extended by the lane's longitudinal reach), each
+    padded by the half width plus the margin plus half a sample step."""
+    reach = AbstractLane.VEHICLE_LENGTH
+    cells: set[Cell] = set()
+    for s in np.arange(-reach, lane.length + reach + SAMPLE_STEP, SAMPLE_STEP):
+        radius = float(lane.width_at(s)) / 2 + SEARCH_MARGIN + SAMPLE_STEP
+        cells |= _cells_around(np.asarray(lane.position(s, 0.0)), radius)
+    return frozenset(cells)
+
+
+def search_lanes(network: RoadNetwork, index: LaneIndex, connected: bool
+                 ) -> list[tuple[AbstractLane, float]]:
+    """(lane, offset into `index`'s frame) of each lane `Road.neighbour_vehicles` searches
+    for `index`, in its order: the lane; with connected lanes on, the next lanes, then the
+    previous ones (same lane id, else the first)."""
+    _from, _to, _id = index
+    lane = network.get_lane(index)
+    lanes: list[tuple[AbstractLane, float]] = [(lane, 0.0)]
+    if connected:
+        for nxt in network.graph.get(_to, {}).values():
+            if nxt:
+                lanes.append((nxt[_id] if _id < len(nxt) else nxt[0], float(lane.length)))
+        for to_dict in network.graph.values():
+            prev = to_dict.get(_from)
+            if prev:
+                back = prev[_id] if _id < len(prev) else prev[0]
+                lanes.append((back, -float(back.length)))
+    return lanes
+
+
+class Grid:
+    """Vehicles bucketed by cell for one frame; lane cells cached for the network's life."""
+
+    def __init__(self, network: RoadNetwork) -> None:
+        self.network = network
+        self._lane_cells: dict[int, frozenset[Cell]] = {}
+        self._search: dict[tuple[LaneIndex, bool],
+                           tuple[list[tuple[AbstractLane, float]], frozenset[Cell]]] = {}
+        self.vehicles: list[Vehicle] = []
+        self._buckets: dict[Cell, list[int]] = {}
+        self._members: dict[int, list[tuple[int, float]]] = {}
+        self._objects: dict[tuple[int, int],
+                            tuple[RoadObject, tuple[float, float], float | None]] = {}
+
+    def rebuild(self, vehicles: Sequence[Vehicle]) -> None:
+        """Bucket `vehicles` (in their order) by the cell of their position."""
+        self.vehicles = list(vehicles)
+        self._members = {}
+        buckets: dict[Cell, list[int]] = defaultdict(list)
+        if self.vehicles:
+            cells = np.floor(np.array([v.position for v in self.vehicles]) / CELL).astype(int)
+            for k, (i, j) in enumerate(cells.tolist()):
+                buckets[i, j].append(k)
+        self._buckets = dict(buckets)
+
+    def on_lane(self, lane: AbstractLane) -> list[tuple[int, float]]:
+        """(position in `vehicles`, s on `lane`) of every vehicle that
+        `lane.on_lane(·, margin=SEARCH_MARGIN)` accepts, in road order; once a frame."""
+        members = self._members.get(id(lane))
+        if members is None:
+            members = []
+            for k in sorted(k for cell in self._cells_of(lane)
+                            for k in self._buckets.get(cell, ())):
+                vehicle = self.vehicles[k]
+                s, lat = lane.local_coordinates(vehicle.position)
+                if lane.on_lane(vehicle.position, s, lat, margin=SEARCH_MARGIN):
+                    members.append((k, s))
+            self._members[id(lane)] = members
+        return members
+
+    def object_s(self, lane: AbstractLane, obj: RoadObject) -> float | None:
+        """s of `obj` on `lane` if `lane.on_lane(·, margin=SEARCH_MARGIN)` accepts it, else
+        None; cached while the object stays where it is (objects rarely move)."""
+        key = (id(lane), id(obj))
+        cached = self._objects.get(key)
+        where = (float(obj.position[0]), float(obj.position[1]))
+        if cached is None or cached[0] is not obj or cached[1] != where:
+            s, lat = lane.local_coordinates(obj.position)
+            on = lane.on_lane(obj.position, s, lat, margin=SEARCH_MARGIN)
+            cached = self._objects[key] = (obj, where, s if on else None)
+        return cached[2]
+
+    def search(self, index: LaneIndex, connected: bool
+               ) -> tuple[list[tuple[AbstractLane, float]], frozenset[Cell]]:
+        """`search_lanes` and the cells they can touch, cached for the network's life."""
+        key = (index, connected)
+        found = self._search.get(key)
+        if found is None:
+            lanes = search_lanes(self.network, index, connected)
+            cells = frozenset().union(*(self._cells_of(lane) for lane, _ in lanes))
+            found = self._search[key] = (lanes, cells)
+        return found
+
+    def _cells_of(self, lane: AbstractLane) -> frozenset[Cell]:
+        cells = self._lane_cells.get(id(lane))
+        if cells is None:
+            cells = self._lane_cells[id(lane)] = lane_cells(lane)
+        return cells
+
+    def collision_candidates(self, objects: Sequence[RoadObject], reach: float
+                             ) -> Iterator[tuple[Vehicle, list[Vehicle], list[RoadObject]]]:
+        """For each vehicle in road order: the later vehicles and the objects, each in road
+        order, whose centres may be within `reach` m of it (all in its own and the eight
+        neighbouring cells; `reach` ≤ CELL)."""
+        if reach > CELL:
+            raise ValueError(f"reach {reach} m exceeds the grid cell ({CELL} m)")
+        near_objects: dict[Cell, list[int]] = defaultdict(list)
+        for m, obj in enumerate(objects):
+            for cell in _cells_around(np.asarray(obj.position), CELL):
+                near_objects[cell].append(m)
+        for i, vehicle in enumerate(self.vehicles):
+            ci, cj = cell_of(vehicle.position)
+            later = sorted(k for di in (-1, 0, 1) for dj in (-1, 0, 1)
+                           for k in self._buckets.get((ci + di, cj + dj), ()) if k > i)
+            yield (vehicle, [self.vehicles[k] for k in later],
+                   [objects[m] for m in near_objects.get((ci, cj), ())])
+
+
+def collision_reach(vehicles: Sequence[Vehicle], others: Sequence[RoadObject],
+                    dt: float) -> float:
+    """The farthest apart (centres) two of `vehicles`, or a vehicle and one of `others`,
+    can be for `RoadObject._is_colliding` to look closer: half the two largest diagonals
+    plus the fastest vehicle's travel in `dt`."""
+    diagonals = [float(getattr(o, "diagonal", 0.0)) for o in [*vehicles, *others]]
+    speeds = [abs(float(v.speed)) for v in vehicles]
+    return max(diagonals, default=0.0) + max(speeds, default=0.0) * dt + math.ulp(1.0)
