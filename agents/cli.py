@@ -220,3 +220,31 @@ def _evaluate_chain(chain: str, algo: str, episodes: int, first_seed: int, scene
         typer.echo(f"{' > '.join(names)} {algo}: {episodes} episodes from seed {first_seed}: "
                    f"success {stats.success_rate:.1%}, options completed: {stats.completed}, "
                    f"episodes with a program stop: {stats.with_stops}")
+
+
+def town_stats(
+    vehicles: Annotated[int, typer.Option(help="Traffic cars kept on the town")] = 120,
+    steps: Annotated[int, typer.Option(help="Policy steps (5 Hz) to run")] = 300,
+    seed: Annotated[int, typer.Option(help="Seed of the traffic")] = 0,
+    stock: Annotated[bool, typer.Option(
+        "--stock", metavar="", help="highway-env's own O(n²) searches, not the grid")] = False,
+    as_json: Annotated[bool, typer.Option(
+        "--json", metavar="", help="Print one JSON object")] = False,
+) -> None:
+    """Run the town's traffic alone and report what the density bars read: CPU ms per
+    policy step, traffic crashes, the lowest speed, cars standing still but behind a red."""
+    _check_seeds("--seed", seed)
+    if vehicles < 0 or steps < 1:
+        raise _fail(f"--vehicles must be >= 0 and --steps >= 1, not {vehicles} and {steps}")
+    from hprl.agents.town.stats import STUCK_REPORT, traffic_stats
+
+    stats = traffic_stats(vehicles, steps, seed, indexed=not stock)
+    if as_json:
+        typer.echo(json.dumps(stats.to_json()))
+        return
+    typer.echo(f"{vehicles} vehicles ({stats.mean_vehicles:.1f} on the map on average), "
+               f"{steps} steps from seed {seed}: {stats.ms_per_step:.1f} ms per step (CPU), "
+               f"{stats.traffic_crashes} crashes, lowest speed {stats.min_speed:.2f} m/s, "
+               f"{stats.red_crossings} red lights crossed, {stats.stuck} cars standing "
+               f"{STUCK_REPORT:.0f} s or more not behind a red (longest "
+               f"{stats.longest_stuck_s:.1f} s)")

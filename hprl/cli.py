@@ -298,6 +298,7 @@ def demo(
 # `hprl train` / `hprl eval` live with the agents (hprl.agents.cli imports nothing heavy)
 app.command("train")(agents_cli.train)
 app.command("eval")(agents_cli.evaluate)
+app.command("town-stats")(agents_cli.town_stats)
 
 
 def main() -> None:
@@ -513,3 +514,7 @@ def _values(values: dict[str, object]) -> str:
 def verify_main() -> None:
     """Entry point of `hprl-verify`."""
     verify_app()
+
+
+if __name__ == "__main__":
+    main()

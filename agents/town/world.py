@@ -199,8 +199,9 @@ class RouteFollowing(Vehicle):
     entered each junction (for priority: `priority.rivals`)."""
 
     #: m, front bumper to the stop line from where a vehicle has arrived at its junction
-    #: (ours: drive_straight hands over to a turn 2 m short of the line)
-    ARRIVAL = 3.0
+    #: (ours: IDM traffic that gives way stands with its centre DISTANCE_WANTED = 10 m
+    #: behind the line object, its front ~7.3 m short; drive_straight hands over 2 m short)
+    ARRIVAL = 10.0
 
     road: TownRoad
     route_plan: Route

@@ -1,0 +1,92 @@
+"""Traffic density on the town: the spatial index gives highway-env's own trajectories,
+the spawner keeps N rule-abiding cars on the map, and at the paper's 120 cars traffic
+neither crashes, nor reverses, nor runs a red, nor stands still but behind a red."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hprl.agents.town.density import Spawner
+from hprl.agents.town.stats import traffic_stats
+from hprl.agents.town.world import TownRoad
+
+
+def _run(indexed: bool, vehicles: int, frames: int, seed: int) -> TownRoad:
+    road = TownRoad(np_random=np.random.default_rng(seed), indexed=indexed)
+    road.spawner = Spawner(road, vehicles)
+    road.spawner.populate()
+    for _ in range(frames):
+        road.act()
+        road.step(1 / 15)
+        road.signals.update(1 / 15)
+    return road
+
+
+def _state(road: TownRoad) -> np.ndarray:
+    return np.array([[*v.position, v.heading, v.speed, v.crashed] for v in road.vehicles])
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_the_index_gives_highway_envs_trajectories(seed: int) -> None:
+    """Same seed, same traffic: with the grid and with highway-env's own O(n²) searches
+    every car ends bit for bit where it ends (leaders, ties and collisions alike)."""
+    indexed, stock = _run(True, 60, 150, seed), _run(False, 60, 150, seed)
+    assert len(indexed.vehicles) == len(stock.vehicles) > 40
+    assert np.array_equal(_state(indexed), _state(stock))
+
+
+def test_the_spawner_places_and_keeps_the_density() -> None:
+    road = TownRoad(np_random=np.random.default_rng(3))
+    spawner = Spawner(road, 120)
+    assert spawner.populate() >= 115  # ~1,990 m of lane: one car per 16.6 m
+    road.spawner = spawner
+    before = {id(v) for v in road.vehicles}
+    counts = []
+    for _ in range(60 * 15):
+        road.act()
+        road.step(1 / 15)
+        road.signals.update(1 / 15)
+        counts.append(len(road.vehicles))
+    assert before - {id(v) for v in road.vehicles}  # some arrived and left ...
+    assert {id(v) for v in road.vehicles} - before  # ... and new ones came in
+    assert min(counts) >= 90
+
+
+def test_the_same_seed_gives_the_same_traffic() -> None:
+    assert np.array_equal(_state(_run(True, 30, 30, 5)), _state(_run(True, 30, 30, 5)))
+    assert not np.array_equal(_state(_run(True, 30, 30, 5)), _state(_run(True, 30, 30, 6)))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_120_vehicles_behave(seed: int) -> None:
+    """The density bars (benchmarks/bench_density.py runs 5 seeds): over 300 policy steps
+    (60 s) at 120 cars no crash, no negative speed, no red crossed, nobody standing
+    still for 30 s but behind a red."""
+    stats = traffic_stats(120, 300, seed)
+    assert stats.mean_vehicles >= 90
+    assert stats.traffic_crashes == 0
+    assert stats.min_speed >= 0.0
+    assert stats.red_crossings == 0
+    assert stats.longest_stuck_s < 30.0
+
+
+def test_town_stats_prints_one_json_object() -> None:
+    out = subprocess.run([sys.executable, "-m", "hprl.cli", "town-stats", "--vehicles", "10",
+                          "--steps", "20", "--seed", "1", "--json"],
+                         capture_output=True, text=True, check=True).stdout
+    stats = json.loads(out)
+    assert {"vehicles", "ms_per_step", "traffic_crashes", "min_speed", "stuck"} <= set(stats)
+    assert stats["vehicles"] == 10 and stats["steps"] == 20
+
+
+@pytest.mark.parametrize("args", [["--vehicles", "-1"], ["--steps", "0"], ["--seed", "-3"]])
+def test_town_stats_refuses_bad_numbers_in_one_line(args: list[str]) -> None:
+    done = subprocess.run([sys.executable, "-m", "hprl.cli", "town-stats", *args],
+                          capture_output=True, text=True)
+    assert done.returncode == 2 and done.stdout == ""
+    assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
