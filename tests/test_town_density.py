@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+from highway_env.road.road import Road
 
 from hprl.agents.town.density import Spawner
 from hprl.agents.town.stats import traffic_stats
@@ -38,6 +39,31 @@ def test_the_index_gives_highway_envs_trajectories(seed: int) -> None:
     indexed, stock = _run(True, 60, 150, seed), _run(False, 60, 150, seed)
     assert len(indexed.vehicles) == len(stock.vehicles) > 40
     assert np.array_equal(_state(indexed), _state(stock))
+
+
+def test_the_leader_search_agrees_with_highway_envs_on_every_lane() -> None:
+    """Differential: every car, every lane of its segment and the next, a give-way line on
+    the road, at many instants: the grid's (front, rear) are highway-env's, by identity."""
+    road = _run(True, 80, 0, 11)
+    line = road.give_way_line(("U.s.app", "U.s.stop", 0))
+    road.objects.append(line)
+    checked = 0
+    for frame in range(120):
+        road.act()
+        road.step(1 / 15)
+        road.signals.update(1 / 15)
+        if frame % 10:
+            continue
+        for v in road.vehicles:
+            _from, _to, _ = v.lane_index
+            lanes = [(_from, _to, i) for i in range(len(road.network.graph[_from][_to]))]
+            lanes += [(_to, nxt, 0) for nxt in road.network.graph.get(_to, {})]
+            for lane in lanes:
+                mine = road.neighbour_vehicles(v, lane)
+                theirs = Road.neighbour_vehicles(road, v, lane)
+                assert mine[0] is theirs[0] and mine[1] is theirs[1], (v, lane)
+                checked += 1
+    assert checked > 2000
 
 
 def test_the_spawner_places_and_keeps_the_density() -> None:
