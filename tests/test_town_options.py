@@ -330,3 +330,34 @@ def test_turns_start_with_cross_traffic_the_ego_goes_before(name: str) -> None:
             # it can still stop comfortably after the ego has entered the junction
             assert to_line >= car.speed * env.ENTER_TIME + car.speed**2 / 10.0 - 1e-6
     assert crossing >= 20
+
+
+def test_the_programs_stop_waits_out_a_whole_red() -> None:
+    """The ego handed back at a red that has just begun waits all of it (66 s at S), and
+    more, and may then resume: no fixed wait shorter than the longest red."""
+    env = TOWN_OPTIONS["drive_straight"]()
+    env.reset(seed=0, options={"route": ("S.s", "S.n")})
+    env.road.vehicles = [env.ego]
+    light = env.road.signals.light_for(env.goal_lane)
+    assert light is not None
+    ts = np.arange(0.0, light.phase.cycle, 0.05)
+    t = next(float(t) for t in ts if light.state(t) == "red" and light.state(t - 0.05) != "red")
+    env.road.signals.time = t
+    env.road.signals.update(0.0)
+    approach = env.road.network.get_lane(env.goal_lane)
+    env.place(env.ego, env.goal_lane, short_of_line(approach, 12.0), speed=0.0)
+    assert env.program_takes_over()
+    assert program_stop(env)
+    assert light.state(env.road.signals.time) == "green"
+
+
+def test_a_chain_must_progress_option_by_option() -> None:
+    """drive_straight > drive_straight > drive_straight used to 'succeed' with the car on
+    its approach lane: the second one's sub-goal is where the first one ended. And a
+    sequence the program never triggers is refused."""
+    names = ("drive_straight",) * 3
+    policies = [lambda env, obs: REFERENCE["drive_straight"](env)] * 3
+    result = run_chain(names, policies, 1001, {"route": ("S.s", "S.n")})
+    assert result.completed == 1 and not result.success
+    with pytest.raises(ValueError, match="never follows left_turn"):
+        run_chain(("left_turn", "right_turn"), policies[:2], 1001, {"route": ("S.s", "S.w")})

@@ -10,6 +10,8 @@ stops it and triggers drive_straight again (`run_chain`), as the program P does.
 
 from __future__ import annotations
 
+import itertools
+import math
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -19,8 +21,9 @@ import numpy as np
 from gymnasium import ActionWrapper, ObservationWrapper
 
 from hprl.agents.town.learning import make_town_env
-from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
-from hprl.agents.town.options import OPTIONS, RESUMES
+from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownDriveStraight, TownOptionEnv
+from hprl.agents.town.options import FOLLOWERS, OPTIONS, RESUMES
+from hprl.agents.town.world import town_model
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -57,9 +60,16 @@ def run_option(env: TownOptionEnv, policy: Policy, obs: np.ndarray) -> bool:
     return False
 
 
-#: Policy steps (5 Hz, 60 s) the program may hold the ego at its stop after a hand-back
-#: (a red phase, a lead that braked) before the chain counts as not completed (ours).
-PROGRAM_WAIT = 300
+def program_wait() -> int:
+    """Policy steps (5 Hz) the program may hold the ego at its stop after a hand-back
+    before the chain counts as not completed: the longest red of the town's signal plans
+    (a red that has just begun) plus the longest a lead stays braked
+    (`TownDriveStraight.BRAKE_FOR`), each in full, and a second to start again. No fixed
+    cap: one shorter than a red failed routes that met a red at its start."""
+    plans = town_model().plans.values()
+    longest_red = max(plan.cycle - plan.green - plan.yellow for plan in plans)
+    policy_hz = int(TownDriveStraight.default_config()["policy_frequency"])
+    return math.ceil((longest_red + TownDriveStraight.BRAKE_FOR + 1.0) * policy_hz)
 #: Hand-backs (program stops) one option of a chain may make before it must reach its
 #: sub-goal (ours).
 MAX_STOPS = 3
@@ -67,11 +77,11 @@ MAX_STOPS = 3
 
 def program_stop(env: TownOptionEnv) -> bool:
     """The program's side of a hand-back: it brakes (`program_control`) for as long as it
-    must (a lead within SAFE_GAP_LON, a red light close ahead), at most PROGRAM_WAIT
+    must (a lead within SAFE_GAP_LON, a red light close ahead), at most `program_wait()`
     steps. Whether the ego came through unharmed, in the initiation set of the option
     the program resumes."""
     resume = OPTIONS[RESUMES].initiation
-    for _ in range(PROGRAM_WAIT):
+    for _ in range(program_wait()):
         if not env.program_takes_over():
             return resume.contains(*env.handover_state(env.ego.lane_index))
         env.step(env.program_control())
@@ -89,7 +99,14 @@ def run_chain(names: Sequence[str], policies: Sequence[Policy], seed: int,
     must come through unharmed. That ends the chain's last option; before a later
     option, the program triggers the same option again from there (`options.RESUMES`,
     the only option that hands back), up to MAX_STOPS times, until it reaches the
-    sub-goal where the next option is triggered."""
+    sub-goal where the next option is triggered. Each option must have a sub-goal of its
+    own: one whose sub-goal is where the option before it ended (drive_straight after
+    drive_straight) fails, as does a sequence the program never triggers (`FOLLOWERS`):
+    ValueError."""
+    for before, after in itertools.pairwise(names):
+        if after not in FOLLOWERS[before]:
+            raise ValueError(f"{after} never follows {before}; after {before} come: "
+                             + ", ".join(FOLLOWERS[before]))
     envs: list[TownOptionEnv] = []
     completed = stops = 0
     try:
@@ -118,6 +135,8 @@ def _run_leg(name: str, policy: Policy, last: bool, seed: int, start: dict[str, 
         else:
             obs, _ = env.reset(seed=seed, options=start)
         envs.append(env)
+        if stops == 0 and len(envs) > 1 and env.goal() == envs[-2].goal():
+            return False, stops  # no sub-goal of its own: the chain would not progress
         if not run_option(env, policy, obs):
             return False, stops
         if env.reached_sub_goal():

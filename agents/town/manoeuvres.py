@@ -142,6 +142,10 @@ class TownOptionEnv(TownEnv):
         self.goal_lane, self.goal_s = self._goal(self.ego.route_plan, self.ego.leg)
         self.start_distance = max(float(self.features()[self.DX_TARGET]), 1.0)
 
+    def goal(self) -> tuple[LaneIndex, float]:
+        """(lane, s) of the option's sub-goal."""
+        return self.goal_lane, self.goal_s
+
     def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
         """(lane, s) where the option's sub-goal is, ahead of `route[leg]`."""
         raise NotImplementedError
