@@ -3,7 +3,10 @@ segments, routes between all boundary points, and the renderer."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from itertools import pairwise
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +15,8 @@ from hprl.agents.town.env import TownEnv
 from hprl.agents.town.map import build_town
 from hprl.agents.town.routes import Planner, RouteError, lane_graph
 from hprl.agents.world import wrap_angle
+
+ROOT = Path(__file__).resolve().parents[1]
 
 TOWN = build_town()
 PLANNER = Planner(TOWN)
@@ -91,3 +96,11 @@ def test_renderer_draws_the_town() -> None:
     assert image is not None and image.shape == (600, 800, 3)
     assert (image.min(axis=2) > 200).sum() > 500  # white lane markings
     env.close()
+
+
+def test_the_town_drawing_script_draws_the_map(tmp_path: Path) -> None:
+    """docs/img/town.png is made by docs/img/draw_town.py: it still runs on this map."""
+    out = tmp_path / "town.png"
+    subprocess.run([sys.executable, str(ROOT / "docs" / "img" / "draw_town.py"), str(out)],
+                   check=True, capture_output=True)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000

@@ -9,7 +9,9 @@ import pytest
 from hprl.agents.envs import CAP
 from hprl.agents.perception import SIGNAL_TYPES
 from hprl.agents.town.perception import TownPerception
+from hprl.agents.town.priority import runs_red
 from hprl.agents.town.routes import Route
+from hprl.agents.town.traffic import GiveWayTraffic, TownRedLightRunner
 from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
 from hprl.agents.world import StopLine, nearby_lane_index
 
@@ -189,3 +191,38 @@ def test_lane_change_gaps_on_the_link() -> None:
     assert values["lane_change"] and values["lane_change_away"]
     assert values["target_gap"] == pytest.approx(59.5 - 44.5)
     assert not TownPerception(road, ego)()["lane_change"]
+
+
+def test_a_car_running_its_red_is_a_rival_that_goes_first() -> None:
+    """The paper's crossing vehicle that runs its red: held at a red it is no rival, but
+    once it could stop short of its line only by braking harder than RUNNING_DECEL it
+    is, and it goes first (it will not give way), also after it crossed the line."""
+    road = TownRoad(signal_start=S_S_GREEN)
+    ego = on_approach(road, TownEgo, "S.s", "S.n", to_stop=2.0)  # its green, at the line
+    runner = on_approach(road, TownRedLightRunner, "S.w", "U.e", to_stop=40.0, speed=10.0)
+    seen_at = None
+    for frame in range(9 * 15):
+        values = signals(road, ego)
+        if values["in_junction"]:
+            assert (values["priority_ego"], values["priority_other"]) == (0, 1), frame
+            seen_at = seen_at if seen_at is not None else runner.to_stop_line()
+        road.act()
+        ego.speed = 0.0  # the ego waits at its line
+        road.step(1 / 15)
+        road.signals.update(1 / 15)
+        if runner.lane_index[0] == "S.e.exit":
+            break
+    assert seen_at is not None and seen_at > 15.0  # ~1.5 s before its line at 10 m/s
+    assert runner.lane_index[0] == "S.e.exit"
+
+
+def test_traffic_approaching_its_red_is_never_taken_for_a_runner() -> None:
+    road = TownRoad(signal_start=S_S_GREEN)
+    for entry, start in (("S.w", 0.0), ("S.n", 20.0)):
+        r = route(road, entry, "S.s")
+        road.add(GiveWayTraffic, r, start, 15.0, target_speed=15.0)
+    for _ in range(20 * 15):
+        assert not any(runs_red(road, v) for v in road.vehicles)
+        road.act()
+        road.step(1 / 15)
+        road.signals.update(1 / 15)

@@ -1,4 +1,5 @@
-"""Option-style manoeuvre envs on the town map (not registered yet: no models trained on them).
+"""Option-style manoeuvre envs on the town map (gymnasium ids in `learning.py`; the shipped
+`agents/models/town_*.zip` are trained on them).
 
 Each env is the town with a start distribution drawn from the option's initiation set
 (`options.OPTIONS`) at a place where the program triggers it, and an episode that ends in

@@ -83,11 +83,6 @@ class Junction:
         """Approach lane -> its place in `approaches`."""
         return {lane: k for k, lane in enumerate(self.approaches)}
 
-    def movement(self, approach_arm: str, exit_arm: str) -> Movement:
-        """The movement from one arm to another, e.g. `movement("s", "w")` (a left turn)."""
-        stop, exit_ = f"{self.name}.{approach_arm}.stop", f"{self.name}.{exit_arm}.exit"
-        return next(m for m in self.movements if m.connector[:2] == (stop, exit_))
-
 
 @dataclass(frozen=True)
 class Merge:

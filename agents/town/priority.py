@@ -2,10 +2,13 @@
 
 `in_junction` (J_e,v) holds when the ego is on the way through a junction (its approach lane
 or a connector) and so is another vehicle whose movement conflicts with the ego's and who
-may move: a vehicle held at its red light is not a rival. Who goes first is one order over
+may move: a vehicle held at its red light is not a rival, but one that is running its red
+(`runs_red`: it could stop short of the line only by braking harder than RUNNING_DECEL) is,
+and it goes first, since it will not give way. Who goes first is one order over
 all vehicles at the junction, so waiting never goes round in a circle (four cars arriving
 together at an unsignalised junction would otherwise each wait for the next): the one
-that entered the junction box first; else the one that arrived first (front bumper within
+that entered the junction box first (its front bumper crossed the stop line); else the
+one that arrived first (front bumper within
 `RouteFollowing.ARRIVAL` of its stop line); else the one nearer, along its path, to its
 stop line; else the one on the approach that comes first in the junction's fixed order
 (`Junction.approaches`). Two vehicles on different approaches never tie, so exactly one
@@ -32,6 +35,18 @@ def own_light(road: TownRoad, vehicle: RouteFollowing) -> LightState:
     if light is None or vehicle.to_stop_line() <= 0.0:
         return "green"
     return light.state(road.signals.time)
+
+
+#: m/s², the braking a vehicle at its red would need, beyond which it is taken to run
+#: the red (ours: IDM traffic approaching a red needs at most 1.7 m/s², measured from 8,
+#: 10 and 15 m/s; a runner at 10 m/s is seen from 17 m, 1.7 s before its line)
+RUNNING_DECEL = 3.0
+
+
+def runs_red(road: TownRoad, vehicle: RouteFollowing) -> bool:
+    """Whether the vehicle is short of its red stop line and too fast to stop there."""
+    return (own_light(road, vehicle) == "red"
+            and float(vehicle.speed) ** 2 > 2 * RUNNING_DECEL * vehicle.to_stop_line())
 
 
 def movement_ahead(road: TownRoad, vehicle: RouteFollowing) -> tuple[Junction, Movement] | None:
@@ -88,8 +103,11 @@ def rivals(road: TownRoad, ego: RouteFollowing) -> list[tuple[RouteFollowing, bo
     for other, their_movement in road.memo(approaching).get(junction.name, ()):
         if other is ego:
             continue
-        if ((movement.connector, their_movement.connector) not in road.conflicts
-                or own_light(road, other) == "red"):
+        if (movement.connector, their_movement.connector) not in road.conflicts:
+            continue
+        if own_light(road, other) == "red":
+            if runs_red(road, other):
+                found.append((other, False))
             continue
         if ego_order is None:
             ego_order = order(road, ego, junction, movement)

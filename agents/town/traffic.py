@@ -13,7 +13,7 @@ from typing import Any
 
 from hprl.agents.town.priority import junction_signals, movement_ahead
 from hprl.agents.town.world import TownTraffic
-from hprl.agents.world import StopLine
+from hprl.agents.world import RedLightRunner, StopLine
 
 
 class GiveWayTraffic(TownTraffic):
@@ -74,3 +74,8 @@ class BrakingTraffic(TownTraffic):
         elif now >= self.release_at:
             self.target_speed = self.cruise
         super().act(action)
+
+
+class TownRedLightRunner(RedLightRunner, TownTraffic):
+    """Route-following traffic that does not see stop lines, so it runs red lights (the
+    paper's crossing vehicle that runs its red; `priority.runs_red` sees it coming)."""

@@ -211,7 +211,7 @@ class RouteFollowing(Vehicle):
         """Start following `route` from `route[leg]` (where the vehicle is)."""
         self.route_plan, self.leg = tuple(route), leg
         #: junction name -> world time [s] the vehicle first came within ARRIVAL of its
-        #: stop line / first entered its box
+        #: stop line / its front bumper first crossed the line into the box
         self.arrived_at: dict[str, float] = {}
         self.entered: dict[str, float] = {}
         self.lane_index = route[leg]
@@ -238,11 +238,14 @@ class RouteFollowing(Vehicle):
         self.lane = self.road.network.get_lane(self.lane_index)
         now, town = self.road.signals.time, self.road.town
         inside = town.by_connector.get(self.lane_index)
-        if inside is not None:
-            self.entered.setdefault(inside[0].name, now)
-            self.arrived_at.setdefault(inside[0].name, now)
-        elif self.to_stop_line() <= self.ARRIVAL:
-            self.arrived_at.setdefault(town.by_approach[self.lane_index].name, now)
+        junction = inside[0] if inside is not None else town.by_approach.get(self.lane_index)
+        if junction is None:
+            return
+        to_line = self.to_stop_line()  # inf on a connector
+        if inside is not None or to_line <= 0.0:  # the box begins at the stop line
+            self.entered.setdefault(junction.name, now)
+        if inside is not None or to_line <= self.ARRIVAL:
+            self.arrived_at.setdefault(junction.name, now)
 
 
 class TownEgo(RouteFollowing, EgoVehicle):
