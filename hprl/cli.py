@@ -344,8 +344,12 @@ def verify(
         "idle seconds for the next runs, which then skip the JVM start; use a running one "
         "(0: start one for this run only).")] = 0,
     stop_warm: Annotated[bool, typer.Option(
-        "--stop-warm", metavar="", help="Stop a verifier left running by --keep-warm, "
-        "then exit.")] = False,
+        "--stop-warm", metavar="", help="Stop every verifier this Nagini install left "
+        "running by --keep-warm (whatever its options), then exit.")] = False,
+    allow_trusted: Annotated[bool, typer.Option(
+        "--allow-trusted", metavar="", help="Report a module proved under trusted "
+        "constructs (Assume, @ContractOnly, a recursive @Pure) as proved, not trusted; its "
+        "certificate still lists them.")] = False,
     mutants: Annotated[bool, typer.Option(
         "--mutants", metavar="", help="Then mutate each generated shield (hprl.mutants) and "
         "require Nagini to reject every mutant; a survivor fails the run.")] = False,
@@ -409,12 +413,13 @@ def verify(
         if stop_warm:  # nothing to provision: without the venv no verifier is left running
             venv = existing(nagini) if nagini is not None else (
                 existing(default_venv()) if default_venv().is_dir() else None)
-            stopped = venv is not None and stop_warm_verifier(venv, jobs)
-            say("hprl-verify: " + ("stopped the warm verifier" if stopped
+            stopped = stop_warm_verifier(venv) if venv is not None else 0
+            say("hprl-verify: " + (f"stopped the warm verifier ({stopped})" if stopped
                                    else "no warm verifier was running"))
             return
         report = run(paths or [Path("proofs")], install, cache_dir=cache_dir, jobs=jobs,
-                     timeout=timeout, progress=progress, echo=say, keep_warm=keep_warm)
+                     timeout=timeout, progress=progress, echo=say, keep_warm=keep_warm,
+                     allow_trusted=allow_trusted)
     except VerifySetupError as err:
         raise _fail(str(err)) from None
     if as_json:

@@ -93,24 +93,61 @@ def find_python(given: str | None) -> Path:
         f"install one (e.g. `pyenv install 3.12`) or pass --python PY")
 
 
+def _java() -> Path | None:
+    """The `java` whose JVM JPype starts: $JAVA_HOME's, else the one on PATH."""
+    java_home = os.environ.get("JAVA_HOME")
+    if java_home and (Path(java_home) / "bin" / "java").is_file():
+        return Path(java_home) / "bin" / "java"
+    found = shutil.which("java")
+    return Path(found) if found else None
+
+
+def z3_path(install: NaginiInstall) -> Path:
+    """The z3 Nagini's Silicon runs: $Z3_EXE, else the one installed beside Nagini's
+    python (Nagini's own lookup, `config._get_z3_path`, as the server runs it)."""
+    given = os.environ.get("Z3_EXE")
+    return Path(given) if given else install.python.parent / "z3"
+
+
+def provers(install: NaginiInstall) -> dict[str, str]:
+    """What the proofs trust besides Nagini: the z3 binary (resolved path, sha256 and
+    `--version`) and the JVM (`java -version`). Part of the cache key, the certificate
+    and the warm verifier's key: a result is never reused under another prover."""
+    check_java()
+    check_z3(install)
+    z3 = z3_path(install).resolve()
+    java = _java()
+    assert java is not None  # check_java
+    try:
+        z3_version = subprocess.run([str(z3), "--version"], capture_output=True, text=True,
+                                    timeout=30, check=False).stdout.strip()
+        java_version = subprocess.run([str(java), "-version"], capture_output=True, text=True,
+                                      timeout=30, check=False).stderr.strip()
+    except (OSError, subprocess.TimeoutExpired) as err:
+        raise VerifySetupError(f"error: cannot run the prover: {err}") from None
+    return {"z3": str(z3), "z3_sha256": hashlib.sha256(z3.read_bytes()).hexdigest(),
+            "z3_version": z3_version, "java": str(java.resolve()),
+            "java_version": "; ".join(java_version.splitlines())}
+
+
 def check_java() -> None:
     """Nagini's Viper backends run on a JVM, which JPype finds through $JAVA_HOME or the
     `java` on PATH: say how to get one before starting it."""
-    java_home = os.environ.get("JAVA_HOME")
-    if shutil.which("java") is None and not (java_home and
-                                             (Path(java_home) / "bin" / "java").is_file()):
+    if _java() is None:
         raise VerifySetupError(
             "error: Java not found on PATH or in $JAVA_HOME (Nagini's Viper backends need "
             "Java 11+): install a JDK, e.g. `apt-get install openjdk-17-jre-headless`")
 
 
-def check_z3() -> None:
-    """Nagini's Silicon runs the z3 named by $Z3_EXE when it is set; a wrong one would
-    only show as a verifier error per module, with the reason in ViperServer's journal."""
-    z3 = os.environ.get("Z3_EXE")
-    if z3 and not (Path(z3).is_file() and os.access(z3, os.X_OK)):
+def check_z3(install: NaginiInstall) -> None:
+    """Nagini's Silicon runs the z3 named by $Z3_EXE when it is set, else its own; a wrong
+    one would only show as a verifier error per module, with the reason in ViperServer's
+    journal."""
+    z3 = z3_path(install)
+    if not (z3.is_file() and os.access(z3, os.X_OK)):
+        where = f"Z3_EXE={z3}" if os.environ.get("Z3_EXE") else f"{z3}"
         raise VerifySetupError(
-            f"error: Z3_EXE={z3} is not an executable file (the prover Nagini's Silicon "
+            f"error: {where} is not an executable file (the prover Nagini's Silicon "
             f"runs): fix it, or unset Z3_EXE to use the z3 installed with Nagini")
 
 

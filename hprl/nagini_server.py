@@ -5,14 +5,19 @@ imports nothing from hprl. JPype allows one JVM per process, so one process veri
 module: the JVM start and Viper's prelude (~25 s cold) are paid once, not per file.
 
 Protocol, JSON lines: the client sends requests `{"id": N, "path": P, "base_dir": D,
-"viper_args": A}` until EOF (D, the module's folder, is where its imports are looked up; A,
-optional, Silicon flags of this module from `VIPER_FLAGS`); the server sends
+"viper_args": A}`, then `{"end": true}` (D, the module's folder, is where its imports are
+looked up; A, optional, Silicon flags of this module from `VIPER_FLAGS`), and keeps its
+end open until it has every answer: an end of input before that means the client is gone,
+and the server drops its requests (queued ones are not started, running ones cancelled).
+The server sends
 `{"ready": true, "nagini": VERSION, "seconds": S, "warm": W}` once the JVM is up, then one
 `{"id": N, "result": {...}}` (Nagini's `VerifyResult.to_dict()`) or `{"id": N, "error": M}`
 per request, in completion order. Everything else (the JVM's and Nagini's chatter) goes
 to stderr, which the caller keeps as a log.
 
-By default the conversation is stdin/stdout and the process ends with it. With
+By default the conversation is stdin/stdout and the process ends with it; with
+`--parent PID` it also ends, with its provers (its process group), as soon as PID is no
+longer its parent (the client was killed). With
 `--listen SOCKET` it is one conversation per connection on a Unix socket, and the process
 outlives its callers until `--idle` seconds pass without one (or a `{"stop": true}`
 request): later runs skip the JVM start and find its JIT warm and ViperServer's
@@ -24,16 +29,18 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import itertools
 import json
 import os
 import shutil
+import signal
 import socket
 import sys
 import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterable
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import CancelledError, Future, ThreadPoolExecutor
 from importlib.metadata import version
 from typing import Any, TextIO
 
@@ -124,26 +131,60 @@ class _Connections:
         self.server.close()
 
 
+_CONVERSATIONS = itertools.count()
+
+
 def _converse(lines: Iterable[str], send: Callable[[dict[str, Any]], None],
-              verify: Callable[[dict[str, Any]], dict[str, Any]],
-              pool: ThreadPoolExecutor) -> bool:
-    """Submits each request line, sends each reply as it completes; waits for all.
-    Returns whether a `{"stop": true}` request came."""
+              verify: Callable[[dict[str, Any], str], dict[str, Any]],
+              pool: ThreadPoolExecutor, left: Callable[[list[Future[None]], list[str]], None],
+              ) -> bool:
+    """Submits each request line until `end`, sends each reply as it completes; waits for
+    all. When the input ends first (before `end`, or before the last reply), the client
+    is gone: `left(its futures, its job tokens)`. Returns whether a `{"stop": true}`
+    request came."""
     pending: list[Future[None]] = []
+    tokens: list[str] = []
+    conversation = next(_CONVERSATIONS)
+    replied = itertools.count()  # next(): replies counted before each is sent
 
-    def answer(request: dict[str, Any]) -> None:
-        send(verify(request))
+    def answer(request: dict[str, Any], token: str) -> None:
+        reply = verify(request, token)
+        next(replied)
+        send(reply)
 
-    for line in lines:
+    it = iter(lines)
+    for line in it:
         if not line.strip():
             continue
         request = json.loads(line)
         if request.get("stop"):
             return True
-        pending.append(pool.submit(answer, request))
+        if request.get("end"):
+            break
+        tokens.append(f"{conversation}:{request['id']}")
+        pending.append(pool.submit(answer, request, tokens[-1]))
+    else:
+        left(pending, tokens)
+        return False
+    def watch() -> None:
+        with contextlib.suppress(OSError, ValueError):
+            for _ in it:  # nothing more is expected: read until the end of input
+                pass
+        if next(replied) < len(pending):  # the client left before its last reply
+            left(pending, tokens)
+
+    threading.Thread(target=watch, daemon=True).start()
     for future in pending:
-        future.result()
+        with contextlib.suppress(CancelledError):
+            future.result()
     return False
+
+
+def _watch_parent(parent: int, abort: Callable[[], None]) -> None:
+    """Calls `abort` once `parent` is no longer this process's parent (it died)."""
+    while os.getppid() == parent:
+        time.sleep(0.2)
+    abort()
 
 
 def main() -> None:
@@ -154,6 +195,9 @@ def main() -> None:
     parser.add_argument("--listen", help="serve conversations on this Unix socket")
     parser.add_argument("--idle", type=float, default=900.0,
                         help="with --listen: seconds without a conversation before exiting")
+    parser.add_argument("--z3", help="the z3 Silicon runs (hprl hashed this one)")
+    parser.add_argument("--parent", type=int,
+                        help="without --listen: end as soon as this process is gone")
     args = parser.parse_args()
     # The protocol owns the real stdout; anything printed to fd 1 lands in the log.
     out: TextIO = os.fdopen(os.dup(1), "w", buffering=1)
@@ -163,20 +207,30 @@ def main() -> None:
 
     start = time.monotonic()
     tmpdir = _jvm_tmpdir()
+
+    def abort() -> None:  # the client is gone: this process and its provers end now
+        _drop_tmpdir(tmpdir)
+        sys.stderr.write("hprl-verify's client is gone: stopping\n")
+        sys.stderr.flush()
+        os.killpg(os.getpgrp(), signal.SIGKILL)
+
+    if args.parent is not None:
+        threading.Thread(target=_watch_parent, args=(args.parent, abort), daemon=True).start()
     _silicon_args(args.errors)
     from nagini_translation.service import VerificationService
 
-    service = VerificationService(float_encoding=FLOAT_ENCODING)
+    service = VerificationService(float_encoding=FLOAT_ENCODING, z3_path=args.z3)
     ready = {"ready": True, "nagini": version("nagini"), "seconds": time.monotonic() - start,
              "warm": False}
 
-    def verify(request: dict[str, Any]) -> dict[str, Any]:
+    def verify(request: dict[str, Any], token: str) -> dict[str, Any]:
         flags = list(request.get("viper_args") or [])
         if not VIPER_FLAGS.issuperset(flags):
             return {"id": request["id"], "error": f"unknown Silicon flags {flags}"}
         _REQUEST.viper_args = flags
         try:
-            result = service.verify(request["path"], base_dir=request.get("base_dir"))
+            result = service.verify(request["path"], base_dir=request.get("base_dir"),
+                                    job_token=token)
             return {"id": request["id"], "result": result.to_dict()}
         except Exception as err:  # one module's crash must not lose the others' results
             return {"id": request["id"], "error": f"{type(err).__name__}: {err}"}
@@ -202,23 +256,32 @@ def main() -> None:
                     out.flush()
 
             send(ready)
-            _converse(sys.stdin, send, verify, pool)
+            _converse(sys.stdin, send, verify, pool, lambda _, __: abort())
             stop()
             return
         threading.Thread(target=connections.watch, args=(stop,), daemon=True).start()
+
+        def left(pending: list[Future[None]], tokens: list[str]) -> None:
+            dropped = sum(f.cancel() for f in pending)  # not started: never will be
+            for token in tokens:  # running: stopped (a finished one's token is unknown)
+                service.cancel(token)
+            sys.stderr.write(f"a client left: {dropped} queued request(s) dropped, the "
+                             f"running ones cancelled\n")
+
         first = True
         while True:
             conn, _ = connections.server.accept()
             connections.begin()
             hello = {**ready, "seconds": ready["seconds"] if first else 0.0, "warm": not first}
             first = False
-            threading.Thread(target=_serve, args=(conn, hello, verify, pool, connections, stop),
-                             daemon=True).start()
+            threading.Thread(target=_serve, args=(conn, hello, verify, pool, connections, stop,
+                                                  left), daemon=True).start()
 
 
 def _serve(conn: socket.socket, hello: dict[str, Any],
-           verify: Callable[[dict[str, Any]], dict[str, Any]], pool: ThreadPoolExecutor,
-           connections: _Connections, stop: Callable[[], None]) -> None:
+           verify: Callable[[dict[str, Any], str], dict[str, Any]], pool: ThreadPoolExecutor,
+           connections: _Connections, stop: Callable[[], None],
+           left: Callable[[list[Future[None]], list[str]], None]) -> None:
     """One client's conversation on its connection."""
     lock = threading.Lock()
     stream = conn.makefile("rw", buffering=1)
@@ -230,7 +293,7 @@ def _serve(conn: socket.socket, hello: dict[str, Any],
 
     try:
         send(hello)
-        stopping = _converse(stream, send, verify, pool)
+        stopping = _converse(stream, send, verify, pool, left)
     except (OSError, ValueError):
         stopping = False
     finally:

@@ -2,13 +2,18 @@
 a proof certificate per proved module that the shield loader checks.
 
 - A module is annotated when it imports `nagini_contracts`. Each is verified itself: a
-  module that imports another only trusts the other's contracts (NAGINI.md).
+  module that imports another only trusts the other's contracts (NAGINI.md), so it is
+  proved only when every annotated module it imports is proved too (`requires`).
+- What the verifier reads is a private copy of exactly the bytes that were hashed (the
+  module and the modules it imports): a file changed during the run cannot be proved in
+  place of the hashed one.
 - All modules of a run go to one long-lived verifier process (`nagini_server.py` in
   Nagini's venv): the JVM start (~25 s cold) is paid once per run, not per file. With
   `keep_warm` that process outlives the run, on a Unix socket, and the next runs use it.
 - A result is cached under the sha256 of the module, of the modules it imports from the
-  verified tree (transitively), of the options and of Nagini's version: an unchanged tree
-  answers from the cache without starting a JVM.
+  verified tree (transitively), of the options, of Nagini's version and of the provers
+  (z3's binary and version, Java's version): an unchanged tree answers from the cache
+  without starting a JVM.
 - A proved module gets a certificate `__proofs__/<module>.json` beside it; `certified(path)`
   checks one (docs/verify.md).
 """
@@ -16,11 +21,17 @@ a proof certificate per proved module that the shield loader checks.
 from __future__ import annotations
 
 import ast
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
 import queue
+import shutil
+import signal
 import socket
+import stat
+import struct
 import subprocess
 import tempfile
 import threading
@@ -37,9 +48,9 @@ from hprl.nagini_env import (
     SERVER,
     NaginiInstall,
     VerifySetupError,
-    check_java,
-    check_z3,
+    provers,
 )
+from hprl.trusted import Trusted, trusted_constructs
 
 OPTIONS: dict[str, Any] = {"float_encoding": "real", "number_of_errors_to_report": 0,
                            "backend": "silicon", "short_circuit": True}  # nagini_server.py's
@@ -48,7 +59,8 @@ OPTIONS: dict[str, Any] = {"float_encoding": "real", "number_of_errors_to_report
 GENERATED = (generated_by(SHIELD_COMMAND), generated_by(CONTRACTS_COMMAND))
 CERTIFICATE_DIR = "__proofs__"
 CLOSE_GRACE = 2.0  # s a verifier has to end after its last request, before it is killed
-CERTIFICATE_FORMAT = "hprl-proof-certificate/1"
+CERTIFICATE_FORMAT = "hprl-proof-certificate/2"
+_SUN_PATH = 108  # bytes a Unix socket's address holds, its final NUL included
 _SKIP_DIRS = {CERTIFICATE_DIR, "__pycache__"}
 # Calls whose failure Nagini reports at their own position: kind of obligation by name.
 _OBLIGATIONS = {"Assert": "assert", "Ensures": "postcondition",
@@ -59,6 +71,8 @@ class Status(StrEnum):
     """A module's outcome; every status but PROVED makes the run exit 1."""
 
     PROVED = "proved"
+    TRUSTED = "trusted"  # proved, but under a construct it assumes (`hprl.trusted`)
+    IMPORT_UNPROVED = "import_unproved"  # proved, but an annotated import is not
     FAILED = "failed"  # Nagini reported an assertion or contract that may not hold
     TRANSLATION_ERROR = "translation_error"  # syntax, type or unsupported-feature error
     VERIFIER_ERROR = "verifier_error"  # the verifier crashed or ran out of time
@@ -102,6 +116,7 @@ class ModuleResult:
     cached: bool
     obligations: tuple[Obligation, ...]
     errors: tuple[Diagnostic, ...]
+    trusted: tuple[Trusted, ...] = ()  # what the proof assumes (status TRUSTED unless allowed)
 
     def to_json(self) -> dict[str, Any]:
         data = asdict(self)
@@ -113,7 +128,8 @@ class ModuleResult:
         return ModuleResult(
             data["path"], data["sha256"], Status(data["status"]), data["seconds"],
             data["cached"], tuple(Obligation(**o) for o in data["obligations"]),
-            tuple(Diagnostic(**d) for d in data["errors"]))
+            tuple(Diagnostic(**d) for d in data["errors"]),
+            tuple(Trusted(**t) for t in data.get("trusted", ())))
 
 
 @dataclass
@@ -236,10 +252,9 @@ def _imported_files(module: Module) -> set[Path]:
     return files
 
 
-def dependencies(module: Module) -> dict[str, str]:
-    """sha256 of each module `module` imports from the tree, transitively, by path
-    relative to the module's folder: a changed contract re-verifies its importers."""
-    here = module.path.resolve().parent
+def imported_sources(module: Module) -> dict[Path, bytes]:
+    """The content of each module `module` imports from the tree, transitively, by
+    resolved path, each file read once: what is hashed is what the verifier is given."""
     seen: dict[Path, bytes] = {}
     todo = list(_imported_files(module))
     while todo:
@@ -252,7 +267,23 @@ def dependencies(module: Module) -> dict[str, str]:
         except SyntaxError:
             continue  # Nagini reports it when it translates the importer
         todo.extend(_imported_files(Module(file, seen[file], tree, None, module.roots)))
-    return {os.path.relpath(f, here): _sha256(src) for f, src in sorted(seen.items())}
+    return seen
+
+
+def dependencies(module: Module, sources: dict[Path, bytes] | None = None) -> dict[str, str]:
+    """sha256 of each module `module` imports from the tree (`imported_sources`, unless
+    given), by path relative to the module's folder: a changed contract re-verifies its
+    importers."""
+    here = module.path.resolve().parent
+    found = imported_sources(module) if sources is None else sources
+    return {os.path.relpath(f, here): _sha256(src) for f, src in sorted(found.items())}
+
+
+def _annotated(source: bytes) -> bool:
+    try:
+        return _imports_nagini(ast.parse(source))
+    except SyntaxError:
+        return b"nagini_contracts" in source
 
 
 def _sha256(data: bytes) -> str:
@@ -276,9 +307,9 @@ def viper_args(options: dict[str, Any]) -> list[str]:
 
 
 def cache_key(module: Module, deps: dict[str, str], nagini: str,
-              options: dict[str, Any]) -> str:
+              options: dict[str, Any], prover: dict[str, str]) -> str:
     material = {"module": _sha256(module.source), "imports": deps, "options": options,
-                "nagini": nagini, "server": _sha256(SERVER.read_bytes())}
+                "nagini": nagini, "server": _sha256(SERVER.read_bytes()), "provers": prover}
     return _sha256(json.dumps(material, sort_keys=True).encode())
 
 
@@ -316,15 +347,17 @@ def _obligations(module: Module, status: Status,
     return tuple(sorted(result, key=lambda o: o.line))
 
 
-def _result(module: Module, reply: dict[str, Any]) -> ModuleResult:
-    """A module's result from the verifier's reply (`VerifyResult.to_dict()` or an error)."""
+def _result(module: Module, reply: dict[str, Any], stage: Path) -> ModuleResult:
+    """A module's result from the verifier's reply (`VerifyResult.to_dict()` or an error)
+    on its copy under `stage`."""
     sha = _sha256(module.source)
     if "error" in reply:
         error = Diagnostic(str(module.path), 1, 1, "verifier.error", reply["error"])
         return ModuleResult(str(module.path), sha, Status.VERIFIER_ERROR, 0.0, False,
                             _obligations(module, Status.VERIFIER_ERROR, []), (error,))
     data = reply["result"]
-    errors = tuple(Diagnostic(_shown(d["file"], module), d["startLine"], d["startCol"] + 1,
+    errors = tuple(Diagnostic(_shown(d["file"], module, stage), d["startLine"],
+                              d["startCol"] + 1,
                               d["code"], d["message"], d.get("reason"))
                    for d in data["diagnostics"])
     if data["success"]:
@@ -339,10 +372,13 @@ def _result(module: Module, reply: dict[str, Any]) -> ModuleResult:
                         _obligations(module, status, errors), errors)
 
 
-def _shown(file: str, module: Module) -> str:
+def _shown(file: str, module: Module, stage: Path) -> str:
     """A diagnostic's file as the user named it. Viper gives the module's name without its
-    folder, so a relative name is the module's own folder's."""
+    folder, so a relative name is the module's own folder's; a file of the private copy
+    under `stage` is named by its original."""
     path = Path(file) if os.path.isabs(file) else module.path.parent / file
+    if path.is_relative_to(stage):
+        path = Path("/") / path.relative_to(stage)
     return str(module.path) if os.path.realpath(path) == os.path.realpath(module.path) \
         else str(path)
 
@@ -359,22 +395,58 @@ def _syntax_result(module: Module) -> ModuleResult:
 # --- the verifier process ------------------------------------------------------------
 
 
-def warm_socket(install: NaginiInstall, jobs: int, errors: int) -> Path:
-    """Where a kept-warm verifier for this install, these options and this server code
-    listens (short: a Unix socket path must fit in 108 bytes)."""
-    key = f"{install.python.resolve()}|{jobs}|{errors}|{_sha256(SERVER.read_bytes())}".encode()
-    return Path(tempfile.gettempdir()) / (f"hprl-verify-{os.getuid()}-"
-                                          f"{hashlib.sha256(key).hexdigest()[:16]}.sock")
+def socket_dir() -> Path:
+    """This user's folder for warm verifiers' sockets, `$TMPDIR/hprl-verify-<uid>`: made
+    0700, and refused unless it is a folder this user owns that nobody else can write to
+    (a socket another user planted there could answer "proved" to everything)."""
+    path = Path(tempfile.gettempdir()) / f"hprl-verify-{os.getuid()}"
+    with contextlib.suppress(FileExistsError):
+        path.mkdir(mode=0o700)
+    info = path.lstat()
+    if (not stat.S_ISDIR(info.st_mode) or info.st_uid != os.getuid()
+            or info.st_mode & 0o077):
+        raise VerifySetupError(
+            f"{path}: error: not a private folder of this user (owner uid {info.st_uid}, "
+            f"mode {stat.filemode(info.st_mode)}; a warm verifier's socket must be in a "
+            f"0700 folder of uid {os.getuid()}): remove it")
+    return path
+
+
+def _install_key(install: NaginiInstall) -> str:
+    """An install by its venv (the interpreter's path as given, not resolved: every
+    checkout's venv resolves to the same Python)."""
+    return _sha256(str(Path(os.path.abspath(install.python))).encode())[:12]
+
+
+def warm_socket(install: NaginiInstall, jobs: int, errors: int,
+                prover: dict[str, str]) -> Path:
+    """Where a kept-warm verifier for this install, these options, this server code and
+    these provers listens (short: a Unix socket path must fit in 108 bytes)."""
+    key = json.dumps([jobs, errors, _sha256(SERVER.read_bytes()), prover], sort_keys=True)
+    path = socket_dir() / f"{_install_key(install)}-{_sha256(key.encode())[:12]}.sock"
+    if len(os.fsencode(path)) >= _SUN_PATH:
+        raise VerifySetupError(f"error: cannot reach the Nagini verifier's socket {path}: "
+                               f"AF_UNIX path too long")
+    return path
+
+
+def _kill_group(process: subprocess.Popen[str]) -> None:
+    """Kill a verifier started in its own session, with its JVM's z3 children."""
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
 
 
 class _Verifier:
     """The long-lived `nagini_server.py` process: requests in, results out as they finish.
 
     With `keep_warm` > 0 the process serves a Unix socket (`warm_socket`) and exits after
-    `keep_warm` idle seconds; a running one is reused, else one is started detached."""
+    `keep_warm` idle seconds; a running one is reused, else one is started detached.
+    Without, it is this run's own, in a session of its own; it ends with the run, or by
+    itself as soon as this process is gone (it watches its parent)."""
 
     def __init__(self, install: NaginiInstall, jobs: int, log: Path, timeout: float,
-                 errors: int, keep_warm: float = 0.0) -> None:
+                 errors: int, prover: dict[str, str], keep_warm: float = 0.0) -> None:
         log.parent.mkdir(parents=True, exist_ok=True)
         self.log = log
         self.cwd = log.parent  # mypy (inside Nagini) writes its caches into the cwd
@@ -382,17 +454,17 @@ class _Verifier:
         self._socket: socket.socket | None = None
         self._out: IO[str]
         self._in: IO[str]
-        self._log_file = log.open("a" if keep_warm > 0 else "w")
+        self._log_file = log.open("a")  # a warm server may be writing to it too
         command = [str(install.python), "-I", str(SERVER), "--jobs", str(jobs),
-                   "--errors", str(errors)]
+                   "--errors", str(errors), "--z3", prover["z3"]]
         if keep_warm > 0:
-            path = warm_socket(install, jobs, errors)
+            path = warm_socket(install, jobs, errors, prover)
             self._socket = self._connect(path, [*command, "--listen", str(path), "--idle",
                                                 str(keep_warm)], timeout)
             self._out = self._socket.makefile("r")
             self._in = self._socket.makefile("w")
         else:
-            self.process = self._spawn(command, detached=False)
+            self.process = self._spawn([*command, "--parent", str(os.getpid())], pipes=True)
             assert self.process.stdout is not None and self.process.stdin is not None
             self._out, self._in = self.process.stdout, self.process.stdin
         self._lines: queue.Queue[str | None] = queue.Queue()
@@ -406,11 +478,11 @@ class _Verifier:
         self.startup_seconds: float = ready["seconds"]
         self.warm: bool = bool(ready.get("warm"))
 
-    def _spawn(self, command: list[str], detached: bool) -> subprocess.Popen[str]:
+    def _spawn(self, command: list[str], pipes: bool) -> subprocess.Popen[str]:
         env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
-        pipe = subprocess.DEVNULL if detached else subprocess.PIPE
+        pipe = subprocess.PIPE if pipes else subprocess.DEVNULL
         return subprocess.Popen(command, stdin=pipe, stdout=pipe, stderr=self._log_file,
-                                text=True, env=env, cwd=self.cwd, start_new_session=detached)
+                                text=True, env=env, cwd=self.cwd, start_new_session=True)
 
     def _connect(self, path: Path, command: list[str], timeout: float) -> socket.socket:
         """A connection to the verifier on `path`, starting one when none answers."""
@@ -422,7 +494,7 @@ class _Verifier:
                 return sock
             if server is None:
                 path.unlink(missing_ok=True)  # a stale socket of a server that died
-                server = self._spawn(command, detached=True)
+                server = self._spawn(command, pipes=False)
             elif server.poll() is not None or time.monotonic() > deadline:
                 # ours died and none answers (had another won the race to bind, it would)
                 raise VerifySetupError(f"error: the Nagini verifier did not start on {path} "
@@ -438,13 +510,13 @@ class _Verifier:
         self._lines.put(None)
 
     def send(self, requests: Sequence[dict[str, Any]]) -> None:
+        """The requests, then `end`: the server answers them all. The input stays open:
+        its end before every answer came means this client is gone, and the server stops
+        working for it."""
         for request in requests:
             self._in.write(json.dumps(request) + "\n")
+        self._in.write(json.dumps({"end": True}) + "\n")
         self._in.flush()
-        if self._socket is not None:
-            self._socket.shutdown(socket.SHUT_WR)  # EOF: the server finishes these
-        else:
-            self._in.close()  # EOF: the server finishes these, then exits
 
     def next(self, timeout: float) -> dict[str, Any]:
         """The next message; `{}` when the process ended or went silent past `timeout`."""
@@ -462,20 +534,37 @@ class _Verifier:
             self._socket.close()
         if self.process is not None:
             try:  # it ends on the end of its input, its JVM folder dropped first
-                if not self._in.closed:  # closed by `send` unless the start failed
+                with contextlib.suppress(OSError):
                     self._in.close()
                 self.process.wait(timeout=CLOSE_GRACE)
             except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
+                _kill_group(self.process)
         self._log_file.close()
+
+
+def _peer_uid(sock: socket.socket) -> int:
+    """The uid of the process that listens on the other end of a Unix socket."""
+    creds = sock.getsockopt(socket.SOL_SOCKET, socket.SO_PEERCRED, struct.calcsize("3i"))
+    uid: int = struct.unpack("3i", creds)[1]
+    return uid
 
 
 def _dial(path: Path) -> socket.socket | None:
     """A connection to the verifier's socket `path`; None when none listens there (no
-    file, or a stale one left by a verifier that died). Any other failure (the path
-    unusable, permission denied) is a set-up error, not "no verifier": starting one
+    file, or a stale one left by a verifier that died). A socket this user does not own,
+    or a listener of another uid, is a set-up error: it is not this user's verifier. Any
+    other failure (the path unusable, permission denied) is one too: starting a verifier
     would fail on the same path."""
+    try:
+        owner = path.lstat().st_uid
+    except FileNotFoundError:
+        return None
+    except OSError as err:
+        raise VerifySetupError(f"error: cannot reach the Nagini verifier's socket {path}: "
+                               f"{err.strerror or err}") from None
+    if owner != os.getuid():
+        raise VerifySetupError(f"{path}: error: the verifier's socket belongs to uid {owner}, "
+                               f"not to this user ({os.getuid()}): remove it")
     sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     try:
         sock.connect(str(path))
@@ -486,6 +575,11 @@ def _dial(path: Path) -> socket.socket | None:
         sock.close()
         raise VerifySetupError(f"error: cannot reach the Nagini verifier's socket {path}: "
                                f"{err.strerror or err}") from None
+    peer = _peer_uid(sock)
+    if peer != os.getuid():
+        sock.close()
+        raise VerifySetupError(f"{path}: error: the process on the verifier's socket runs "
+                               f"as uid {peer}, not as this user ({os.getuid()}): not asked")
     return sock
 
 
@@ -498,19 +592,22 @@ def answers(path: Path) -> bool:
     return True
 
 
-def stop_warm(install: NaginiInstall, jobs: int = 2, errors: int = 0) -> bool:
-    """Stops the kept-warm verifier for these options; whether one was running."""
-    path = warm_socket(install, jobs, errors)
-    dialled = _dial(path)
-    if dialled is None:
-        path.unlink(missing_ok=True)
-        return False
-    with dialled as sock:
-        sock.sendall(b'{"stop": true}\n')
-        sock.shutdown(socket.SHUT_WR)
-        while sock.recv(4096):  # the hello, then EOF once it has stopped
-            pass
-    return True
+def stop_warm(install: NaginiInstall) -> int:
+    """Stops every kept-warm verifier of this install, whatever its options, provers or
+    server code; how many were running."""
+    stopped = 0
+    for path in sorted(socket_dir().glob(f"{_install_key(install)}-*.sock")):
+        dialled = _dial(path)
+        if dialled is None:
+            path.unlink(missing_ok=True)
+            continue
+        with dialled as sock:
+            sock.sendall(b'{"stop": true}\n')
+            sock.shutdown(socket.SHUT_WR)
+            while sock.recv(4096):  # the hello, then EOF once it has stopped
+                pass
+        stopped += 1
+    return stopped
 
 
 # --- the run -------------------------------------------------------------------------
@@ -522,82 +619,244 @@ def default_cache_dir() -> Path:
     return Path(os.environ.get("HPRL_VERIFY_CACHE") or home() / ".hprl-verify")
 
 
+@dataclass(frozen=True)
+class _Job:
+    """A module to verify: the bytes hashed for it (its own and its imports'), its cache
+    key and its options."""
+
+    module: Module
+    imports: dict[Path, bytes]
+    key: str
+    options: dict[str, Any]
+
+    def requires(self) -> dict[Path, str]:
+        """sha256 of each annotated module it imports: each must be proved too."""
+        return {p: _sha256(src) for p, src in self.imports.items() if _annotated(src)}
+
+
 def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
         cache_dir: Path | None = None, jobs: int = 2, timeout: float = 600.0,
         progress: Callable[[ModuleResult, int, int], None] | None = None,
         echo: Callable[[str], None] = lambda _: None, first_error: bool = False,
-        keep_warm: float = 0.0) -> Report:
+        keep_warm: float = 0.0, allow_trusted: bool = False) -> Report:
     """Verify every annotated module under `paths`; `install()` gives Nagini (provisioning
     it if needed). `timeout` bounds the verifier's start and each module's wait. With
     `first_error` Viper stops each method at its first failure (a verdict, not a report:
     mutants) and no certificate is written. With `keep_warm` > 0 the verifier stays up that
-    many idle seconds for the next run, and a warm one is used if running."""
+    many idle seconds for the next run, and a warm one is used if running. A module with
+    trusted constructs (`hprl.trusted`) is `trusted`, not `proved`, unless `allow_trusted`."""
     reported = 1 if first_error else OPTIONS["number_of_errors_to_report"]  # per method
     start = time.monotonic()
     modules = discover(paths)
     nagini = install()
+    prover = provers(nagini)
     cache = (cache_dir or default_cache_dir()) / "results"
     report = Report(nagini=nagini.version)
-    done: dict[int, ModuleResult] = {}
-    todo: dict[int, tuple[Module, str, dict[str, Any]]] = {}  # module, cache key, options
-    total = len(modules)
-
-    def finish(index: int, result: ModuleResult) -> None:
-        done[index] = result
-        if progress is not None:
-            progress(result, len(done), total)
-
+    raw: dict[int, ModuleResult] = {}
+    todo: dict[int, _Job] = {}
     for index, module in enumerate(modules):
         if module.tree is None:
-            finish(index, _syntax_result(module))
+            raw[index] = _syntax_result(module)
             continue
+        imports = imported_sources(module)
         options = {**module_options(module.source), "number_of_errors_to_report": reported}
-        key = cache_key(module, dependencies(module), nagini.version, options)
-        hit = cache / f"{key}.json"
-        if hit.is_file():
-            cached = ModuleResult.from_json(json.loads(hit.read_text()))
-            errors = tuple(replace(e, file=str(module.path)) if e.file == cached.path else e
-                           for e in cached.errors)  # named as in this run
-            finish(index, replace(cached, path=str(module.path), cached=True, errors=errors))
-        else:
-            todo[index] = (module, key, options)
+        key = cache_key(module, dependencies(module, imports), nagini.version, options, prover)
+        todo[index] = _Job(module, imports, key, options)
+    final = _Finals(modules, todo, raw, allow_trusted, progress)
+    made = dict(todo)
+    _from_cache(todo, cache, final.add)
     if todo:
-        check_java()
-        check_z3()
-        warm = keep_warm > 0 and answers(warm_socket(nagini, jobs, reported))
-        echo(f"hprl-verify: {'using the warm' if warm else 'starting'} Nagini "
-             f"{nagini.version} for {len(todo)} module(s) ({total - len(todo)} cached"
-             f"{'' if warm else '; the JVM takes ~25 s to start'})...")
-        verifier = _Verifier(nagini, jobs, cache.parent / "nagini-server.log", timeout,
-                             reported, keep_warm)
-        report.verifier_started, report.startup_seconds = True, verifier.startup_seconds
-        report.verifier_warm = verifier.warm
-        try:
-            verifier.send([{"id": i, "path": str(m.path.resolve()),
-                            "base_dir": str(m.path.resolve().parent),
-                            "viper_args": viper_args(options)}
-                           for i, (m, _, options) in todo.items()])
-            while len(done) < total:
-                reply = verifier.next(timeout)
-                if "id" not in reply:
-                    break
-                module, key, _ = todo[reply["id"]]
-                result = _result(module, reply)
-                if result.status is not Status.VERIFIER_ERROR:
-                    _write_atomic(cache / f"{key}.json", result.to_json())
-                finish(reply["id"], result)
-        finally:
-            verifier.close()
-        for index, (module, _, _) in todo.items():
-            if index not in done:  # the verifier died or went silent: say so per module
-                finish(index, _result(module, {"error": f"no result within {timeout:.0f} s "
-                                                        f"(log: {verifier.log})"}))
-    report.results = [done[i] for i in range(total)]
-    for module, result in zip(modules, report.results, strict=True):
+        with _one_plain_verifier(cache.parent, keep_warm, echo):
+            _from_cache(todo, cache, final.add)  # another run may have proved them meanwhile
+            if todo:
+                report.verifier_started = True
+                _verify(todo, nagini, prover, cache, final, report, jobs=jobs,
+                        timeout=timeout, reported=reported, keep_warm=keep_warm, echo=echo)
+    report.results = final.all()
+    for index, result in enumerate(report.results):
         if not first_error:
-            _record_certificate(module, result, nagini.version)
+            _record_certificate(made.get(index), result, nagini.version, prover)
     report.seconds = time.monotonic() - start
     return report
+
+
+def _from_cache(todo: dict[int, _Job], cache: Path,
+                add: Callable[[int, ModuleResult], None]) -> None:
+    """Takes each job whose result is cached out of `todo`, its result to `add`."""
+    for index, job in list(todo.items()):
+        hit = cache / f"{job.key}.json"
+        if not hit.is_file():
+            continue
+        cached = ModuleResult.from_json(json.loads(hit.read_text()))
+        path = str(job.module.path)
+        errors = tuple(replace(e, file=path) if e.file == cached.path else e
+                       for e in cached.errors)  # named as in this run
+        del todo[index]
+        add(index, replace(cached, path=path, cached=True, errors=errors))
+
+
+@contextlib.contextmanager
+def _one_plain_verifier(folder: Path, keep_warm: float,
+                        echo: Callable[[str], None]) -> Iterator[None]:
+    """Holds this cache's lock while a run's own verifier runs: a second run waits, then
+    finds the first one's results cached, instead of starting a JVM of its own. A warm
+    verifier serves concurrent runs itself, so those take no lock."""
+    if keep_warm > 0:
+        yield
+        return
+    folder.mkdir(parents=True, exist_ok=True)
+    with (folder / "nagini-server.lock").open("a") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            echo(f"hprl-verify: waiting for another hprl-verify run on {folder}...")
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        yield
+
+
+def _staged(stage: Path, job: _Job) -> dict[str, str]:
+    """Writes the job's hashed bytes under `stage`, at their own absolute paths (so every
+    import resolves as beside the originals); the request's path and base_dir."""
+    here = stage / str(job.module.path.resolve()).lstrip("/")
+    for path, source in [(here, job.module.source),
+                         *((stage / str(p).lstrip("/"), s) for p, s in job.imports.items())]:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(source)
+    return {"path": str(here), "base_dir": str(here.parent)}
+
+
+def _verify(todo: dict[int, _Job], nagini: NaginiInstall, prover: dict[str, str],
+            cache: Path, final: _Finals, report: Report, *, jobs: int, timeout: float,
+            reported: int, keep_warm: float, echo: Callable[[str], None]) -> None:
+    """Verifies the jobs of `todo` on a private copy of their bytes; caches each verdict."""
+    warm = keep_warm > 0 and answers(warm_socket(nagini, jobs, reported, prover))
+    echo(f"hprl-verify: {'using the warm' if warm else 'starting'} Nagini "
+         f"{nagini.version} for {len(todo)} module(s) ({final.cached} cached"
+         f"{'' if warm else '; the JVM takes ~25 s to start'})...")
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix="stage-", dir=cache.parent))  # 0700
+    try:
+        requests = [{"id": i, **_staged(stage, job), "viper_args": viper_args(job.options)}
+                    for i, job in todo.items()]
+        verifier = _Verifier(nagini, jobs, cache.parent / "nagini-server.log", timeout,
+                             reported, prover, keep_warm)
+        report.startup_seconds, report.verifier_warm = verifier.startup_seconds, verifier.warm
+        try:
+            verifier.send(requests)
+            answered: set[int] = set()
+            while len(answered) < len(todo):
+                reply = verifier.next(timeout)
+                if reply.get("id") not in todo:
+                    break
+                job = todo[reply["id"]]
+                result = _result(job.module, reply, stage)
+                if result.status is not Status.VERIFIER_ERROR:
+                    _write_atomic(cache / f"{job.key}.json", result.to_json())
+                answered.add(reply["id"])
+                final.add(reply["id"], result)
+        finally:
+            verifier.close()
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    for index, job in todo.items():
+        if index not in answered:  # the verifier died or went silent: say so per module
+            final.add(index, _result(job.module, {"error": f"no result within {timeout:.0f} "
+                                                           f"s (log: {verifier.log})"}, stage))
+
+
+class _Finals:
+    """A run's results as they come, made final: a module Nagini proved is `trusted`
+    when it has trusted constructs (unless allowed), and `import_unproved` when an
+    annotated module it imports is not proved (in this run, or by its certificate). A
+    result is final, and shown, once those it imports from this run are."""
+
+    def __init__(self, modules: list[Module], jobs: dict[int, _Job],
+                 raw: dict[int, ModuleResult], allow_trusted: bool,
+                 progress: Callable[[ModuleResult, int, int], None] | None) -> None:
+        self.modules, self.allow_trusted, self.progress = modules, allow_trusted, progress
+        self.requires = {i: job.requires() for i, job in jobs.items()}
+        self.index = {m.path.resolve(): i for i, m in enumerate(modules)}
+        self.raw: dict[int, ModuleResult] = {}
+        self.final: dict[int, ModuleResult] = {}
+        self.cached = 0
+        for index, result in raw.items():
+            self.add(index, result)
+
+    def add(self, index: int, result: ModuleResult) -> None:
+        self.raw[index] = result
+        self.cached += result.cached
+        self._flush(force=False)
+
+    def _waits(self, index: int) -> bool:
+        return any(self.index[dep] not in self.final for dep in self.requires.get(index, {})
+                   if dep in self.index and self.index[dep] != index)
+
+    def _flush(self, force: bool) -> None:
+        changed = True
+        while changed:
+            changed = False
+            for index in sorted(set(self.raw) - set(self.final)):
+                if force or not self._waits(index):
+                    self.final[index] = self._made_final(index)
+                    changed = True
+                    if self.progress is not None:
+                        self.progress(self.final[index], len(self.final), len(self.modules))
+            force = False  # once: a cycle of imports is broken at its first module
+
+    def _made_final(self, index: int) -> ModuleResult:
+        result, module = self.raw[index], self.modules[index]
+        if result.status is not Status.PROVED or module.tree is None:
+            return result
+        trusted = trusted_constructs(module.tree)
+        status = Status.TRUSTED if trusted and not self.allow_trusted else Status.PROVED
+        problems = []
+        for dep, sha in self.requires.get(index, {}).items():
+            mine = self.index.get(dep)
+            why = _import_problem(dep, sha, None if mine is None else
+                                  self.final.get(mine) or self.raw.get(mine), self.allow_trusted)
+            if why is not None:
+                rel = os.path.relpath(dep, module.path.resolve().parent)
+                problems.append(Diagnostic(str(module.path), _import_line(module.tree, dep),
+                                           1, "import.unproved",
+                                           f"imports {rel}, which is not proved: {why}"))
+        if problems:
+            status = Status.IMPORT_UNPROVED
+        return replace(result, status=status, trusted=trusted,
+                       errors=(*result.errors, *problems))
+
+    def all(self) -> list[ModuleResult]:
+        while len(self.final) < len(self.raw):
+            self._flush(force=True)
+        return [self.final[i] for i in range(len(self.modules))]
+
+
+def _import_problem(dep: Path, sha: str, result: ModuleResult | None,
+                    allow_trusted: bool) -> str | None:
+    """Why the annotated import `dep`, hashed `sha` for its importer, is not proved:
+    by its `result` in this run, else by its certificate; None when it is."""
+    if result is not None:
+        if result.status is not Status.PROVED:
+            return result.status.value.replace("_", " ")
+        return None if result.sha256 == sha else "it changed during the run"
+    try:
+        if _sha256(dep.read_bytes()) != sha:
+            return "it changed during the run"
+    except OSError as err:
+        return f"unreadable: {err.strerror or err}"
+    return certificate_problem(dep, allow_trusted)
+
+
+def _import_line(tree: ast.Module, dep: Path) -> int:
+    """The line of the import that names `dep`'s module (1 when it is imported through
+    another module)."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            named = [a.name for a in node.names]
+            if isinstance(node, ast.ImportFrom):
+                named.append(node.module or "")
+            if any(n.split(".")[-1] in (dep.stem, dep.parent.name) for n in named if n):
+                return node.lineno
+    return 1
 
 
 def _write_atomic(path: Path, data: dict[str, Any]) -> None:
@@ -616,24 +875,32 @@ def certificate_path(module: Path) -> Path:
     return module.parent / CERTIFICATE_DIR / f"{module.stem}.json"
 
 
-def _record_certificate(module: Module, result: ModuleResult, nagini: str) -> None:
-    """A proved module gets a certificate; any other outcome removes a stale one."""
-    path = certificate_path(module.path)
-    if result.status is not Status.PROVED:
+def _record_certificate(job: _Job | None, result: ModuleResult, nagini: str,
+                        prover: dict[str, str]) -> None:
+    """A proved (or trusted) module gets a certificate of what was verified, with what,
+    and what it assumes; any other outcome removes a stale one."""
+    path = certificate_path(Path(result.path))
+    if job is None or result.status not in (Status.PROVED, Status.TRUSTED):
         path.unlink(missing_ok=True)
         return
+    here = job.module.path.resolve().parent
     _write_atomic(path, {
-        "format": CERTIFICATE_FORMAT, "module": module.path.name,
-        "sha256": result.sha256, "imports": dependencies(module), "nagini": nagini,
-        "options": module_options(module.source), "status": result.status.value,
-        "seconds": result.seconds,
+        "format": CERTIFICATE_FORMAT, "module": job.module.path.name,
+        "sha256": result.sha256, "imports": dependencies(job.module, job.imports),
+        "requires": {os.path.relpath(p, here): sha for p, sha in job.requires().items()},
+        "nagini": nagini, "provers": prover, "options": module_options(job.module.source),
+        "status": result.status.value, "seconds": result.seconds,
+        "trusted": [t.render(job.module.path.name) for t in result.trusted],
         "obligations": [asdict(o) for o in result.obligations]})
 
 
-def certificate_problem(module: Path) -> str | None:
+def certificate_problem(module: str | os.PathLike[str], allow_trusted: bool = False,
+                        _seen: frozenset[Path] = frozenset()) -> str | None:
     """Why `module` has no passing certificate (None when it has one): the certificate must
-    name this content's sha256, Nagini 1.3.1, hprl's options, every obligation proved, and
-    the current sha256 of each module it imported."""
+    name this content's sha256, Nagini 1.3.1, hprl's options, every obligation proved, no
+    trusted construct (unless `allow_trusted`), the current sha256 of each module it
+    imported, and each annotated module it imports must have a passing certificate."""
+    module = Path(module)
     path = certificate_path(module)
     try:
         cert = json.loads(path.read_text())
@@ -644,13 +911,16 @@ def certificate_problem(module: Path) -> str | None:
         return f"{path}: unreadable certificate: {err}"
     if not isinstance(cert, dict) or cert.get("format") != CERTIFICATE_FORMAT:
         return f"{path}: not a {CERTIFICATE_FORMAT} certificate"
+    trusted = list(cert.get("trusted") or [])
     checks = [
         (cert.get("sha256") == _sha256(source), "the module changed since it was proved"),
         (cert.get("nagini") == NAGINI_VERSION, f"not proved with Nagini {NAGINI_VERSION}"),
         (cert.get("options") == module_options(source), "proved with other options"),
-        (cert.get("status") == Status.PROVED.value
+        (cert.get("status") in (Status.PROVED.value, Status.TRUSTED.value)
          and all(o.get("status") == "proved" for o in cert.get("obligations", [])),
          "not every obligation proved"),
+        (allow_trusted or not trusted, f"proved under {len(trusted)} trusted construct(s): "
+                                       f"{'; '.join(map(str, trusted))}"),
     ]
     for name, sha in dict(cert.get("imports") or {}).items():
         dep = module.parent / name
@@ -659,9 +929,18 @@ def certificate_problem(module: Path) -> str | None:
     for ok, why in checks:
         if not ok:
             return f"{path}: {why}"
+    seen = _seen | {module.resolve()}
+    for name in dict(cert.get("requires") or {}):
+        dep = module.parent / name
+        problem = None if dep.resolve() in seen else certificate_problem(dep, allow_trusted,
+                                                                         seen)
+        if problem is not None:
+            return f"{path}: imported module {name} is not proved: {problem}"
     return None
 
 
-def certified(module: Path) -> bool:
-    """True when `module` (its current content) has a passing proof certificate."""
-    return certificate_problem(module) is None
+def certified(module: str | os.PathLike[str], allow_trusted: bool = False) -> bool:
+    """True when `module` (its current content) has a passing proof certificate, as do
+    the annotated modules it imports; a proof under trusted constructs passes only with
+    `allow_trusted`."""
+    return certificate_problem(module, allow_trusted) is None

@@ -15,12 +15,20 @@ def progress_lines(result: ModuleResult, done: int, total: int) -> list[str]:
     """`[k/n] path: proved|FAILED|TRANSLATION ERROR ...`, then each failure as
     `file:line:col: error: message reason (code)`."""
     failed = sum(o.status == "failed" for o in result.obligations)
-    what = {Status.PROVED: f"proved ({len(result.obligations)} obligations)",
-            Status.FAILED: f"FAILED ({failed} of {len(result.obligations)} obligations)",
+    n = len(result.obligations)
+    what = {Status.PROVED: f"proved ({n} obligations"
+                           + (f", {len(result.trusted)} trusted constructs allowed)"
+                              if result.trusted else ")"),
+            Status.TRUSTED: f"TRUSTED ({n} obligations proved under {len(result.trusted)} "
+                            f"trusted constructs; --allow-trusted accepts them)",
+            Status.IMPORT_UNPROVED: f"IMPORT UNPROVED ({n} obligations proved, but not "
+                                    f"every annotated module it imports)",
+            Status.FAILED: f"FAILED ({failed} of {n} obligations)",
             Status.TRANSLATION_ERROR: "TRANSLATION ERROR (not verified)",
             Status.VERIFIER_ERROR: "VERIFIER ERROR (not verified)"}[result.status]
     when = "cached" if result.cached else f"{result.seconds:.1f} s"
     return [f"[{done}/{total}] {result.path}: {what}, {when}",
+            *(f"  {t.render(result.path)}" for t in result.trusted),
             *(f"  {e.render()}" for e in result.errors)]
 
 
@@ -71,6 +79,18 @@ def write_junit(report: Report, path: Path) -> None:
             ET.SubElement(suite, "testcase", classname=classname, name="module",
                           time=f"{result.seconds:.3f}")
             cases += 1
+        for t in result.trusted:  # a failure unless allowed
+            case = ET.SubElement(suite, "testcase", classname=classname,
+                                 name=f"trusted construct at line {t.line}", time="0")
+            cases += 1
+            if result.status is Status.TRUSTED:
+                failures += 1
+                ET.SubElement(case, "failure", type="trusted", message=t.render(result.path))
+        for e in (e for e in result.errors if e.code == "import.unproved"):
+            case = ET.SubElement(suite, "testcase", classname=classname,
+                                 name=f"import at line {e.line}", time="0")
+            cases, failures = cases + 1, failures + 1
+            ET.SubElement(case, "failure", type="import", message=e.render())
         for ob in result.obligations:
             case = ET.SubElement(suite, "testcase", classname=classname,
                                  name=f"{ob.kind} at line {ob.line}", time="0")

@@ -14,7 +14,9 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
@@ -156,7 +158,8 @@ def test_an_import_is_part_of_the_key(first: FirstRun, tmp_path: Path) -> None:
     [control] = [m for m in discover([tmp_path / "t" / "control.py"])]
 
     def key(module: Module) -> str:
-        return cache_key(module, dependencies(module), "1.3.1", module_options(module.source))
+        return cache_key(module, dependencies(module), "1.3.1", module_options(module.source),
+                         {"z3": "z3"})
 
     before = key(control)
     assert certified(control.path)
@@ -283,17 +286,16 @@ def test_set_up_errors_are_one_line_exit_2(tmp_path: Path) -> None:
 
 def test_an_unusable_verifier_socket_is_a_set_up_error(tmp_path: Path) -> None:
     """A socket path the system refuses (here: longer than a Unix socket address holds,
-    from a long TMPDIR) is one clear error and exit 2 for the run and for --stop-warm,
-    not a traceback and not "no verifier running"."""
+    from a long TMPDIR) is one clear error and exit 2, not a traceback and not "no
+    verifier running"."""
     long_tmp = tmp_path / ("d" * 110)
     long_tmp.mkdir()
     env = {**os.environ, "TMPDIR": str(long_tmp)}
     tree = tmp_path / "tree"
     tree.mkdir()
     shutil.copy(DATA / "limits.py", tree)
-    for args in (("--stop-warm", "--jobs", "1"),
-                 (str(tree), "--jobs", "1", "--cache-dir", str(tmp_path / "cache"),
-                  "--keep-warm", "60")):
+    for args in ((str(tree), "--jobs", "1", "--cache-dir", str(tmp_path / "cache"),
+                  "--keep-warm", "60"),):
         out = hprl_verify(*args, env=env)
         assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
         last = out.stderr.splitlines()[-1]
@@ -308,26 +310,41 @@ def test_a_changed_server_never_answers_for_the_new_one(tmp_path: Path,
     hprl is not asked to verify for a newer one (it would ignore what it does not know)."""
     import hprl.verify as verify
 
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     install = NaginiInstall(Path(sys.executable), "1.3.1")
-    before = verify.warm_socket(install, jobs=2, errors=0)
-    assert verify.warm_socket(install, jobs=2, errors=0) == before
+    prover = {"z3": "z3"}
+    before = verify.warm_socket(install, jobs=2, errors=0, prover=prover)
+    assert verify.warm_socket(install, jobs=2, errors=0, prover=prover) == before
     changed = tmp_path / "nagini_server.py"
     changed.write_bytes(verify.SERVER.read_bytes() + b"# another version\n")
     monkeypatch.setattr(verify, "SERVER", changed)
-    assert verify.warm_socket(install, jobs=2, errors=0) != before
+    assert verify.warm_socket(install, jobs=2, errors=0, prover=prover) != before
 
 
-def test_keep_warm_serves_the_next_run_and_stops_on_request(tmp_path: Path) -> None:
+@pytest.fixture
+def own_tmpdir(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
+    """A TMPDIR of the test's own, short enough for a socket path (pytest's are not): the
+    environment for hprl-verify, and this process's tempfile uses it too."""
+    folder = tempfile.mkdtemp(prefix="hv-")
+    monkeypatch.setattr(tempfile, "tempdir", folder)
+    yield {**os.environ, "TMPDIR": folder}
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+def test_keep_warm_serves_the_next_run_and_stops_on_request(
+        tmp_path: Path, own_tmpdir: dict[str, str]) -> None:
     """--keep-warm leaves the verifier on its socket (a stale socket file from a dead
     server is replaced); the next run is served warm, without a JVM start, with the same
-    verdicts (the bug still fails on its line); --stop-warm ends it."""
+    verdicts (the bug still fails on its line); --stop-warm ends it, though it was
+    started with other options (--jobs 1). Its own TMPDIR: no other checkout's server."""
     import socket
 
+    from hprl.nagini_env import provers
     from hprl.verify import warm_socket
 
+    env = own_tmpdir
     install = provisioned(default_venv(), None, lambda _: None)
-    path = warm_socket(install, jobs=1, errors=0)
-    hprl_verify("--stop-warm", "--jobs", "1")
+    path = warm_socket(install, jobs=1, errors=0, prover=provers(install))
     stale = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     stale.bind(str(path))  # bound, never listening: connecting is refused
     stale.close()
@@ -336,12 +353,12 @@ def test_keep_warm_serves_the_next_run_and_stops_on_request(tmp_path: Path) -> N
     shutil.copy(DATA / "limits.py", tree)
     args = ("--json", "--jobs", "1", "--cache-dir", cache, "--keep-warm", "120")
     try:
-        cold = hprl_verify(str(tree), *args)
+        cold = hprl_verify(str(tree), *args, env=env)
         assert cold.returncode == 0, cold.stdout + cold.stderr
         assert not json.loads(cold.stdout.splitlines()[-1])["summary"]["verifier_warm"]
         assert "hprl-verify: starting Nagini" in cold.stderr  # the stale file is no server
         shutil.copy(DATA / "control_bug.py", tree)
-        warm = hprl_verify(str(tree), *args)
+        warm = hprl_verify(str(tree), *args, env=env)
         summary = json.loads(warm.stdout.splitlines()[-1])["summary"]
         assert warm.returncode == 1 and "warm verifier" in warm.stderr
         assert "hprl-verify: using the warm Nagini" in warm.stderr
@@ -349,6 +366,6 @@ def test_keep_warm_serves_the_next_run_and_stops_on_request(tmp_path: Path) -> N
         assert summary["cached"] == 1 and summary["failed"] == 1
         assert f"control_bug.py:{BUG_LINE}:" in warm.stderr
     finally:
-        stopped = hprl_verify("--stop-warm", "--jobs", "1")
-    assert "stopped the warm verifier" in stopped.stderr
+        stopped = hprl_verify("--stop-warm", env=env)
+    assert "stopped the warm verifier (1)" in stopped.stderr
     assert not path.exists()
