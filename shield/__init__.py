@@ -11,9 +11,10 @@ with a `ShieldError` naming the observations that force a violation. `ShieldWrap
 
 from .atoms import ShieldError
 from .game import Game, solve
-from .runtime import Decision, Shield, shielded
+from .runtime import Decision, Shield, UnprovedShieldWarning, shielded
 
-__all__ = ["Decision", "Game", "Shield", "ShieldError", "shielded", "solve"]
+__all__ = ["Decision", "Game", "Shield", "ShieldError", "UnprovedShieldWarning", "shielded",
+           "solve"]
 
 
 def __getattr__(name: str) -> object:

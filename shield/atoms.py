@@ -23,7 +23,7 @@ from typing import Any
 import z3
 
 from hprl.ltl.errors import HprlError
-from hprl.ltl.formula import BinOp, Formula, Op
+from hprl.ltl.formula import Abs, BinOp, Cmp, Expr, Formula, Neg, Op, expr_names
 from hprl.ltl.interpret import Interpreter
 from hprl.ltl.spec import Signal, Spec
 from hprl.monitors.signals import signals_used
@@ -44,6 +44,29 @@ class AtomSplit:
     formulas: Mapping[str, Formula]  # atom key -> the atom
 
 
+def _arithmetic(spec: Spec, atom: Formula) -> str | None:
+    """The first arithmetic on a signal in `atom` or the propositions it reads (`x + 1.0`,
+    `x - x`), as written; None when every comparison is of a signal or constant with a
+    signal or constant (a negation or `abs` of one included: IEEE does those exactly)."""
+
+    def computed(e: Expr) -> Expr | None:
+        if isinstance(e, BinOp):
+            return e if any(n in spec.signals for n in expr_names(e)) else None
+        return computed(e.arg) if isinstance(e, Neg | Abs) else None
+
+    todo, seen = [atom], set()
+    while todo:
+        for a in todo.pop().atoms():
+            if isinstance(a.atom, Cmp):
+                found = computed(a.atom.left) or computed(a.atom.right)
+                if found is not None:
+                    return str(found)
+            elif a.atom in spec.props and a.atom not in seen:
+                seen.add(a.atom)
+                todo.append(spec.props[a.atom].formula)
+    return None
+
+
 def split_atoms(spec: Spec, properties: list[str]) -> AtomSplit:
     formulas: dict[str, Formula] = {}
     for name in properties:
@@ -54,15 +77,21 @@ def split_atoms(spec: Spec, properties: list[str]) -> AtomSplit:
     for key, atom in sorted(formulas.items()):
         read = signals_used(spec, [atom])
         kinds = {spec.signals[n].is_control for n in read}
+        owner = next(p for p in properties if any(
+            a.atom_key == key for a in spec.properties[p].formula.atoms()))
         if kinds == {True, False}:
-            owner = next(p for p in properties if any(
-                a.atom_key == key for a in spec.properties[p].formula.atoms()))
             raise ShieldError(
                 f"property {owner!r}: atom {key!r} reads observations "
                 f"({', '.join(sorted(n for n in read if not spec.signals[n].is_control))}) and "
                 f"controls ({', '.join(sorted(n for n in read if spec.signals[n].is_control))})"
                 ": a shield needs every atom to be the environment's or the controller's "
                 "(monitoring it is fine)")
+        computed = _arithmetic(spec, atom)
+        if computed is not None:
+            raise ShieldError(
+                f"property {owner!r}: atom {key!r} computes {computed}: a shield's proof and "
+                "synthesis take floats as reals, Python rounds each operation, so a shield "
+                "takes only comparisons of signals and constants (monitoring it is fine)")
         (ctrl if kinds == {True} else obs).append(key)
     for player, keys in (("observation", obs), ("control", ctrl)):
         if len(keys) > MAX_PLAYER_ATOMS:

@@ -2,11 +2,14 @@
 
 `Shield.from_spec(spec)` synthesises the game, generates the shield module's source
 (`hprl.codegen.shield_module`, the text `hprl-ltl compile --shield` writes and
-`hprl-verify` proves) and runs exactly that text: `step(observation, proposed)` converts
-the inputs to the module's `Observation`/`Control`, calls its `check_functional_safety`
-and returns the proposed object itself when the module returned it (minimal
-interference), else the repair, as an object of the proposed type. Outside Nagini's venv
-the module's contract calls are given a meaning by `hprl.shield.contracts`.
+`hprl-verify` proves) and runs exactly that text, which no certificate covers (it warns
+once per text: `UnprovedShieldWarning`); `Shield.load(path, spec)` runs a shield file only
+when its proof certificate passes, the entry point that deploys a proved shield.
+`step(observation, proposed)` converts the inputs to Python values (numpy scalars
+included) and the module's `Observation`/`Control`, calls its `check_functional_safety`
+and returns the control it sent as a new object of the proposed type: the proposed values
+when the module passed the proposal (minimal interference), else the repair. Outside
+Nagini's venv the module's contract calls are given a meaning by `hprl.shield.contracts`.
 """
 
 from __future__ import annotations
@@ -15,11 +18,14 @@ import ast
 import dataclasses
 import hashlib
 import sys
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 from typing import Any, TypeVar
+
+import numpy as np
 
 from hprl.codegen.shield_module import generate_shield
 from hprl.ltl.spec import Spec
@@ -30,6 +36,13 @@ from .atoms import ShieldError
 from .game import Game, solve
 
 C = TypeVar("C")
+
+
+class UnprovedShieldWarning(UserWarning):
+    """A shield runs generated text that no proof certificate covers (`Shield.from_spec`)."""
+
+
+_WARNED: set[str] = set()  # sha256 of the texts warned about in this process
 
 
 @dataclass(frozen=True)
@@ -89,22 +102,33 @@ class Shield:
         self._members = {n: {m: i for i, m in enumerate(s.type.members)}
                          for n, s in spec.observations.items() if s.type.kind == "enum"}
         self._next = [(p, getattr(self.module, f"next_{p}")) for p in game.properties]
+        self._winning = self.module.winning
         self._observed = tuple(spec.observations.items())
         self._controls = tuple(spec.controls.items())
         self.reset()
 
     @classmethod
     def from_spec(cls, spec: Spec, properties: list[str] | None = None) -> Shield:
-        """Synthesise the shield of `spec` (every property, or those named)."""
+        """Synthesise the shield of `spec` (every property, or those named) and run its
+        text unproved (a warning, once per text); deploy with `Shield.load`."""
         game = solve(spec, properties)
-        return cls(spec, game, generate_shield(spec, game))
+        shield = cls(spec, game, generate_shield(spec, game))
+        if shield.sha256 not in _WARNED:
+            _WARNED.add(shield.sha256)
+            warnings.warn(UnprovedShieldWarning(
+                f"{spec.file}: this shield (sha256 {shield.sha256[:12]}) runs generated text "
+                "no proof certificate covers; to deploy a proved one, write it with "
+                "`hprl-ltl compile --shield`, prove it with `hprl-verify` and run it with "
+                "Shield.load(path, spec)"), stacklevel=2)
+        return shield
 
     @classmethod
-    def load(cls, path: Path, spec: Spec, require_proof: bool = True) -> Shield:
+    def load(cls, path: str | Path, spec: Spec, require_proof: bool = True) -> Shield:
         """Run a proved shield file: it must be the text this spec generates and, with
         `require_proof`, carry a passing `hprl-verify` certificate for that text."""
         from hprl.verify import certificate_problem
 
+        path = Path(path)
         game = solve(spec)
         source = path.read_text(encoding="utf-8")
         if source != generate_shield(spec, game):
@@ -122,7 +146,7 @@ class Shield:
         for name, sig in self._observed:
             if name not in observation:
                 raise SignalError(f"missing observation {name!r}")
-            value = observation[name]
+            value = _python(observation[name])
             problem = check_value(sig, value)
             if problem:
                 raise SignalError(f"observation {name!r}: {problem}")
@@ -132,7 +156,7 @@ class Shield:
     def step(self, observation: Mapping[str, object], proposed: C) -> Decision:
         """One control step: the control to send and which monitors it had to move."""
         o = self._observation(observation)
-        values = _values_of(proposed)
+        values = {k: _python(v) for k, v in _values_of(proposed).items()}
         for name, sig in self._controls:
             if name not in values:
                 raise SignalError(f"missing control {name!r}")
@@ -142,9 +166,14 @@ class Shield:
         c = self.module.Control(**{n: values[n] for n, _ in self._controls})
         before = self.state
         step = self.module.check_functional_safety(before, o, c)
+        if not self._winning(*(getattr(step.state, p) for p in self.game.properties)):
+            # the proof says this cannot happen for the reals; Python computes in doubles
+            raise ShieldError(f"the shield's step left its winning region (state {step.state} "
+                              f"after {o} and {step.control}): not sending a control its "
+                              "proof does not cover")
         self.state, sent = step.state, step.control
         if sent is c:
-            return Decision(proposed, ())
+            return Decision(_with_values(proposed, values), ())
         moved = tuple(p for p, step in self._next
                       if step(getattr(before, p), o, c) != getattr(self.state, p))
         repaired = {**values, **{n: getattr(sent, n) for n, _ in self._controls}}
@@ -153,6 +182,12 @@ class Shield:
     def __repr__(self) -> str:
         return (f"<Shield {self.spec.file}: {len(self.game.properties)} properties, "
                 f"{len(self.game.winning)} winning states, module sha256 {self.sha256[:12]}>")
+
+
+def _python(value: object) -> object:
+    """A numpy scalar as the Python value it holds (`np.float32(0.7)` is 0.699999988...,
+    compared as such): the module is proved, and run, on Python values."""
+    return value.item() if isinstance(value, np.generic) else value
 
 
 def _values_of(control: object) -> dict[str, object]:
@@ -164,8 +199,10 @@ def _values_of(control: object) -> dict[str, object]:
 
 
 def _with_values(control: C, values: Mapping[str, object]) -> C:
+    """A new control of `control`'s type holding `values` (never the caller's own object,
+    which the caller may change after the step)."""
     if isinstance(control, Mapping):
-        return dict(values)  # type: ignore[return-value]
+        return type(control)(values)  # type: ignore[call-arg]
     fields = {f.name for f in dataclasses.fields(control)}  # type: ignore[arg-type]
     return dataclasses.replace(control, **{k: v for k, v in values.items()  # type: ignore[type-var]
                                            if k in fields})

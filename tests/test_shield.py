@@ -48,7 +48,7 @@ def test_proposed_control_goes_through_untouched_when_safe() -> None:
     shield = fresh()
     for _ in range(5):
         d = shield.step(CALM, GO)
-        assert d.control is GO and d.interventions == ()
+        assert d.control == GO and d.control is not GO and d.interventions == ()
 
 
 def test_red_light_stops_the_car_until_green() -> None:
@@ -59,7 +59,7 @@ def test_red_light_stops_the_car_until_green() -> None:
         d = shield.step(red, GO)
         assert d.control == STOP and d.interventions == ("red_light",)
     d = shield.step(CALM, GO)
-    assert d.control is GO
+    assert d.control == GO
 
 
 def test_lateral_repair_changes_only_the_steering() -> None:
@@ -341,3 +341,84 @@ def test_a_shipped_agent_drives_behind_the_shield() -> None:
     r = run_shielded(load_model("drive_straight", "ddpg"), "drive_straight", "ddpg", SPEC,
                      fresh(), episodes=1, first_seed=10_000)
     assert r.steps > 50 and r.violations == 0 and r.collision_rate == 0.0
+
+
+def test_numpy_inputs_are_compared_as_the_values_they_hold() -> None:
+    """np.float32(0.7) holds 0.699999988..., below 0.7, though numpy's own `>= 0.7`
+    (in float32) says True: the shield judges the value held, as for its float(), and
+    sends Python floats."""
+    import numpy as np
+
+    near = Shield.from_spec(parse_spec(spec("signal gap : float\n"
+                                            "property p : G(gap < 0.7 -> stop)"), file="n.ltl"))
+    assert np.float32(0.7) >= 0.7 and float(np.float32(0.7)) < 0.7
+    for gap in (np.float32(0.7), float(np.float32(0.7))):
+        near.reset()
+        d = near.step({"light": "green", "speed": np.float64(1.0), "gap": gap},
+                      {"throttle": np.float64(0.5), "brake": np.float32(0.0)})
+        assert d.control == {"throttle": 0.0, "brake": 1.0}, (type(gap), d)
+        assert d.interventions == ("p",)
+    d = near.step({"light": "green", "speed": 1.0, "gap": np.float64(0.7)},
+                  {"throttle": np.float32(0.5), "brake": np.float32(0.0)})
+    assert d.interventions == () and all(type(v) is float for v in d.control.values())
+
+
+def test_the_control_sent_is_a_new_object_of_the_proposed_type() -> None:
+    class Proposal(dict):  # type: ignore[type-arg]
+        pass
+
+    shield = fresh()
+    passed = shield.step(CALM, Proposal(GO))
+    repaired = shield.step({**CALM, "light": "red"}, Proposal(GO))
+    assert type(passed.control) is Proposal and type(repaired.control) is Proposal
+    mutable = Proposal(GO)
+    sent = shield.step(CALM, mutable).control  # passed through
+    mutable["throttle"] = 1.0  # the caller changes its own object after the step
+    assert sent["throttle"] == GO["throttle"]
+
+
+def test_from_spec_warns_that_its_text_is_unproved() -> None:
+    from hprl.shield import UnprovedShieldWarning
+
+    fresh_spec = parse_spec(spec("property p : G(T_red -> stop)  # warned once\n"), file="w.ltl")
+    with pytest.warns(UnprovedShieldWarning, match=r"w\.ltl: .*Shield\.load\(path, spec\)"):
+        Shield.from_spec(fresh_spec)
+
+
+ROUNDED = ("signal x : float\ncontrol stop : bool\nprop B := x + 1.0 - 1.0 > 0.0\n"
+           "prop A := x > 0.0\nproperty p : G(A -> stop)\nproperty q : G(!B -> !stop)\n")
+
+
+def test_arithmetic_in_a_shielded_atom_is_refused(tmp_path: Path) -> None:
+    """At x = 1e-20, `x + 1.0 - 1.0 > 0.0` is true for the reals the proof and synthesis
+    use and false for Python's doubles: a shield of it would send a control the spec's
+    monitor reports violated. Refused, naming the atom; the CLI exits 2 with one line and
+    writes nothing."""
+    import subprocess
+    import sys
+
+    assert 1e-20 + 1.0 - 1.0 == 0.0  # what Python computes
+    with pytest.raises(ShieldError, match=r"^property 'q': atom 'B' computes x \+ 1\.0 - 1\.0"):
+        Shield.from_spec(parse_spec(ROUNDED, file="r.ltl"))
+    Shield.from_spec(parse_spec(ROUNDED, file="r.ltl"), ["p"])  # A compares x alone
+    spec_file, out = tmp_path / "r.ltl", tmp_path / "out"
+    spec_file.write_text(ROUNDED)
+    done = subprocess.run([str(Path(sys.executable).parent / "hprl-ltl"), "compile",
+                           str(spec_file), "--shield", "-o", str(out)],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 2 and len(done.stderr.splitlines()) == 1, done.stderr
+    assert "atom 'B' computes x + 1.0 - 1.0" in done.stderr and not out.exists()
+
+
+def test_a_step_that_leaves_the_winning_region_is_not_sent() -> None:
+    """The runtime net: a module whose repair is broken (a mutant that returns the
+    proposal when it does not meet the obligations) would send GO at a red light; the
+    shield checks `winning` of the step and raises instead."""
+    from hprl.mutants import mutants
+
+    [broken] = [m for m in mutants(SHIELD.source) if m.operator == "negate-condition"
+                and m.description.endswith("returning proposed")]
+    shield = Shield(SPEC, SHIELD.game, broken.source)
+    shield.step(CALM, GO)
+    with pytest.raises(ShieldError, match="left its winning region"):
+        shield.step({**CALM, "light": "red"}, GO)
