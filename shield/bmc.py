@@ -30,11 +30,13 @@ from .atoms import _Z3, ShieldError
 
 @dataclass(frozen=True)
 class Counterexample:
-    """Per step, the observation and the proposed control z3 found, and the property
-    whose bad prefix the shielded run reaches."""
+    """Per step up to the first violation, the observation and the proposed control z3
+    found and the control the shield sent; the property whose bad prefix the shielded run
+    reaches there (`len(steps)` is that step)."""
 
     property: str
     steps: tuple[tuple[dict[str, object], dict[str, object]], ...]
+    sent: tuple[dict[str, object], ...]
 
 
 class _Module:
@@ -195,7 +197,7 @@ def bmc(spec: Spec, properties: tuple[str, ...], source: str, k: int = 20
     solver = z3.Solver(ctx=ctx)
     state = dict(zip(module.classes["State"], [z3.IntVal(0, ctx)] * len(properties),
                      strict=True))
-    steps_obs, steps_prop, walks = [], [], []
+    steps_obs, steps_prop, steps_sent, walks = [], [], [], []
     for i in range(k):
         back = _Z3(spec, ctx)
         obs = {n: z3.Const(f"{n}@{i}", back.vars[n].sort()) for n in spec.observations}
@@ -208,6 +210,7 @@ def bmc(spec: Spec, properties: tuple[str, ...], source: str, k: int = 20
         walks.append(Interpreter(step_back, spec.signals, spec.consts, spec.props))
         steps_obs.append(obs)
         steps_prop.append(prop)
+        steps_sent.append(sent)
 
     def atom(g: Formula, i: int) -> Any:
         return walks[i].formula(g)
@@ -227,8 +230,14 @@ def bmc(spec: Spec, properties: tuple[str, ...], source: str, k: int = 20
             return spec.signals[n].type.members[x.as_long()]
         return x.as_long() if kind == "int" else float(x.as_fraction())
 
-    broken = next(p for p, term in bad.items()
-                  if z3.is_true(model.eval(term, model_completion=True)))
+    def holds(term: Any) -> bool:
+        return z3.is_true(model.eval(term, model_completion=True))
+
+    # the first step at which the model's run is a bad prefix (a prefix of j steps reads
+    # only those steps, so the same model answers for each j)
+    j, broken = next((j, p) for j in range(1, k + 1) for p in properties
+                     if holds(_bad_prefix(spec.properties[p].formula, atom, j, ctx)))
     return Counterexample(broken, tuple(
         ({n: value(n, v) for n, v in o.items()}, {n: value(n, v) for n, v in c.items()})
-        for o, c in zip(steps_obs, steps_prop, strict=True)))
+        for o, c in zip(steps_obs[:j], steps_prop[:j], strict=True)),
+        tuple({n: value(n, v) for n, v in c.items()} for c in steps_sent[:j]))

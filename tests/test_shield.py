@@ -325,13 +325,15 @@ def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() ->
     state = module.State(*SHIELD.game.initial)
     monitor = SpecMonitor(SPEC)
     verdicts = {}
-    for o, c in cex.steps:
+    for i, (o, c) in enumerate(cex.steps, 1):
         obs = module.Observation(**{**o, "light": members[str(o["light"])]})
         step = module.check_functional_safety(state, obs, module.Control(**c))
         state, sent = step.state, step.control
-        verdicts = monitor.step({**o, "throttle": sent.throttle, "brake": sent.brake,
-                                 "steer": sent.steer})
-    assert verdicts[cex.property] is Verdict.VIOLATED
+        controls = {"throttle": sent.throttle, "brake": sent.brake, "steer": sent.steer}
+        assert controls == cex.sent[i - 1]  # what the shield sent, as BMC reports it
+        verdicts = monitor.step({**o, **controls})
+        # the trace ends at the first violation
+        assert (verdicts[cex.property] is Verdict.VIOLATED) == (i == len(cex.steps)), i
 
 
 def test_a_shipped_agent_drives_behind_the_shield() -> None:
