@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -23,6 +23,9 @@ from hprl.ltl.spec import Spec
 from hprl.nagini_env import NaginiInstall, find_python
 
 from .defaults import default_spec_path, default_trace_path
+
+if TYPE_CHECKING:
+    from hprl.verify_report import Case
 
 _HELP = {"help_option_names": ["-h", "--help"]}
 
@@ -377,6 +380,7 @@ def verify(
     from hprl.verify import stop_warm as stop_warm_verifier
     from hprl.verify_report import (
         json_lines,
+        mutant_case,
         mutant_line,
         progress_lines,
         summary_line,
@@ -402,6 +406,11 @@ def verify(
                 "source": None}, "original": outcome.original, "status": outcome.status.value,
                 "killed": outcome.killed, "killed_by": outcome.killed_by}))
 
+    if bmc is not None:
+        from hprl.shield.bmc import MAX_DEPTH
+
+        if bmc > MAX_DEPTH:  # refused before any proof runs
+            raise _fail(f"--bmc {bmc}: error: expected 1 to {MAX_DEPTH} steps")
     specs = [(f, load_spec_or_exit(f)) for f in (
         spec if spec is not None else sorted(Path("specs").glob("*.ltl")))] if bmc else []
     try:
@@ -426,8 +435,7 @@ def verify(
         for line in json_lines(report):
             typer.echo(line)
     typer.echo(summary_line(report), err=as_json)
-    if junit is not None:
-        write_junit(report, junit)
+    extra: list[Case] = []
     ok = report.ok
     sources = {Path(r.path): Path(r.path).read_text(encoding="utf-8") for r in report.results}
     shields = [path for path, text in sources.items() if is_generated_shield(text)]
@@ -437,7 +445,7 @@ def verify(
             raise _fail(f"{path}: error: a shield of an earlier hprl-ltl ({problem}): "
                         "regenerate it with `hprl-ltl compile --shield`")
     if bmc is not None:  # an independent check: proved or not
-        ok = _bmc_shields(shields, specs, spec is not None, bmc, as_json) and ok
+        extra += _bmc_shields(shields, specs, spec is not None, bmc, as_json)
     if mutants:
         if not report.ok:
             say("hprl-verify: mutants skipped: the modules themselves are not all proved")
@@ -452,18 +460,22 @@ def verify(
             rate = f"{100 * killed / len(outcomes):.0f}%" if outcomes else "no mutants"
             typer.echo(f"hprl-verify: mutants: {killed} of {len(outcomes)} killed ({rate})",
                        err=as_json)
-            ok = ok and bool(outcomes) and killed == len(outcomes)
-    raise typer.Exit(0 if ok else 1)
+            ok = ok and bool(outcomes)
+            extra += map(mutant_case, outcomes)
+    if junit is not None:
+        write_junit(report, junit, extra)
+    raise typer.Exit(0 if ok and all(c.failure is None for c in extra) else 1)
 
 
 def _bmc_shields(shields: list[Path], given: list[tuple[Path, Spec]], explicit: bool, k: int,
-                 as_json: bool) -> bool:
+                 as_json: bool) -> list[Case]:
     """`--bmc K` on each generated shield, with the spec its header names by sha256, and
-    on each `--spec` no shield can enforce (synthesis's forcing play); False when either
-    finds a counterexample."""
+    on each `--spec` no shield can enforce (synthesis's forcing play); a case per check,
+    failed where it finds a counterexample."""
     from hprl.shield import ShieldError, solve
     from hprl.shield.bmc import bmc
     from hprl.shield.game import Game
+    from hprl.verify_report import Case
 
     specs = {loaded.sha256: loaded for _, loaded in given}
     games: dict[str, Game | ShieldError] = {}  # by sha256: each spec solved at most once
@@ -476,11 +488,11 @@ def _bmc_shields(shields: list[Path], given: list[tuple[Path, Spec]], explicit: 
                 games[loaded.sha256] = err
         return games[loaded.sha256]
 
-    ok = True
+    cases = []
     for file, loaded in given if explicit else []:
         refusal = game_of(loaded)
         if isinstance(refusal, ShieldError):  # no shield can enforce it: the forcing play
-            ok = False
+            cases.append(Case(str(file), "bmc: enforceable", f"COUNTEREXAMPLE: {refusal}"))
             typer.echo(f"{file}: bmc: COUNTEREXAMPLE: {refusal}", err=as_json)
     for path in shields:
         source = path.read_text(encoding="utf-8")
@@ -498,17 +510,19 @@ def _bmc_shields(shields: list[Path], given: list[tuple[Path, Spec]], explicit: 
         if as_json:
             typer.echo(json.dumps({"bmc": str(path), "k": k, "counterexample":
                                    None if cex is None else dataclasses.asdict(cex)}))
+        name = f"bmc {k} steps"
         if cex is None:
+            cases.append(Case(str(path), name))
             typer.echo(f"{path}: bmc: no violation of {', '.join(game.properties)} within "
                        f"{k} steps (z3)", err=as_json)
             continue
-        ok = False
-        typer.echo(f"{path}: bmc: COUNTEREXAMPLE: {cex.property} violated at step "
-                   f"{len(cex.steps)}", err=as_json)
-        for i, (obs, ctrl) in enumerate(cex.steps, 1):
-            typer.echo(f"  step {i}: observe {_values(obs)}; propose {_values(ctrl)}",
-                       err=as_json)
-    return ok
+        found = f"COUNTEREXAMPLE: {cex.property} violated at step {len(cex.steps)}"
+        cases.append(Case(str(path), name, found))
+        typer.echo(f"{path}: bmc: {found}", err=as_json)
+        for i, ((obs, ctrl), sent) in enumerate(zip(cex.steps, cex.sent, strict=True), 1):
+            typer.echo(f"  step {i}: observe {_values(obs)}; propose {_values(ctrl)}; "
+                       f"sent {_values(sent)}", err=as_json)
+    return cases
 
 
 def _values(values: dict[str, object]) -> str:

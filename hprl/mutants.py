@@ -16,7 +16,7 @@ from __future__ import annotations
 import ast
 import hashlib
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from hprl.codegen.shield_module import SHIELD_COMMAND, generated_by
@@ -39,6 +39,7 @@ class Mutant:
     line: int
     description: str
     source: str
+    method: str = ""  # the function of the original the line is in
 
 
 @dataclass(frozen=True)
@@ -146,7 +147,13 @@ def mutants(source: str) -> list[Mutant]:
              *_updates(text, functions[ENTRY]),
              *_tables(text, [f for n, f in functions.items() if n.startswith("next_")])]
     rank = {op: i for i, op in enumerate(OPERATORS)}
-    return sorted(found, key=lambda m: (rank[m.operator], m.line, m.description))
+
+    def method(line: int) -> str:
+        return next((f.name for f in functions.values()
+                     if f.lineno <= line <= (f.end_lineno or f.lineno)), "<module>")
+
+    return sorted((replace(m, method=method(m.line)) for m in found),
+                  key=lambda m: (rank[m.operator], m.line, m.description))
 
 
 def _overrides(text: _Text, repair: ast.FunctionDef) -> Iterator[Mutant]:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
@@ -32,14 +34,38 @@ def progress_lines(result: ModuleResult, done: int, total: int) -> list[str]:
             *(f"  {e.render()}" for e in result.errors)]
 
 
-def mutant_line(outcome: Outcome, done: int, total: int) -> str:
-    """`[k/n] mutant <operator> line N (<what>): killed by <obligation>` or `SURVIVED`."""
+@dataclass(frozen=True)
+class Case:
+    """A JUnit test case besides the proofs' (a mutant, a BMC check): failed when
+    `failure` is given."""
+
+    classname: str
+    name: str
+    failure: str | None = None
+
+
+def mutant_name(outcome: Outcome) -> str:
     m = outcome.mutant
-    what = (f"killed by {outcome.killed_by}" if outcome.killed else
+    return f"mutant {m.operator} in {m.method} line {m.line}"
+
+
+def mutant_verdict(outcome: Outcome) -> str:
+    return (f"killed by {outcome.killed_by}" if outcome.killed else
             "SURVIVED (Nagini proved it: a contract is missing)"
             if outcome.status is Status.PROVED else
             f"NOT KILLED ({outcome.status.value.replace('_', ' ')})")
-    return f"[{done}/{total}] mutant {m.operator} line {m.line} ({m.description}): {what}"
+
+
+def mutant_line(outcome: Outcome, done: int, total: int) -> str:
+    """`[k/n] mutant <operator> in <method> line N (<what>): killed by <obligation>` or
+    `SURVIVED`."""
+    return (f"[{done}/{total}] {mutant_name(outcome)} ({outcome.mutant.description}): "
+            f"{mutant_verdict(outcome)}")
+
+
+def mutant_case(outcome: Outcome) -> Case:
+    return Case(outcome.original, mutant_name(outcome),
+                None if outcome.killed else mutant_verdict(outcome))
 
 
 def summary_line(report: Report) -> str:
@@ -59,11 +85,19 @@ def json_lines(report: Report) -> list[str]:
             json.dumps({"summary": report.summary()})]
 
 
-def write_junit(report: Report, path: Path) -> None:
+def write_junit(report: Report, path: Path, extra: Sequence[Case] = ()) -> None:
     """A testsuite per run, a testcase per obligation (named `kind at line N`) plus one
-    per translation or verifier error; written whole, then moved into place."""
+    per translation or verifier error, then the `extra` cases (mutants, BMC); written
+    whole, then moved into place."""
     suite = ET.Element("testsuite", name="hprl-verify", time=f"{report.seconds:.3f}")
     cases = failures = errors = 0
+    for more in extra:
+        case = ET.SubElement(suite, "testcase", classname=more.classname, name=more.name,
+                             time="0")
+        cases += 1
+        if more.failure is not None:
+            failures += 1
+            ET.SubElement(case, "failure", type="check", message=more.failure)
     for result in report.results:
         classname = result.path
         if result.status in (Status.TRANSLATION_ERROR, Status.VERIFIER_ERROR):

@@ -61,7 +61,7 @@ def _arithmetic(spec: Spec, atom: Formula) -> str | None:
                 found = computed(a.atom.left) or computed(a.atom.right)
                 if found is not None:
                     return str(found)
-            elif a.atom in spec.props and a.atom not in seen:
+            elif isinstance(a.atom, str) and a.atom in spec.props and a.atom not in seen:
                 seen.add(a.atom)
                 todo.append(spec.props[a.atom].formula)
     return None

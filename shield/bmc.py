@@ -231,7 +231,7 @@ def bmc(spec: Spec, properties: tuple[str, ...], source: str, k: int = 20
         return x.as_long() if kind == "int" else float(x.as_fraction())
 
     def holds(term: Any) -> bool:
-        return z3.is_true(model.eval(term, model_completion=True))
+        return bool(z3.is_true(model.eval(term, model_completion=True)))
 
     # the first step at which the model's run is a bad prefix (a prefix of j steps reads
     # only those steps, so the same model answers for each j)

@@ -36,13 +36,14 @@ def test_each_operator_yields_mutants_that_parse_and_differ_in_one_place() -> No
 def test_mutant_edits_are_the_ones_described() -> None:
     by = {(m.operator, m.description): m for m in mutants(SOURCE)}
     flip = by[("flip-comparison", "atom_2: o.dist_lead >= 15.0 -> o.dist_lead > 15.0")]
-    assert "return (o.dist_lead > 15.0)" in flip.source
+    assert "return (o.dist_lead > 15.0)" in flip.source and flip.method == "atom_2"
     shift = by[("shift-threshold", "atom_2: 15.0 -> 15.5")]
     assert "return (o.dist_lead >= 15.5)" in shift.source
     repair = by[("repair-constant", "r2 field 1: 1.0 -> 1.5")]
     assert "r2 = Control(0.0, 1.5, 0.0)" in repair.source
     drop = by[("drop-override", "delete the branch returning r0")]
     assert "if met(s, o, r0):" not in drop.source and "r0 = Control" in drop.source
+    assert drop.method == "repair" and repair.method == "repair"
     obligation = by[("drop-override", "met: drop the obligation "
                      "not (s.red_light == 1 and atom_6(o)) or atom_7(c)")]
     assert "return ((True)\n" in obligation.source

@@ -4,11 +4,12 @@ is loaded only with a passing certificate for exactly its text."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
+from xml.etree import ElementTree as ET
 
 import pytest
 
@@ -22,7 +23,6 @@ SPEC = load_spec(ROOT / "specs" / "driving.ltl")
 
 
 INTERACTING = ROOT / "tests" / "data" / "interacting.ltl"  # a region that is not a product
-TMP = Path(tempfile.gettempdir())
 
 
 def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) -> None:
@@ -37,13 +37,16 @@ def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) ->
     weak = source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
     assert weak != source
     (bad / "driving_shield.py").write_text(weak, encoding="utf-8")
-    litter = {*TMP.glob("viperserver_journal_*.log"), *TMP.glob("hprl-viper-*")}
+    own = tmp_path / "tmp"  # this run's TMPDIR: another verifier on the machine has its own
+    own.mkdir()
     out = subprocess.run([str(Path(sys.executable).parent / "hprl-verify"), str(tree), str(bad),
                           str(other), "--json", "--cache-dir", str(tmp_path / "cache")],
-                         capture_output=True, text=True, timeout=1200, check=False)
+                         capture_output=True, text=True, timeout=1200, check=False,
+                         env={**os.environ, "TMPDIR": str(own)})
     # (a fresh cache: the verifier runs.) The JVM's temporary files (ViperServer's
-    # journal) went to a folder of its own, removed
-    assert {*TMP.glob("viperserver_journal_*.log"), *TMP.glob("hprl-viper-*")} == litter
+    # journal) went to a folder of its own, removed; so is the private copy of the modules
+    assert [*own.glob("viperserver_journal_*.log"), *own.glob("hprl-viper-*")] == []
+    assert [*(tmp_path / "cache").glob("stage-*")] == []
     records = [json.loads(line) for line in out.stdout.splitlines()]
     status = {str(Path(r["path"]).relative_to(tmp_path)): r["status"]
               for r in records if "path" in r}
@@ -55,7 +58,7 @@ def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) ->
     assert "Postcondition of repair might not hold" in out.stdout + out.stderr
     assert certified(tree / "driving_shield.py") and not certified(bad / "driving_shield.py")
 
-    shield = Shield.load(tree / "driving_shield.py", SPEC)
+    shield = Shield.load(str(tree / "driving_shield.py"), SPEC)  # a str path too
     assert shield.source == source
     with pytest.raises(ShieldError, match="not the shield"):
         Shield.load(bad / "driving_shield.py", SPEC)
@@ -83,17 +86,29 @@ def test_bmc_passes_the_shipped_shield_and_finds_the_weakened_one(tmp_path: Path
     assert out.returncode == 2 and out.stdout == ""  # before any proof starts
     assert out.stderr.strip() == f"{tmp_path / 'no.ltl'}: error: cannot read spec: No such file " \
                                  "or directory"
+    out = subprocess.run([hprl_verify, str(tree), "--bmc", "201"],
+                         capture_output=True, text=True, timeout=60, check=False)
+    assert (out.returncode, out.stdout, out.stderr) == (
+        2, "", "--bmc 201: error: expected 1 to 200 steps\n")  # before any proof starts
     out = subprocess.run([hprl_verify, str(tree), "--bmc", "12"], cwd=ROOT,
                          capture_output=True, text=True, timeout=1200, check=False)
     assert out.returncode == 0, out.stdout + out.stderr  # specs/*.ltl by default
     assert f"{tree / 'driving_shield.py'}: bmc: no violation of red_light" in out.stdout
+    junit = tmp_path / "bmc.xml"
     out = subprocess.run([hprl_verify, str(tree), str(bad), "--bmc", "12", "--spec",
-                          str(ROOT / "specs" / "driving.ltl"), "--spec", str(unenforceable)],
+                          str(ROOT / "specs" / "driving.ltl"), "--spec", str(unenforceable),
+                          "--junit", str(junit)],
                          capture_output=True, text=True, timeout=1200, check=False)
     assert out.returncode == 1, out.stderr
     assert f"{tree / 'driving_shield.py'}: bmc: no violation of red_light" in out.stdout
     assert f"{bad / 'driving_shield.py'}: bmc: COUNTEREXAMPLE:" in out.stdout
-    assert "  step 1: observe light=" in out.stdout
+    assert "  step 1: observe light=" in out.stdout and "; sent throttle=" in out.stdout
+    bmc_cases = {(c.get("classname"), c.get("name")): c.find("failure") is not None
+                 for c in ET.parse(junit).getroot().iter("testcase")
+                 if (c.get("name") or "").startswith("bmc")}
+    assert bmc_cases == {(str(tree / "driving_shield.py"), "bmc 12 steps"): False,
+                         (str(bad / "driving_shield.py"), "bmc 12 steps"): True,
+                         (str(unenforceable), "bmc: enforceable"): True}
     assert (f"{unenforceable}: bmc: COUNTEREXAMPLE: {unenforceable}: no shield can enforce "
             "never_red: the environment forces a violation whatever the controls: observe "
             "light == red") in out.stdout
@@ -119,8 +134,9 @@ def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive
 
     tree = tmp_path / "proofs"
     shutil.copytree(PROVED, tree)
+    junit = tmp_path / "mutants.xml"
     out = subprocess.run([str(Path(sys.executable).parent / "hprl-verify"), str(tree),
-                          "--mutants", "--mutant-limit", "1", "--json"],
+                          "--mutants", "--mutant-limit", "1", "--json", "--junit", str(junit)],
                          capture_output=True, text=True, timeout=1800, check=False)
     records = [json.loads(line) for line in out.stdout.splitlines()]
     mutants = [r for r in records if "mutant" in r]
@@ -128,6 +144,10 @@ def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive
     assert all(r["killed"] for r in mutants), [r for r in mutants if not r["killed"]]
     assert out.returncode == 0, out.stderr
     assert "mutants: 8 of 8 killed (100%)" in out.stderr
+    cases = [c for c in ET.parse(junit).getroot().iter("testcase")
+             if (c.get("name") or "").startswith("mutant ")]
+    assert len(cases) == 8 and not any(c.find("failure") is not None for c in cases)
+    assert "mutant flip-comparison in atom_0 line " in out.stderr  # names the method
 
     from hprl.mutants import run_mutants
     from hprl.nagini_env import default_venv, provisioned

@@ -379,3 +379,18 @@ def test_two_runs_at_once_start_one_verifier_and_another_z3_is_another_key(
     other.terminate()
     other.communicate(timeout=60)
     assert line.startswith("hprl-verify: starting Nagini 1.3.1 for 1 module(s) (0 cached"), line
+
+
+def test_the_cached_count_is_of_cached_results(tmp_path: Path, env: dict[str, str]) -> None:
+    """A module with a syntax error is not "cached": the start line counts only results
+    the cache answered."""
+    tree = tmp_path / "tree"
+    tree.mkdir()
+    shutil.copy(DATA / "limits.py", tree)
+    (tree / "broken.py").write_text("import nagini_contracts\ndef f(:\n")
+    run = spawn(str(tree), "--cache-dir", str(tmp_path / "cache"), env=env)
+    assert run.stderr is not None
+    line = run.stderr.readline()
+    run.terminate()
+    run.communicate(timeout=60)
+    assert line.startswith("hprl-verify: starting Nagini 1.3.1 for 1 module(s) (0 cached"), line
