@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 _SNIPPET = 100  # characters of the offending line shown under a headline
@@ -14,6 +15,44 @@ def quoted(text: str, width: int = 60) -> str:
         half = (width - 3) // 2
         text = f"{text[:half]}...{text[-half:]}"
     return repr(text)
+
+
+#: Other tools' spellings and what hprl writes for them: a syntax error whose offending
+#: character lies in one of these patterns (on its line) says "did you mean" instead of
+#: listing what the grammar expected. First match wins; group `s`, where there is one, is
+#: the slip itself (the rest of the match is context).
+SLIPS: tuple[tuple[re.Pattern[str], str], ...] = tuple((re.compile(p), meant) for p, meant in (
+    (r"^\s*prop\s+\w+\s*(?P<s>=)", "':='"),
+    (r"^\s*property\s+\w+\s*(?P<s>:=|=)", "':'"),
+    (r"^\s*const\s+\w+\s*(?P<s>:=)", "'='"),
+    (r"<=>", "'<->'"),
+    (r"==>|=>", "'->'"),
+    (r"=<", "'<='"),
+    (r"(?<![=!<>:])=(?![=<>])", "'=='"),
+    (r"~", "'!'"),
+    (r"/\\", "'&'"),
+    (r"\\/", "'|'"),
+    (r"\b(?P<s>not)\b\s*.", "'!'"),
+    (r"\band\b", "'&'"),
+    (r"\bor\b", "'|'"),
+    (r"\bimplies\b", "'->'"),
+    (r"\biff\b", "'<->'"),
+    (r"\b(?P<s>always)\b\s*.", "'G'"),
+    (r"\b(?P<s>eventually)\b\s*.", "'F'"),
+    (r"\b(?P<s>next)\b\s*.", "'X'"),
+    (r"\buntil\b", "'U'"),
+))  # fmt: skip
+
+
+def slip(line: str, column: int) -> tuple[str, int, str] | None:
+    """What the writer of `line` probably meant at `column` (1-based), from `SLIPS`: the
+    slip as written, its column, and hprl's spelling."""
+    for pattern, meant in SLIPS:
+        for m in pattern.finditer(line):
+            if m.start() <= column - 1 < m.end():
+                group = "s" if "s" in pattern.groupindex else 0
+                return m.group(group), m.start(group) + 1, meant
+    return None
 
 
 @dataclass(frozen=True)

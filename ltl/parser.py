@@ -18,7 +18,7 @@ from typing import Literal, Protocol
 import lark
 from lark import Token, Tree
 
-from .errors import Diagnostic, SpecError, quoted
+from .errors import Diagnostic, SpecError, quoted, slip
 from .formula import (
     FALSE,
     TRUE,
@@ -185,6 +185,12 @@ def syntax_error(
             column,
             _line_of(text, line),
         )
+    if isinstance(err, lark.exceptions.UnexpectedToken | lark.exceptions.UnexpectedCharacters):
+        found = slip(_line_of(text, err.line), err.column)
+        if found is not None:
+            written, column, meant = found
+            return Diagnostic(f"unexpected {quoted(written)}; did you mean {meant}?", file,
+                              err.line, column, _line_of(text, err.line), len(written))
     if isinstance(err, lark.exceptions.UnexpectedToken):
         tok = err.token
         return Diagnostic(
@@ -377,7 +383,9 @@ class Builder:
         if a.kind in ("enum", "member") or b.kind in ("enum", "member"):
             return self._compare_enums(node, op, a, b)
         if a.kind == "bool" or b.kind == "bool":
-            return self.error(node, f"truth values cannot be compared with {op!r}; use '<->'")
+            meant = {"==": "; did you mean '<->'?", "!=": "; did you mean '!(... <-> ...)'?"}
+            return self.error(node, f"truth values cannot be compared with {op!r}"
+                                    f"{meant.get(op, '')}")
         ea, eb = self.as_number(left, a), self.as_number(right, b)
         if ea is None or eb is None:
             return ERROR

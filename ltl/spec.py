@@ -99,6 +99,7 @@ class Property:
     formula: Formula
     line: int
     doc: str = ""
+    text: str = ""  # the formula as written (comments cut, whitespace runs as one space)
 
 
 @dataclass(frozen=True)
@@ -423,10 +424,21 @@ class _Checker:
             f = None
         if self._declare(name_tok, namespace=self.property_lines) and f is not None:
             name = str(name_tok)
-            self.properties[name] = Property(name, f, name_tok.line or 0, self._doc(st))
+            self.properties[name] = Property(name, f, name_tok.line or 0, self._doc(st),
+                                             self._written(expr_tree))
 
     def _builder(self) -> Builder:
         return Builder(self.file, self.text, _Scope(self))
+
+    def _written(self, tree: Tree[Token]) -> str:
+        """The source text of `tree`, on one line: what the user wrote, for reports."""
+        meta = tree.meta
+        rows = self.lines[meta.line - 1 : meta.end_line]
+        if len(rows) == 1:
+            rows = [rows[0][meta.column - 1 : meta.end_column - 1]]
+        else:
+            rows = [rows[0][meta.column - 1 :], *rows[1:-1], rows[-1][: meta.end_column - 1]]
+        return " ".join(" ".join(row.split("#", 1)[0] for row in rows).split())
 
     def _doc(self, st: Tree[Token]) -> str:
         """The comment block right above a statement: what the property means."""
