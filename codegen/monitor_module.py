@@ -30,8 +30,10 @@ _PY_TYPE = {"bool": "bool", "int": "int", "float": "float", "enum": "str"}
 
 
 def module_name(spec: Spec) -> str:
-    """`<spec file stem>_monitor`, with anything but [A-Za-z0-9_] replaced by `_`."""
-    stem = re.sub(r"[^A-Za-z0-9_]", "_", Path(spec.file).stem) or "spec"
+    """`<spec file stem>_monitor`, with anything but [A-Za-z0-9_] replaced by `_`
+    (`formula_monitor` for the command lines' `-f`, `stdin_monitor` for `-`)."""
+    stem = {"-f": "formula", "-": "stdin"}.get(spec.file) or re.sub(
+        r"[^A-Za-z0-9_]", "_", Path(spec.file).stem) or "spec"
     if not stem[0].isalpha():
         stem = f"spec_{stem}"
     return f"{stem}_monitor"

@@ -1,4 +1,4 @@
-"""Command lines: `hprl-ltl` (specs and monitors), `hprl-verify` (Nagini), `hprl` (the rest).
+"""Command lines: `hprl-verify` (Nagini), `hprl` (the rest); `hprl-ltl` is `hprl.ltl_cli`.
 
 Commands are thin: they parse options, call the library, and print. Bad input is reported
 as one line per problem (`file:line:col: error: ...`, with a caret snippet for spec errors)
@@ -15,190 +15,18 @@ from typing import Annotated
 
 import typer
 
-from hprl import __version__
 from hprl.agents import cli as agents_cli
-from hprl.ltl import SpecError, classify, load_spec, normal_form
-from hprl.ltl.errors import quoted
 from hprl.ltl.spec import Spec
 from hprl.nagini_env import NaginiInstall, find_python
 
 from .defaults import default_spec_path, default_trace_path
-
-_HELP = {"help_option_names": ["-h", "--help"]}
-
-ltl_app = typer.Typer(
-    name="hprl-ltl",
-    help="Check LTL spec files, monitor traces, generate monitor code.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    context_settings=_HELP,
-)
-
-
-def _version(value: bool) -> None:
-    if value:
-        typer.echo(f"hprl {__version__}")
-        raise typer.Exit()
-
-
-VersionOpt = Annotated[bool, typer.Option("--version", callback=_version, is_eager=True, metavar="",
-                                          help="Print the version and exit.")]
-
-
-@ltl_app.callback()
-def _ltl_group(version: VersionOpt = False) -> None:
-    """Check LTL spec files, monitor traces, generate monitor code."""
-
-
-def _fail(message: str, code: int = 2) -> typer.Exit:
-    typer.echo(message, err=True)
-    return typer.Exit(code)
-
-
-def load_spec_or_exit(path: Path) -> Spec:
-    """Load a spec, or print every problem and exit 2."""
-    try:
-        return load_spec(path)
-    except SpecError as err:
-        raise _fail(err.render()) from None
-
-
-SpecArg = Annotated[Path, typer.Argument(metavar="SPEC", help="Spec file (.ltl).",
-                                         show_default=False)]
-
-
-@ltl_app.command("check")
-def check(spec: SpecArg) -> None:
-    """Check a spec; print each property's normal form and class, or every error."""
-    _print_summary(spec, load_spec_or_exit(spec))
-
-
-def _print_summary(spec: Path, loaded: Spec) -> None:
-    typer.echo(
-        f"{spec}: ok, {len(loaded.signals)} signals, {len(loaded.props)} propositions, "
-        f"{len(loaded.properties)} properties"
-    )
-    if not loaded.properties:
-        typer.echo(f"{spec}: warning: no property: nothing to monitor or compile", err=True)
-    names = {name: quoted(name, _NAME_WIDTH)[1:-1] for name in loaded.properties}
-    width = max((len(n) for n in names.values()), default=0)
-    for prop in loaded.properties.values():
-        cls = classify(prop.formula).value
-        text = normal_form(prop.formula).text(_FORMULA_WIDTH)
-        typer.echo(f"  {names[prop.name]:<{width}}  {cls:<9}  "
-                   f"{text or f'(normal form longer than {_FORMULA_WIDTH} characters)'}")
-
-
-_NAME_WIDTH = 40  # a property name in the summary, cut in the middle beyond this
-_FORMULA_WIDTH = 2_000  # normal forms can be exponentially longer than what was written
-
-
-def _with_properties(spec: Path, loaded: Spec, doing: str) -> Spec:
-    """The spec, or exit 2: with no property, `monitor` or `compile` would do nothing and
-    seem to succeed."""
-    if not loaded.properties:
-        raise _fail(f"{spec}: error: no property to {doing} (the spec declares none)")
-    return loaded
-
-
-TraceArg = Annotated[Path, typer.Argument(
-    metavar="TRACE", help="Trace: .csv, .jsonl or .parquet, one row per step, columns named "
-    "after signals (docs/traces.md).")]
-
-
-def _state_limit(given: int | None) -> int:
-    from hprl.monitors import DEFAULT_MAX_STATES
-
-    return DEFAULT_MAX_STATES if given is None else given
-
-
-MaxStates = Annotated[int | None, typer.Option(
-    "--max-states", min=1, show_default=False,
-    help="State limit of a whole monitor automaton (default 10000). `monitor` never needs "
-    "one: past the limit it builds states on the fly; `compile` stops with an error.")]
-
-
-@ltl_app.command("monitor")
-def monitor(
-    spec: SpecArg,
-    trace: TraceArg,
-    as_json: Annotated[bool, typer.Option(
-        "--json", metavar="", help="One JSON object per line.")] = False,
-    max_states: MaxStates = None,
-) -> None:
-    """Monitor a trace offline: each property's final verdict and when it was decided.
-    Exit 0 when nothing is violated, 1 when something is, 2 on bad input."""
-    from hprl.monitors import Verdict
-    from hprl.monitors.signals import SignalError
-    from hprl.monitors.trace import (
-        TraceError,
-        check_trace,
-        render_json,
-        render_text,
-        trace_line,
-    )
-
-    loaded = _with_properties(spec, load_spec_or_exit(spec), "monitor")
-    try:
-        report = check_trace(loaded, trace, _state_limit(max_states))
-    except (TraceError, SignalError) as err:
-        message = str(err) if isinstance(err, TraceError) else f"{trace}: error: {err}"
-        raise _fail(message) from None
-    for line in render_json(report) if as_json else render_text(loaded, report):
-        typer.echo(line)
-    if not as_json:  # steps count rows from 0, files lines from 1: say both
-        for r in report.results:
-            line_no = None if r.decided_at is None else trace_line(trace, r.decided_at)
-            if r.verdict is Verdict.VIOLATED and line_no is not None:
-                typer.echo(f"  {r.property}: step {r.decided_at} is line {line_no} of {trace}")
-    raise typer.Exit(1 if report.violated else 0)
-
-
-@ltl_app.command("compile")
-def compile(
-    spec: SpecArg,
-    out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path("."),
-    max_states: MaxStates = None,
-    shield: Annotated[bool, typer.Option(
-        "--shield", metavar="", help="Also synthesise the shield and write it as a "
-        "Nagini-annotated module, <spec>_shield.py (prove it with hprl-verify).")] = False,
-    contracts: Annotated[bool, typer.Option(
-        "--contracts", metavar="", help="Also write the per-property Nagini contract stubs "
-        "a hand-written controller is proved against, <spec>_contracts.py.")] = False,
-) -> None:
-    """Generate a standalone Python monitor module (and a DOT file per property)."""
-    loaded = _with_properties(spec, load_spec_or_exit(spec), "compile")
-    for path in _write_module(loaded, out, _state_limit(max_states), shield, contracts):
-        typer.echo(str(path))
-
-
-def _write_module(spec: Spec, out: Path, max_states: int, shield: bool = False,
-                  contracts: bool = False) -> list[Path]:
-    """`hprl.codegen.write`, with output errors naming the output, and the `.dot` files an
-    earlier run wrote for properties the spec no longer has removed."""
-    from hprl.codegen import CodegenError, write
-    from hprl.codegen.monitor_module import module_name
-
-    if out.exists() and not out.is_dir():
-        raise _fail(f"{out}: error: output directory is an existing file")
-    try:
-        paths = write(spec, out, max_states, shield, contracts)
-    except CodegenError as err:
-        raise _fail(f"{spec.file}: error: {err}") from None
-    except OSError as err:
-        where = f" ({err.filename})" if err.filename and str(err.filename) != str(out) else ""
-        raise _fail(f"{out}: error: cannot write: {err.strerror or err}{where}") from None
-    stale = set(out.glob(f"{module_name(spec)}.*.dot")) - set(paths)
-    for path in sorted(stale):
-        path.unlink()
-    return paths
-
-
-def ltl_main() -> None:
-    """Entry point of `hprl-ltl`."""
-    ltl_app()
-
+from .ltl_cli import HELP as _HELP
+from .ltl_cli import VersionOpt, load_spec_or_exit, ltl_app
+from .ltl_cli import fail as _fail
+from .ltl_cli import ltl_main as ltl_main  # the `hprl-ltl` entry point (pyproject.toml)
+from .ltl_cli import print_summary as _print_summary
+from .ltl_cli import state_limit as _state_limit
+from .ltl_cli import write_module as _write_module
 
 # ---------------------------------------------------------------------------------------
 
@@ -208,6 +36,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     context_settings=_HELP,
 )
 app.add_typer(ltl_app, name="ltl", help="The hprl-ltl commands: check, monitor, compile.")
@@ -218,7 +47,7 @@ def _hprl_group(version: VersionOpt = False) -> None:
     """Hierarchical program-triggered RL with LTL safety shields."""
 
 
-@app.command("demo")
+@app.command("demo", short_help="The main job on shipped defaults: spec, monitors, shield, agents.")
 def demo(
     out: Annotated[Path, typer.Option("-o", "--out", help="Where generated files go.")] = Path(
         "out/demo"
@@ -296,8 +125,9 @@ def demo(
 
 
 # `hprl train` / `hprl eval` live with the agents (hprl.agents.cli imports nothing heavy)
-app.command("train")(agents_cli.train)
-app.command("eval")(agents_cli.evaluate)
+app.command("train", short_help="Train one agent (logs under runs/).")(agents_cli.train)
+app.command("eval", short_help="Evaluate a trained agent, or a town handover chain.")(
+    agents_cli.evaluate)
 
 
 def main() -> None:
@@ -309,6 +139,7 @@ verify_app = typer.Typer(
     name="hprl-verify",
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     context_settings=_HELP,
 )
 

@@ -17,6 +17,12 @@ def quoted(text: str, width: int = 60) -> str:
     return repr(text)
 
 
+def count(n: int, noun: str) -> str:
+    """`1 property`, `2 properties`: a number of things, in a report."""
+    plural = {"property": "properties"}.get(noun, f"{noun}s")
+    return f"{n} {noun if n == 1 else plural}"
+
+
 #: Other tools' spellings and what hprl writes for them: a syntax error whose offending
 #: character lies in one of these patterns (on its line) says "did you mean" instead of
 #: listing what the grammar expected. First match wins; group `s`, where there is one, is

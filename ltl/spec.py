@@ -13,7 +13,7 @@ import difflib
 import hashlib
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -23,10 +23,19 @@ import lark
 from lark import Token, Tree
 
 from .errors import Diagnostic, SpecError, quoted
-from .formula import Ap, BinOp, Formula, Var, expr_names
+from .formula import Ap, BinOp, Cmp, Formula, Var, expr_names
 from .interpret import ExprWalk
 from .names import name_problem
-from .parser import ERROR, MAX_ATOMS, MAX_EXACT_INT, Builder, Typed, _parser, syntax_error
+from .parser import (
+    ERROR,
+    MAX_ATOMS,
+    MAX_EXACT_INT,
+    Builder,
+    Typed,
+    _parser,
+    parse_formula,
+    syntax_error,
+)
 
 TypeKind = Literal["bool", "int", "float", "enum"]
 
@@ -134,6 +143,27 @@ class Spec:
         """The actuated signals (`control`): what the controller (or a shield) decides."""
         return MappingProxyType({n: s for n, s in self.signals.items() if s.is_control})
 
+    @property
+    def safety_properties(self) -> list[str]:
+        """The names of the safety properties: those a shield can enforce (the others
+        only monitors can watch)."""
+        from .transform import FormulaClass, classify
+
+        return [n for n, p in self.properties.items()
+                if classify(p.formula) is FormulaClass.SAFETY]
+
+    def only(self, names: Collection[str]) -> Spec:
+        """This spec with just the properties `names` (and their `safe` controls), in
+        declaration order: to monitor or shield some of them. `KeyError` for a name that
+        is not a property."""
+        for name in names:
+            if name not in self.properties:
+                raise KeyError(name)
+        keep = {n: p for n, p in self.properties.items() if n in names}
+        return dataclasses.replace(
+            self, properties=MappingProxyType(keep),
+            safe=MappingProxyType({n: s for n, s in self.safe.items() if n in keep}))
+
 
 _NAMED_START = re.compile(r"^[ \t]*(?:signal|control|const|prop)[ \t]+([A-Za-z_][A-Za-z0-9_]*)")
 _STATEMENT_START = re.compile(
@@ -147,12 +177,58 @@ def load_spec(path: str | Path) -> Spec:
         data = Path(path).read_bytes()
     except OSError as err:
         raise SpecError([Diagnostic(f"cannot read spec: {err.strerror}", name, 0, 0)]) from None
+    return parse_spec_bytes(data, file=name)
+
+
+def parse_spec_bytes(data: bytes, *, file: str) -> Spec:
+    """Check a spec's bytes as read (from a file, or stdin): UTF-8, a byte order mark
+    allowed; raises `SpecError`."""
     try:
         text = data.decode("utf-8-sig")  # a byte order mark (some editors write one) is no text
     except UnicodeDecodeError as err:
         line = data[: err.start].count(b"\n") + 1
-        raise SpecError([Diagnostic("spec is not UTF-8 text", name, line, 1)]) from None
-    return parse_spec(text, file=name)
+        raise SpecError([Diagnostic("spec is not UTF-8 text", file, line, 1)]) from None
+    return parse_spec(text, file=file)
+
+
+def formula_spec(formulas: Sequence[str], *, file: str = "-f") -> Spec:
+    """The spec of bare formulas (the command lines' `-f`): formula i is property `f<i>`,
+    its atoms boolean signals and the names in its comparisons float signals. Raises
+    `SpecError`, line i for formula i."""
+    errors: list[Diagnostic] = []
+    kinds: dict[str, str] = {}
+    for i, text in enumerate(formulas, 1):
+        try:
+            f = parse_formula(text, file=file)
+        except SpecError as err:
+            errors.extend(dataclasses.replace(d, line=i) for d in err.diagnostics)
+            continue
+        for atom in f.atoms():
+            names = [(n, "float") for n in expr_names(atom.atom.left)] + [
+                (n, "float") for n in expr_names(atom.atom.right)] if isinstance(
+                atom.atom, Cmp) else [(str(atom.atom), "bool")]
+            for name, kind in names:
+                problem = name_problem(name)
+                if kinds.setdefault(name, kind) != kind:
+                    problem = "is used both as a truth value and as a number"
+                if problem:
+                    at = re.search(rf"(?<![A-Za-z0-9_]){re.escape(name)}(?![A-Za-z0-9_])", text)
+                    errors.append(Diagnostic(f"{quoted(name)} cannot be an atom here: it "
+                                             f"{problem}", file, i, at.start() + 1 if at else 1,
+                                             text, len(name)))
+    if errors:
+        raise SpecError(errors)
+    decls = "".join(f"signal {n} : {k}\n" for n, k in kinds.items())
+    lines = [" ".join(re.sub(r"#[^\n]*", "", t).split()) for t in formulas]
+    heads = [f"property f{i} : " for i in range(1, len(lines) + 1)]
+    try:
+        return parse_spec(decls + "".join(f"{h}{t}\n" for h, t in zip(heads, lines,
+                                                                       strict=True)), file=file)
+    except SpecError as err:  # a property-wide limit (atoms): placed on its formula
+        i = len(kinds)
+        raise SpecError([dataclasses.replace(
+            d, line=d.line - i, column=max(1, d.column - len(heads[d.line - i - 1])),
+            source_line=lines[d.line - i - 1]) for d in err.diagnostics]) from None
 
 
 def parse_spec(text: str, *, file: str = "<spec>") -> Spec:

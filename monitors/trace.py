@@ -14,7 +14,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,7 +25,7 @@ import pyarrow.compute as pc
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
-from hprl.ltl.errors import HprlError, quoted
+from hprl.ltl.errors import HprlError, count, quoted
 from hprl.ltl.spec import Signal, Spec
 
 from .automaton import DENSE_ATOMS, Verdict, pack
@@ -60,10 +60,11 @@ class TraceReport:
         return any(r.verdict is Verdict.VIOLATED for r in self.results)
 
 
-def check_trace(spec: Spec, path: str | Path,
-                max_states: int = DEFAULT_MAX_STATES) -> TraceReport:
-    """Read, validate and monitor a trace file; raises `TraceError` on bad input."""
-    columns = read_trace(spec, path)
+def check_trace(spec: Spec, path: str | Path, max_states: int = DEFAULT_MAX_STATES, *,
+                ignore: Collection[str] = (), ignore_unknown: bool = False) -> TraceReport:
+    """Read, validate and monitor a trace file (`read_trace`: formats, `ignore`); raises
+    `TraceError` on bad input."""
+    columns = read_trace(spec, path, ignore=ignore, ignore_unknown=ignore_unknown)
     results = check_columns(spec, columns, max_states)
     steps = len(next(iter(columns.values()))) if columns else 0
     return TraceReport(str(path), steps, results, columns)
@@ -173,8 +174,8 @@ def render_text(spec: Spec, report: TraceReport, context: int = 2) -> list[str]:
     """Human report: per property the verdict and decision step; for a violation the
     offending step with the values of the signals it reads, `context` steps around it."""
     bad = sum(r.verdict is Verdict.VIOLATED for r in report.results)
-    lines = [f"{report.file}: {report.steps} steps, {len(report.results)} properties, "
-             f"{bad} violated"]
+    lines = [f"{report.file}: {count(report.steps, 'step')}, "
+             f"{count(len(report.results), 'property')}, {bad} violated"]
     width = max((len(r.property) for r in report.results), default=0)
     for r in report.results:
         when = (f"decided at step {r.decided_at}" if r.decided_at is not None
@@ -204,27 +205,60 @@ def render_json(report: TraceReport) -> list[str]:
     return out
 
 
+def verdict_at(result: PropertyResult, step: int) -> Verdict:
+    """The verdict after reading step `step`: a decided verdict never changes, so it is
+    pending before `decided_at` and the final verdict from there on."""
+    decided = result.decided_at is not None and step >= result.decided_at
+    return result.verdict if decided else Verdict.PENDING
+
+
+def render_steps(report: TraceReport, as_json: bool = False) -> Iterator[str]:
+    """The verdict of every property after every step: CSV `step,property,verdict` under a
+    header line, or one JSON object per line."""
+    if not as_json:
+        yield "step,property,verdict"
+    for step in range(report.steps):
+        for r in report.results:
+            verdict = verdict_at(r, step).value
+            yield (json.dumps({"step": step, "property": r.property, "verdict": verdict})
+                   if as_json else f"{step},{r.property},{verdict}")
+
+
 # ---------------------------------------------------------------------------------------
 # Reading traces: every format ends in one validated numpy column per needed signal.
 
 
-def read_trace(spec: Spec, path: str | Path) -> dict[str, np.ndarray]:
-    """The needed signals of `spec` as columns; `TraceError` names file, row and column."""
+#: The trace formats by file suffix: CSV and TSV (a header line), JSON Lines, Parquet.
+TRACE_SUFFIXES = (".csv", ".tsv", ".jsonl", ".ndjson", ".parquet", ".pq")
+
+
+def read_trace(spec: Spec, path: str | Path, *, ignore: Collection[str] = (),
+               ignore_unknown: bool = False) -> dict[str, np.ndarray]:
+    """The needed signals of `spec` as columns; `TraceError` names file, row and column.
+
+    Every column must be a signal of the spec, except those in `ignore` (a timestamp, say)
+    and, with `ignore_unknown`, every column that is no signal.
+    """
     name = str(path)
     needed = signals_used(spec, [p.formula for p in spec.properties.values()])
+    for col in ignore:
+        if col in needed:
+            raise TraceError(f"{name}: column {quoted(col)} cannot be ignored: the spec's "
+                             "properties read it")
+    skip = _Skip(frozenset(ignore), spec if ignore_unknown else None)
     suffix = Path(path).suffix.lower()
     if Path(path).is_dir():  # arrow would read a folder as an (empty) Parquet dataset
         raise TraceError(f"{name}: cannot read trace: Is a directory")
     try:
-        if suffix == ".csv":
-            columns = _read_csv(spec, needed, name)
+        if suffix in (".csv", ".tsv"):
+            columns = _read_csv(spec, needed, name, skip, "\t" if suffix == ".tsv" else ",")
         elif suffix in (".jsonl", ".ndjson"):
-            columns = _read_jsonl(spec, needed, name)
+            columns = _read_jsonl(spec, needed, name, skip)
         elif suffix in (".parquet", ".pq"):
-            columns = _read_parquet(spec, needed, name)
+            columns = _read_parquet(spec, needed, name, skip)
         else:
             raise TraceError(f"{name}: unknown trace format {suffix!r} "
-                             "(expected .csv, .jsonl or .parquet)")
+                             "(expected .csv, .tsv, .jsonl or .parquet)")
     except OSError as err:
         raise TraceError(f"{name}: cannot read trace: {err.strerror or err}") from None
     if not columns or not len(next(iter(columns.values()))):
@@ -242,43 +276,60 @@ def read_trace(spec: Spec, path: str | Path) -> dict[str, np.ndarray]:
     return columns
 
 
-def _check_header(spec: Spec, needed: list[str], header: list[str], where: str) -> None:
+@dataclass(frozen=True)
+class _Skip:
+    """The columns a trace may hold that are read past: named ones, and with a spec, every
+    one that is not a signal of it."""
+
+    names: frozenset[str]
+    unknown_of: Spec | None
+
+    def __call__(self, column: str) -> bool:
+        return column in self.names or (
+            self.unknown_of is not None and column not in self.unknown_of.signals)
+
+
+def _check_header(spec: Spec, needed: list[str], header: list[str], where: str,
+                  skip: _Skip) -> None:
     seen: set[str] = set()
     for col in header:
         if col in seen:
             raise TraceError(f"{where}: duplicate column {quoted(col)}")
         seen.add(col)
-        if col not in spec.signals:
+        if col not in spec.signals and not skip(col):
             raise TraceError(f"{where}: unknown column {quoted(col)} (not a signal of the spec)")
     for sig in needed:
         if sig not in seen:
             raise TraceError(f"{where}: missing column {sig!r}")
 
 
-def _read_csv(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]:
+def _read_csv(spec: Spec, needed: list[str], name: str, skip: _Skip,
+              delimiter: str) -> dict[str, np.ndarray]:
     size = Path(name).stat().st_size
     if not size:
         raise TraceError(f"{name}: trace is empty")
     try:  # every cell as text, so the typing below reports exact rows
-        table = _arrow_csv(name, size)
+        table = _arrow_csv(name, size, delimiter)
         header = table.column_names
     except (pa.ArrowInvalid, pa.ArrowTypeError, UnicodeDecodeError) as err:
-        raise _unreadable_csv(name, err) from None
-    _check_header(spec, needed, header, name)
+        raise _unreadable_csv(name, err, delimiter) from None
+    _check_header(spec, needed, header, name, skip)
     out = {}
     for sig in header:  # unused signals are type-checked too
-        out[sig] = _parse_text(spec.signals[sig], table.column(sig), name)
+        if not skip(sig):
+            out[sig] = _parse_text(spec.signals[sig], table.column(sig), name)
     return out
 
 
-def _arrow_csv(name: str, size: int) -> pa.Table:
+def _arrow_csv(name: str, size: int, delimiter: str) -> pa.Table:
     def read(block_size: int | None) -> pa.Table:
         return pacsv.read_csv(
             name,
             read_options=pacsv.ReadOptions(autogenerate_column_names=False,
                                            **({"block_size": block_size} if block_size else {})),
+            parse_options=pacsv.ParseOptions(delimiter=delimiter),
             convert_options=pacsv.ConvertOptions(
-                column_types=_all_strings(name), strings_can_be_null=False),
+                column_types=_all_strings(name, delimiter), strings_can_be_null=False),
         )
 
     try:
@@ -290,7 +341,7 @@ def _arrow_csv(name: str, size: int) -> pa.Table:
     return read(min(size + 1, 2**31 - 1))
 
 
-def _unreadable_csv(name: str, err: Exception) -> TraceError:
+def _unreadable_csv(name: str, err: Exception, delimiter: str) -> TraceError:
     """The one-line report for a CSV arrow cannot read (error path only)."""
     with open(name, "rb") as fh:
         for lineno, raw in enumerate(fh, start=1):
@@ -300,7 +351,7 @@ def _unreadable_csv(name: str, err: Exception) -> TraceError:
                 return TraceError(f"{name}: line {lineno}: not UTF-8 text "
                                   f"(byte {raw[bad.start]:#04x} at column {bad.start + 1})")
     first = str(err).splitlines()[0] if str(err) else type(err).__name__
-    line = _ragged_line(name)
+    line = _ragged_line(name, delimiter)
     where = f"{name}: line {line}" if line else name
     return TraceError(f"{where}: unreadable CSV: {quoted(first, 200)[1:-1]}")
 
@@ -314,13 +365,13 @@ def _lines(name: str) -> Iterator[tuple[int, str]]:
                 yield lineno, line
 
 
-def _ragged_line(name: str) -> int | None:
+def _ragged_line(name: str, delimiter: str) -> int | None:
     """The first line whose field count differs from the header's (error path only)."""
     old = csv.field_size_limit(2**31 - 1)
     try:
         width = None
         for lineno, line in _lines(name):
-            fields = len(next(csv.reader([line]), []))
+            fields = len(next(csv.reader([line], delimiter=delimiter), []))
             if width is None:
                 width = fields
             elif fields != width:
@@ -350,9 +401,9 @@ def trace_line(path: str | Path, step: int) -> int | None:
     return _record_line(str(path), step, header=suffix == ".csv")
 
 
-def _all_strings(name: str) -> dict[str, pa.DataType]:
+def _all_strings(name: str, delimiter: str) -> dict[str, pa.DataType]:
     with open(name, encoding="utf-8", errors="replace") as fh:
-        header = fh.readline().strip().split(",")
+        header = fh.readline().strip().split(delimiter)
     return {h.strip('"'): pa.string() for h in header}
 
 
@@ -447,7 +498,8 @@ class _Row(list[tuple[str, Any]]):
     """A JSON object as its key-value pairs, so duplicate keys stay visible."""
 
 
-def _read_jsonl(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]:
+def _read_jsonl(spec: Spec, needed: list[str], name: str,
+                skip: _Skip) -> dict[str, np.ndarray]:
     cells: dict[str, list[Any]] = {sig: [] for sig in needed}
     step = 0
     with open(name, "rb") as fh:
@@ -473,8 +525,10 @@ def _read_jsonl(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarra
                                  "range") from None
             if not isinstance(row, _Row):
                 raise TraceError(f"{where}: expected a JSON object per line")
-            _check_header(spec, needed, [k for k, _ in row], where)
+            _check_header(spec, needed, [k for k, _ in row], where, skip)
             for sig, value in row:
+                if skip(sig):
+                    continue
                 problem = check_value(spec.signals[sig], value)
                 if problem:
                     raise TraceError(f"{where}, column {sig!r}: {problem}")
@@ -492,14 +546,15 @@ def _typed(sig: Signal, values: list[Any]) -> np.ndarray:
     return np.asarray(values, dtype={"bool": np.bool_, "int": np.int64}.get(kind, np.float64))
 
 
-def _read_parquet(spec: Spec, needed: list[str], name: str) -> dict[str, np.ndarray]:
+def _read_parquet(spec: Spec, needed: list[str], name: str,
+                  skip: _Skip) -> dict[str, np.ndarray]:
     try:
         table = pq.read_table(name)
     except (pa.ArrowInvalid, pa.ArrowTypeError) as err:
         raise TraceError(f"{name}: unreadable Parquet: {str(err).splitlines()[0]}") from None
-    _check_header(spec, needed, table.column_names, name)
+    _check_header(spec, needed, table.column_names, name, skip)
     out = {}
-    for sig_name in table.column_names:
+    for sig_name in (c for c in table.column_names if not skip(c)):
         sig = spec.signals[sig_name]
         col = table.column(sig_name)
         where = f"{name}: column {sig_name!r}"
@@ -543,7 +598,9 @@ __all__ = [
     "check_trace",
     "read_trace",
     "render_json",
+    "render_steps",
     "render_text",
     "run_letters",
     "trace_line",
+    "verdict_at",
 ]

@@ -100,18 +100,21 @@ class Shield:
         return cls(spec, game, generate_shield(spec, game))
 
     @classmethod
-    def load(cls, path: Path, spec: Spec, require_proof: bool = True) -> Shield:
-        """Run a proved shield file: it must be the text this spec generates and, with
-        `require_proof`, carry a passing `hprl-verify` certificate for that text."""
+    def load(cls, path: Path, spec: Spec, require_proof: bool = True,
+             properties: list[str] | None = None) -> Shield:
+        """Run a proved shield file: it must be the text this spec generates for
+        `properties` (default: its safety properties, as `hprl-ltl compile --shield`) and,
+        with `require_proof`, carry a passing `hprl-verify` certificate for that text."""
         from hprl.verify import certificate_problem
 
-        game = solve(spec)
+        game = solve(spec, spec.safety_properties if properties is None else properties)
         source = path.read_text(encoding="utf-8")
         if source != generate_shield(spec, game):
             raise ShieldError(f"{path}: not the shield {spec.file} generates (regenerate it "
                               "with `hprl-ltl compile --shield`)")
         if require_proof and (problem := certificate_problem(path)):
-            raise ShieldError(f"{path}: no passing proof: {problem} (run `hprl-verify`)")
+            hint = "" if "hprl-verify" in problem else f" (run `hprl-verify {path}`)"
+            raise ShieldError(f"{path}: no passing proof: {problem}{hint}")
         return cls(spec, game, source)
 
     def reset(self) -> None:

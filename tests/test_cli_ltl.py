@@ -31,7 +31,10 @@ def test_check_shipped_spec() -> None:
         "junction_priority": "safety",
         "lane_clearance": "safety",
     }
-    assert "G((T_red | X !T_red) | X(!T_red Rbar e_stop))" in out.stdout
+    assert "  red_light          safety     G((!T_red & X T_red) -> X(!T_red Rbar e_stop))" in (
+        lines)  # as written; the normal form on request
+    nnf = run("check", "--nnf", str(ROOT / "specs" / "driving.ltl"))
+    assert "G((T_red | X !T_red) | X(!T_red Rbar e_stop))" in nnf.stdout
 
 
 def test_check_reports_every_error_and_exits_2(tmp_path: Path) -> None:
@@ -118,10 +121,14 @@ def test_long_names_and_long_normal_forms_are_cut(tmp_path: Path) -> None:
     chain = " <-> ".join(["a", "b"] * 12)  # its NNF prints 2**24 characters and more
     spec.write_text(f"signal a : bool\nsignal b : bool\nproperty {name} : G a\n"
                     f"property q : G({chain})\n")
-    out = run("check", str(spec))
+    out = run("check", "--nnf", str(spec))
     assert out.returncode == 0, out.stderr
     assert len(out.stdout) < 1000 and "pppp...pppp" in out.stdout
     assert "(normal form longer than 2000 characters)" in out.stdout
+    spec.write_text(f"signal {name} : bool\nproperty q : G {name}\n")
+    out = run("check", str(spec))  # as written: cut in the middle
+    assert out.returncode == 0 and len(out.stdout) < 2300 and "  G ppp" in out.stdout
+    assert out.stdout.count("...") == 1 and out.stdout.endswith("ppp\n")
     spec.write_text(f"signal a : bool\nproperty q : G {name}\n")
     out = run("check", str(spec))
     assert out.returncode == 2 and len(out.stderr) < 1000, len(out.stderr)
