@@ -53,3 +53,7 @@ def __getattr__(name: str) -> Any:
     if name not in _EXPORTS:
         raise AttributeError(f"module 'hprl.agents' has no attribute {name!r}")
     return getattr(import_module(f"hprl.agents.{_EXPORTS[name]}"), name)
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

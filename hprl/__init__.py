@@ -1,9 +1,13 @@
 """hprl: hierarchical program-triggered RL with LTL safety shields.
 
-The public API: formulas and specs (`hprl.ltl`), exact runtime monitors (`hprl.monitors`).
-The manoeuvre agents live in `hprl.agents` (imported on demand: they pull in torch and
-highway-env).
+The public API: formulas and specs (`hprl.ltl`), exact runtime monitors (`hprl.monitors`),
+the offline trace checker (`check_trace`, `TraceError`: pyarrow) and the shield (`Shield`,
+`ShieldError`: z3), the last two loaded on first use. The manoeuvre agents live in
+`hprl.agents` (imported on demand: they pull in torch and highway-env).
 """
+
+from importlib import import_module
+from typing import TYPE_CHECKING
 
 from hprl.ltl import (
     Formula,
@@ -21,7 +25,7 @@ from hprl.ltl import (
     parse_spec,
     simplify,
 )
-from hprl.monitors import Monitor, SpecMonitor, Verdict, compile_monitor
+from hprl.monitors import Monitor, SignalError, SpecMonitor, Verdict, compile_monitor
 
 __version__ = "0.1.0"
 
@@ -31,11 +35,16 @@ __all__ = [
     "HprlError",
     "Lasso",
     "Monitor",
+    "Shield",
+    "ShieldError",
+    "SignalError",
     "Spec",
     "SpecError",
     "SpecMonitor",
+    "TraceError",
     "Verdict",
     "__version__",
+    "check_trace",
     "classify",
     "compile_monitor",
     "holds",
@@ -46,3 +55,21 @@ __all__ = [
     "parse_spec",
     "simplify",
 ]
+
+if TYPE_CHECKING:
+    from hprl.monitors.trace import TraceError, check_trace
+    from hprl.shield import Shield, ShieldError
+
+#: Loaded on first use: the trace checker needs pyarrow, the shield z3.
+_LAZY = {"TraceError": "hprl.monitors.trace", "check_trace": "hprl.monitors.trace",
+         "Shield": "hprl.shield", "ShieldError": "hprl.shield"}
+
+
+def __getattr__(name: str) -> object:
+    if name not in _LAZY:
+        raise AttributeError(f"module 'hprl' has no attribute {name!r}")
+    return getattr(import_module(_LAZY[name]), name)
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

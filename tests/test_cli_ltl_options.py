@@ -266,3 +266,15 @@ def test_help_keeps_phrases_whole(the_app: object, args: list[str]) -> None:
         assert not line.endswith("..."), res.stdout
     for line in text.partition("Commands:\n")[2].splitlines():
         assert line.rstrip().endswith("."), res.stdout  # each command's help one sentence
+
+
+def test_an_unproved_shield_says_run_hprl_verify_once(files: dict[str, str]) -> None:
+    from hprl import ShieldError
+
+    out_dir = Path(files["dir"]) / "gen"
+    assert ltl("compile", files["spec"], "--shield", "-o", str(out_dir))[0] == 0
+    with pytest.raises(ShieldError) as info:
+        Shield.load(out_dir / "s_shield.py", load_spec(files["spec"]))
+    message = str(info.value)
+    assert message.startswith(f"{out_dir / 's_shield.py'}: no passing proof: ")
+    assert message.count("hprl-verify") == 1, message

@@ -112,3 +112,24 @@ def test_spec_splits_observations_and_controls() -> None:
     assert list(spec.controls) == ["throttle", "brake", "steer"]
     assert set(spec.observations) | set(spec.controls) == set(spec.signals)
     assert not set(spec.observations) & set(spec.controls)
+
+
+def test_the_errors_the_readme_names_are_top_level(tmp_path: Path) -> None:
+    """`hprl.SignalError`, `hprl.TraceError`, `hprl.ShieldError` (and `check_trace`,
+    `Shield`), the last ones loaded only when asked for; `dir()` lists the lazy names."""
+    out = _python(
+        "import sys, hprl, hprl.agents\n"
+        "print('pyarrow' in sys.modules, 'z3' in sys.modules)\n"
+        "from hprl.monitors.trace import TraceError, check_trace\n"
+        "from hprl.shield import Shield, ShieldError\n"
+        "from hprl.monitors import SignalError\n"
+        "assert (hprl.TraceError, hprl.check_trace, hprl.Shield, hprl.ShieldError, "
+        "hprl.SignalError) == (TraceError, check_trace, Shield, ShieldError, SignalError)\n"
+        "assert all(issubclass(e, hprl.HprlError) for e in (TraceError, ShieldError))\n"
+        "assert set(hprl.__all__) <= set(dir(hprl)), set(hprl.__all__) - set(dir(hprl))\n"
+        "assert set(hprl.agents.__all__) <= set(dir(hprl.agents))\n"
+        "print('torch' in sys.modules)",
+        tmp_path,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "False", "False"]
