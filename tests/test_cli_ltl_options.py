@@ -278,3 +278,21 @@ def test_an_unproved_shield_says_run_hprl_verify_once(files: dict[str, str]) -> 
     message = str(info.value)
     assert message.startswith(f"{out_dir / 's_shield.py'}: no passing proof: ")
     assert message.count("hprl-verify") == 1, message
+
+
+def test_the_drawings_in_the_docs_are_the_shipped_monitors(tmp_path: Path) -> None:
+    """docs/img/driving_monitor.*.svg (docs/img/render_monitors.sh) show the monitors
+    `compile` draws today: every label of each DOT file is text of its picture."""
+    import html
+    import re
+
+    assert ltl("compile", DRIVING, "-o", str(tmp_path))[0] == 0
+    dots = sorted(tmp_path.glob("driving_monitor.*.dot"))
+    assert len(dots) == len(load_spec(DRIVING).properties)
+    text = (ROOT / "docs" / "monitors.md").read_text(encoding="utf-8")
+    for dot in dots:
+        svg = ROOT / "docs" / "img" / dot.with_suffix(".svg").name
+        assert f"(img/{svg.name})" in text, svg.name
+        shown = {html.unescape(t) for t in re.findall(r">([^<>]+)</text>", svg.read_text())}
+        labels = set(re.findall(r'label="([^"]*)"', dot.read_text()))
+        assert labels <= shown, (svg.name, labels - shown)
