@@ -6,6 +6,7 @@ formulas and lassos by the property tests, so a wrong rule cannot hide.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from enum import StrEnum
 from functools import lru_cache
 
@@ -99,114 +100,85 @@ def simplify(f: Formula) -> Formula:
     return out[f]
 
 
+#: The rewrite rules of `simplify`, per operator: tried in order, the first whose condition
+#: holds (any of those joined by `or`) gives the result. `a` and `b` are the simplified
+#: operands (`b` is `a` for a unary operator). Conditions: `a=true`, `a=b` (the same
+#: formula), `a=!b` (one is the negation of the other), `a=!_` (a is a negation), `a=op _`
+#: (a has this rule's operator: F F a == F a). Results: a constant, an operand, `a.left`
+#: (under a's negation), or an operator applied to an operand (itself simplified).
+_RULES: dict[Op, tuple[str, ...]] = {
+    Op.NOT: ("a=true -> false", "a=false -> true", "a=!_ -> a.left"),
+    Op.AND: ("a=false or b=false -> false", "a=true or a=b -> b", "b=true -> a",
+             "a=!b -> false"),
+    Op.OR: ("a=true or b=true -> true", "a=false or a=b -> b", "b=false -> a",
+            "a=!b -> true"),
+    Op.IMPLIES: ("a=false or b=true or a=b -> true", "a=true -> b", "b=false -> !a"),
+    Op.EQUIV: ("a=b -> true", "a=true -> b", "b=true -> a", "a=false -> !b",
+               "b=false -> !a"),
+    Op.X: ("a=true or a=false -> a",),
+    Op.F: ("a=true or a=false -> a", "a=op _ -> a"),
+    Op.G: ("a=true or a=false -> a", "a=op _ -> a"),
+    Op.O: ("a=true or a=false -> a", "a=op _ -> a"),
+    Op.H: ("a=true or a=false -> a", "a=op _ -> a"),
+    Op.Y: ("a=false -> false",),
+    Op.Z: ("a=true -> true",),
+    Op.U: ("b=true or b=false or a=false or a=b -> b", "a=true -> F b"),
+    Op.R: ("b=true or b=false or a=true or a=b -> b", "a=false -> G b"),
+    Op.W: ("b=true or a=true -> true", "a=false or a=b -> b", "b=false -> G a"),
+    Op.M: ("b=false or a=false -> false", "a=true or a=b -> b", "b=true -> F a"),  # b U (a & b)
+    Op.RBAR: ("a=true or b=true -> true", "b=false or a=b -> a", "a=false -> G b"),  # b W a
+    Op.S: ("b=false -> false", "b=true or a=b or a=false -> b", "a=true -> O b"),
+    Op.T: ("b=true -> true", "b=false or a=b or a=true -> b", "a=false -> H b"),  # !(!a S !b)
+}  # fmt: skip
+
+Condition = Callable[[Op, Formula, Formula], bool]
+Result = Callable[[Formula, Formula], Formula]
+
+_CONDITIONS: dict[str, Condition] = {
+    "a=true": lambda op, a, b: a is TRUE,
+    "a=false": lambda op, a, b: a is FALSE,
+    "b=true": lambda op, a, b: b is TRUE,
+    "b=false": lambda op, a, b: b is FALSE,
+    "a=b": lambda op, a, b: a is b,
+    "a=!b": lambda op, a, b: _complementary(a, b),
+    "a=!_": lambda op, a, b: a.op is Op.NOT,
+    "a=op _": lambda op, a, b: a.op is op,
+}
+def _apply(op: Op, operand: str) -> Result:
+    """The result `op a` (or `op b`), simplified again."""
+    if operand == "a":
+        return lambda a, b: _rule(op, (a,))
+    return lambda a, b: _rule(op, (b,))
+
+
+_RESULTS: dict[str, Result] = {
+    "true": lambda a, b: TRUE,
+    "false": lambda a, b: FALSE,
+    "a": lambda a, b: a,
+    "b": lambda a, b: b,
+    "a.left": lambda a, b: a.left,
+    "!a": _apply(Op.NOT, "a"), "!b": _apply(Op.NOT, "b"),
+    "F a": _apply(Op.F, "a"), "F b": _apply(Op.F, "b"),
+    "G a": _apply(Op.G, "a"), "G b": _apply(Op.G, "b"),
+    "O b": _apply(Op.O, "b"), "H b": _apply(Op.H, "b"),
+}  # fmt: skip
+
+
+def _compiled(rule: str) -> tuple[tuple[Condition, ...], Result]:
+    when, then = rule.split(" -> ")
+    return tuple(_CONDITIONS[c] for c in when.split(" or ")), _RESULTS[then]
+
+
+_COMPILED = {op: tuple(_compiled(r) for r in rules) for op, rules in _RULES.items()}
+
+
 def _rule(op: Op, kids: tuple[Formula, ...]) -> Formula:
+    """One node of `simplify`: the first rule of `_RULES` that applies, else the node."""
     a = kids[0]
     b = kids[1] if len(kids) > 1 else a
-    if op is Op.NOT:
-        if a is TRUE:
-            return FALSE
-        if a is FALSE:
-            return TRUE
-        if a.op is Op.NOT:
-            return a.left
-        return Not(a)
-    if op is Op.AND:
-        if FALSE in (a, b):
-            return FALSE
-        if a is TRUE or a is b:
-            return b
-        if b is TRUE:
-            return a
-        if _complementary(a, b):
-            return FALSE
-    elif op is Op.OR:
-        if TRUE in (a, b):
-            return TRUE
-        if a is FALSE or a is b:
-            return b
-        if b is FALSE:
-            return a
-        if _complementary(a, b):
-            return TRUE
-    elif op is Op.IMPLIES:
-        if a is FALSE or b is TRUE or a is b:
-            return TRUE
-        if a is TRUE:
-            return b
-        if b is FALSE:
-            return _rule(Op.NOT, (a,))
-    elif op is Op.EQUIV:
-        if a is b:
-            return TRUE
-        if a is TRUE:
-            return b
-        if b is TRUE:
-            return a
-        if a is FALSE:
-            return _rule(Op.NOT, (b,))
-        if b is FALSE:
-            return _rule(Op.NOT, (a,))
-    elif op in (Op.X, Op.F, Op.G):
-        if a in (TRUE, FALSE):
-            return a
-        if op is not Op.X and a.op is op:  # F F a == F a, G G a == G a
-            return a
-    elif op in (Op.O, Op.H):
-        if a in (TRUE, FALSE):
-            return a
-        if a.op is op:
-            return a
-    elif op is Op.Y:
-        if a is FALSE:
-            return FALSE
-    elif op is Op.Z:
-        if a is TRUE:
-            return TRUE
-    elif op is Op.U:  # a U b
-        if b in (TRUE, FALSE) or a is FALSE or a is b:
-            return b
-        if a is TRUE:
-            return _rule(Op.F, (b,))
-    elif op is Op.R:  # a R b
-        if b in (TRUE, FALSE) or a is TRUE or a is b:
-            return b
-        if a is FALSE:
-            return _rule(Op.G, (b,))
-    elif op is Op.W:  # a W b
-        if b is TRUE or a is TRUE:
-            return TRUE
-        if a is FALSE or a is b:
-            return b
-        if b is FALSE:
-            return _rule(Op.G, (a,))
-    elif op is Op.M:  # a M b == b U (a & b)
-        if b is FALSE or a is FALSE:
-            return FALSE
-        if a is TRUE or a is b:
-            return b
-        if b is TRUE:
-            return _rule(Op.F, (a,))
-    elif op is Op.RBAR:  # a Rbar b == b W a
-        if a is TRUE or b is TRUE:
-            return TRUE
-        if b is FALSE or a is b:
-            return a
-        if a is FALSE:
-            return _rule(Op.G, (b,))
-    elif op is Op.S:  # a S b
-        if b is FALSE:
-            return FALSE
-        if b is TRUE or a is b or a is FALSE:
-            return b
-        if a is TRUE:
-            return _rule(Op.O, (b,))
-    elif op is Op.T:  # a T b == !(!a S !b)
-        if b is TRUE:
-            return TRUE
-        if b is FALSE or a is b or a is TRUE:
-            return b
-        if a is FALSE:
-            return _rule(Op.H, (b,))
+    for conditions, result in _COMPILED.get(op, ()):
+        if any(holds(op, a, b) for holds in conditions):
+            return result(a, b)
     return make(op, *kids)
 
 

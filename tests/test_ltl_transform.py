@@ -95,3 +95,27 @@ CLASSES = [
 @pytest.mark.parametrize(("text", "expected"), CLASSES)
 def test_classify(text: str, expected: FormulaClass) -> None:
     assert classify(parse_formula(text)) is expected
+
+
+def test_every_rewrite_rule_keeps_meaning() -> None:
+    """Each rule of the table (`hprl.ltl.transform._RULES`) on every pair of small operands
+    where it applies (constants, an atom, its negation, another atom), on every lasso of
+    prefix <= 1 and loop <= 2 letters over both atoms, at positions 0 to 2."""
+    from itertools import product
+
+    from hprl.ltl.formula import FALSE, TRUE, UNARY_OPS, Ap, Not, make
+    from hprl.ltl.transform import _RULES
+
+    p, q = Ap("p"), Ap("q")
+    letters = [{"p": x, "q": y} for x in (False, True) for y in (False, True)]
+    words = [Lasso(u, v) for n in (0, 1) for m in (1, 2)
+             for u in product(letters, repeat=n) for v in product(letters, repeat=m)]
+    pool = (TRUE, FALSE, p, Not(p), q)
+    for op in _RULES:
+        for a, b in product(pool, repeat=2):
+            f = make(op, a) if op in UNARY_OPS else make(op, a, b)
+            g = simplify(f)
+            if g is f:
+                continue
+            for word, i in product(words, range(3)):
+                assert holds_at(g, word, i) == holds_at(f, word, i), (f, g, word, i)
