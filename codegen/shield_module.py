@@ -322,112 +322,147 @@ def generate_shield(spec: Spec, game: Game, use_met: bool | None = None) -> str:
     product = game.is_product()
     if use_met and not product:
         raise CodegenError("met() decides only for a product region")
-    parts = _Parts(spec, game)
-    props = parts.props
-    lines = parts.header(
-        f"Shield for {', '.join(props)}", SHIELD_COMMAND,
-        "Proved with Nagini (`hprl-verify`); run by `hprl.shield` as it is. Do not edit.",
-        "Ensures, Implies, Pure, Requires, Result, isNaN")
-    lines += parts.dataclasses()
-    lines += ["@dataclass(frozen=True)", "class Step:", "    state: State",
-              "    control: Control", "", ""]  # a dataclass: Nagini proves tuples slower
-    lines += parts.atoms()
-    for p, auto in zip(props, game.automata, strict=True):
-        lines += parts.transition(p, auto, table=False)
-    params = ", ".join(f"{p}: int" for p in props)
-    lines += ["@Pure", f"def winning({params}) -> bool:",
-              "    return (" + "\n            ".join(_region(props, game.winning)) + ")", "", ""]
+    module = _ShieldModule(spec, game, product, product if use_met is None else use_met)
+    lines = module.model() + module.lemmas() + module.repair() + module.check()
+    return "\n".join(lines) + "\n"
 
-    def after(state: str, ctrl: str) -> str:
-        return ", ".join(f"next_{p}({state}.{p}, o, {ctrl})" for p in props)
 
-    met = product if use_met is None else use_met
-    obligations = game.obligations()
-    contracts = _SpecContracts(parts, obligations, product)
-    lines += contracts.helpers + (_met(parts, obligations) if met else [])
-    for p, auto in zip(props, game.automata, strict=True):
-        lines += [f"def table_{p}(s: int, o: Observation, c: Control) -> None:",
-                  f"    Requires(0 <= s and s < {auto.num_states})",
-                  *parts.table(p, auto, f"next_{p}(s, o, c)"), "", ""]
-    src = PythonSource()
+class _ShieldModule:
+    """The shield module's text, section by section: the model (types, atoms, transitions,
+    the winning region), the lemmas, `repair` and `check_functional_safety`."""
 
-    def inside(value: str, name: str) -> str:
-        bounds = spec.signals[name].typed_bounds
+    def __init__(self, spec: Spec, game: Game, product: bool, met: bool) -> None:
+        self.spec, self.game, self.product, self.met = spec, game, product, met
+        self.parts = _Parts(spec, game)
+        self.props = self.parts.props
+        self.obligations = game.obligations()
+        self.contracts = _SpecContracts(self.parts, self.obligations, product)
+        self.src = PythonSource()
+        self.winning_s = [f"    Requires(winning({', '.join(f's.{p}' for p in self.props)}))"]
+        self.winning_s += [f"    Requires(0 <= s.{p} and s.{p} < {a.num_states})"
+                           for p, a in zip(self.props, game.automata, strict=True)]
+
+    def after(self, state: str, ctrl: str) -> str:
+        """Each monitor's successor from `state` on control `ctrl`."""
+        return ", ".join(f"next_{p}({state}.{p}, o, {ctrl})" for p in self.props)
+
+    def inside(self, value: str, name: str) -> str:
+        """`value`'s field `name` lies in its declared range."""
+        bounds = self.spec.signals[name].typed_bounds
         assert bounds is not None
-        lo, hi = (src.number(b) for b in bounds)
+        lo, hi = (self.src.number(b) for b in bounds)
         return f"{lo} <= {value}.{identifier(name)} and {value}.{identifier(name)} <= {hi}"
 
-    winning_s = [f"    Requires(winning({', '.join(f's.{p}' for p in props)}))"]
-    winning_s += [f"    Requires(0 <= s.{p} and s.{p} < {a.num_states})"
-                  for p, a in zip(props, game.automata, strict=True)]
-    requires = [*winning_s]
-    requires += [f"    Requires(not isNaN(o.{n}))"
-                 for n, s in spec.observations.items() if s.type.kind == "float"]
-    requires += [f"    Requires(not isNaN(proposed.{n}))"
-                 for n, s in spec.controls.items() if s.type.kind == "float"]
-    requires += [f"    Requires({inside('o', n)})"
-                 for n, s in spec.observations.items() if s.bounds is not None]
-    requires += [f"    Requires({inside('proposed', n)})"
-                 for n, s in spec.controls.items() if s.bounds is not None]
-    ranged_c = [n for n, s in spec.controls.items() if s.bounds is not None]
-    if met:
-        lines += ["def winning_kept(s: State, o: Observation, c: Control) -> None:",
-                  *winning_s, "    Requires(met(s, o, c))",
-                  f"    Ensures(winning({after('s', 'c')}))", "", "",
-                  "def met_obliges(s: State, o: Observation, c: Control) -> None:",
-                  "    Requires(met(s, o, c))", *contracts.obliged("c"), "", ""]
+    def model(self) -> list[str]:
+        """Header, dataclasses, atoms, each monitor's transition and `winning`."""
+        parts, props = self.parts, self.props
+        lines = parts.header(
+            f"Shield for {', '.join(props)}", SHIELD_COMMAND,
+            "Proved with Nagini (`hprl-verify`); run by `hprl.shield` as it is. Do not edit.",
+            "Ensures, Implies, Pure, Requires, Result, isNaN")
+        lines += parts.dataclasses()
+        lines += ["@dataclass(frozen=True)", "class Step:", "    state: State",
+                  "    control: Control", "", ""]  # a dataclass: Nagini proves tuples slower
+        lines += parts.atoms()
+        for p, auto in zip(props, self.game.automata, strict=True):
+            lines += parts.transition(p, auto, table=False)
+        params = ", ".join(f"{p}: int" for p in props)
+        region = "\n            ".join(_region(props, self.game.winning))
+        return [*lines, "@Pure", f"def winning({params}) -> bool:", f"    return ({region})",
+                "", ""]
 
-    def sends(control: str) -> list[str]:
+    def lemmas(self) -> list[str]:
+        """The spec's contract helpers, `met`, the `table_<p>` lemmas and, with `met`,
+        `winning_kept` and `met_obliges`."""
+        lines = self.contracts.helpers + (_met(self.parts, self.obligations) if self.met
+                                          else [])
+        for p, auto in zip(self.props, self.game.automata, strict=True):
+            lines += [f"def table_{p}(s: int, o: Observation, c: Control) -> None:",
+                      f"    Requires(0 <= s and s < {auto.num_states})",
+                      *self.parts.table(p, auto, f"next_{p}(s, o, c)"), "", ""]
+        if self.met:
+            lines += ["def winning_kept(s: State, o: Observation, c: Control) -> None:",
+                      *self.winning_s, "    Requires(met(s, o, c))",
+                      f"    Ensures(winning({self.after('s', 'c')}))", "", "",
+                      "def met_obliges(s: State, o: Observation, c: Control) -> None:",
+                      "    Requires(met(s, o, c))", *self.contracts.obliged("c"), "", ""]
+        return lines
+
+    def requires(self) -> list[str]:
+        """What `repair` and `check_functional_safety` assume: a winning state, no NaN,
+        inputs inside their declared ranges."""
+        spec = self.spec
+        requires = [*self.winning_s]
+        requires += [f"    Requires(not isNaN(o.{n}))"
+                     for n, s in spec.observations.items() if s.type.kind == "float"]
+        requires += [f"    Requires(not isNaN(proposed.{n}))"
+                     for n, s in spec.controls.items() if s.type.kind == "float"]
+        requires += [f"    Requires({self.inside('o', n)})"
+                     for n, s in spec.observations.items() if s.bounds is not None]
+        requires += [f"    Requires({self.inside('proposed', n)})"
+                     for n, s in spec.controls.items() if s.bounds is not None]
+        return requires
+
+    def sends(self, control: str) -> list[str]:
         """What both methods say of the control they send."""
-        out = [f"    Ensures({inside(control, n)})" for n in ranged_c]
-        if not product:  # else transparency is stated over the spec (_SpecContracts)
-            out.append(f"    Ensures(not winning({after('s', 'proposed')}) "
+        out = [f"    Ensures({self.inside(control, n)})"
+               for n, s in self.spec.controls.items() if s.bounds is not None]
+        if not self.product:  # else transparency is stated over the spec (_SpecContracts)
+            out.append(f"    Ensures(not winning({self.after('s', 'proposed')}) "
                        f"or {control} is proposed)")
-        return out + contracts.interference(control)
+        return out + self.contracts.interference(control)
 
-    keeps = "met(s, o, Result())" if met else f"winning({after('s', 'Result()')})"
-    lines += ["def repair(s: State, o: Observation, proposed: Control) -> Control:",
-              *requires, *sends("Result()"), f"    Ensures({keeps})"]
-    fields = list(spec.controls)
-
-    def control(values: dict[str, object]) -> str:
+    def control(self, values: dict[str, object]) -> str:
+        """A `Control(...)` of `values`, the proposed value for a control not in them."""
         args = []
-        for n in fields:
+        for n in self.spec.controls:
             if n in values:
                 v = values[n]
-                args.append(src.truth(v) if isinstance(v, bool) else
-                            src.number(v) if isinstance(v, int | float) else repr(v))
+                args.append(self.src.truth(v) if isinstance(v, bool) else
+                            self.src.number(v) if isinstance(v, int | float) else repr(v))
             else:
                 args.append(f"proposed.{identifier(n)}")
         return f"Control({', '.join(args)})"
 
-    def attempt(var: str, tag: str, last: bool) -> list[str]:
+    def attempt(self, var: str, tag: str, last: bool) -> list[str]:
         """Keep control `var` if it meets every active obligation (`met`, a product
         region) or else if each monitor's successor on it is winning."""
         if last:
             return [f"    return {var}"]
-        if met:
+        if self.met:
             return [f"    if met(s, o, {var}):", f"        return {var}"]
-        names = [f"{tag}_{p}" for p in props]
-        out = [f"    {n} = next_{p}(s.{p}, o, {var})" for n, p in zip(names, props, strict=True)]
+        names = [f"{tag}_{p}" for p in self.props]
+        out = [f"    {n} = next_{p}(s.{p}, o, {var})"
+               for n, p in zip(names, self.props, strict=True)]
         return [*out, f"    if winning({', '.join(names)}):", f"        return {var}"]
 
-    lines += attempt("proposed", "p", False)
-    repairs = [control(v) for v in _repairs(parts)]
-    for k, ctrl in enumerate(repairs):
-        lines.append(f"    r{k} = {ctrl}")
-        lines += attempt(f"r{k}", f"n{k}", k == len(repairs) - 1)
-    lines += ["", "", "def check_functional_safety(s: State, o: Observation, proposed: Control"
-              ") -> Step:", *requires, *sends("Result().control"),
-              f"    Ensures(winning({', '.join(f'Result().state.{p}' for p in props)}))"]
-    lines += [f"    Ensures(Result().state.{p} == next_{p}(s.{p}, o, Result().control))"
-              for p in props]
-    lines += contracts.obliged("Result().control")
-    lines.append("    sent = repair(s, o, proposed)")
-    if met:
-        lines += ["    winning_kept(s, o, sent)", "    met_obliges(s, o, sent)"]
-    lines.append(f"    return Step(State({after('s', 'sent')}), sent)")
-    return "\n".join(lines) + "\n"
+    def repair(self) -> list[str]:
+        """`repair`: the proposed control, then each repair candidate in turn."""
+        keeps = ("met(s, o, Result())" if self.met
+                 else f"winning({self.after('s', 'Result()')})")
+        lines = ["def repair(s: State, o: Observation, proposed: Control) -> Control:",
+                 *self.requires(), *self.sends("Result()"), f"    Ensures({keeps})"]
+        lines += self.attempt("proposed", "p", False)
+        repairs = [self.control(v) for v in _repairs(self.parts)]
+        for k, ctrl in enumerate(repairs):
+            lines.append(f"    r{k} = {ctrl}")
+            lines += self.attempt(f"r{k}", f"n{k}", k == len(repairs) - 1)
+        return lines
+
+    def check(self) -> list[str]:
+        """`check_functional_safety`: `repair`, the lemmas' calls, the next state."""
+        props = self.props
+        lines = ["", "", "def check_functional_safety(s: State, o: Observation, proposed: "
+                 "Control) -> Step:", *self.requires(), *self.sends("Result().control"),
+                 f"    Ensures(winning({', '.join(f'Result().state.{p}' for p in props)}))"]
+        lines += [f"    Ensures(Result().state.{p} == next_{p}(s.{p}, o, Result().control))"
+                  for p in props]
+        lines += self.contracts.obliged("Result().control")
+        lines.append("    sent = repair(s, o, proposed)")
+        if self.met:
+            lines += ["    winning_kept(s, o, sent)", "    met_obliges(s, o, sent)"]
+        lines.append(f"    return Step(State({self.after('s', 'sent')}), sent)")
+        return lines
 
 
 def generate_contracts(spec: Spec, game: Game) -> str:
