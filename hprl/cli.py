@@ -20,8 +20,7 @@ from hprl.ltl.spec import Spec
 from hprl.nagini_env import NaginiInstall, find_python
 
 from .defaults import default_spec_path, default_trace_path
-from .ltl_cli import HELP as _HELP
-from .ltl_cli import VersionOpt, load_spec_or_exit, ltl_app
+from .ltl_cli import VersionOpt, command_group, load_spec_or_exit, ltl_app
 from .ltl_cli import fail as _fail
 from .ltl_cli import ltl_main as ltl_main  # the `hprl-ltl` entry point (pyproject.toml)
 from .ltl_cli import print_summary as _print_summary
@@ -30,15 +29,7 @@ from .ltl_cli import write_module as _write_module
 
 # ---------------------------------------------------------------------------------------
 
-app = typer.Typer(
-    name="hprl",
-    help="Hierarchical program-triggered RL with LTL safety shields.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-    context_settings=_HELP,
-)
+app = command_group("hprl", "Hierarchical program-triggered RL with LTL safety shields.")
 app.add_typer(ltl_app, name="ltl", help="The hprl-ltl commands: check, monitor, compile.")
 
 
@@ -135,13 +126,7 @@ def main() -> None:
     app()
 
 
-verify_app = typer.Typer(
-    name="hprl-verify",
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-    context_settings=_HELP,
-)
+verify_app = command_group("hprl-verify")
 
 
 @verify_app.command()

@@ -26,18 +26,20 @@ from hprl.ltl import SpecError, classify, load_spec, normal_form
 from hprl.ltl.errors import count, quoted
 from hprl.ltl.spec import Spec, formula_spec, parse_spec_bytes
 
-HELP = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 STDIN = "-"
 
-ltl_app = typer.Typer(
-    name="hprl-ltl",
-    help="Check LTL spec files, monitor traces, generate monitor code.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-    context_settings=HELP,
-)
+
+def command_group(name: str, help: str | None = None) -> typer.Typer:
+    """A command line as hprl's three are made: `-h`, no tracebacks, plain help text
+    (paragraphs rewrapped, never cut mid-phrase); with a `help`, usage when called bare."""
+    return typer.Typer(name=name, help=help, no_args_is_help=help is not None,
+                       add_completion=False, pretty_exceptions_enable=False,
+                       rich_markup_mode=None,
+                       context_settings={"help_option_names": ["-h", "--help"],
+                                         "max_content_width": 100})
+
+
+ltl_app = command_group("hprl-ltl", "Check LTL spec files, monitor traces, generate monitor code.")
 
 
 def _version(value: bool) -> None:
