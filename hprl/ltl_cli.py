@@ -346,11 +346,9 @@ def compile(
     if shield or contracts or shield_properties:
         shielded = _shielded(loaded, _names(shield_properties) or None)
     paths = write_module(loaded, out, state_limit(max_states), shield or bool(shield_properties),
-                         contracts, shielded)
+                         contracts, shielded, svg)
     for path in paths:
         typer.echo(str(path))
-    for dot in (p for p in paths if p.suffix == ".dot") if svg else ():
-        typer.echo(str(_render_svg(dot)))
 
 
 def _shielded(spec: Spec, names: list[str] | None) -> list[str]:
@@ -370,37 +368,43 @@ def _shielded(spec: Spec, names: list[str] | None) -> list[str]:
     return list(chosen.properties)
 
 
-def _render_svg(dot: Path) -> Path:
-    """`dot -Tsvg`, next to the DOT file; exit 2 with dot's first line when it fails."""
-    svg = dot.with_suffix(".svg")
-    done = subprocess.run(["dot", "-Tsvg", str(dot), "-o", str(svg)], capture_output=True,
-                          text=True, check=False, timeout=120)
+def _svg(name: str, dot: str) -> str:
+    """The drawing `dot` (the text of file `name`) as SVG, by Graphviz's `dot`; exit 2
+    with dot's first line when it fails."""
+    done = subprocess.run(["dot", "-Tsvg"], input=dot, capture_output=True, text=True,
+                          check=False, timeout=120)
     if done.returncode:
         first = (done.stderr.strip().splitlines() or ["failed"])[0]
-        raise fail(f"{dot}: error: dot: {first}")
-    return svg
+        raise fail(f"{name}: error: dot: {first}")
+    return done.stdout
 
 
 def write_module(spec: Spec, out: Path, max_states: int, shield: bool = False,
-                 contracts: bool = False, shielded: list[str] | None = None) -> list[Path]:
-    """`hprl.codegen.write`, with output errors naming the output, and the `.dot` files an
-    earlier run wrote for properties the spec no longer has removed."""
-    from hprl.codegen import CodegenError, write
+                 contracts: bool = False, shielded: list[str] | None = None,
+                 svg: bool = False) -> list[Path]:
+    """`hprl.codegen.write` (with `svg`, each DOT drawing rendered too, before anything is
+    written), with output errors naming the output, and the drawings an earlier run wrote
+    for properties the spec no longer has removed."""
+    from hprl.codegen import CodegenError, generate_all
+    from hprl.codegen.emit import write_files
     from hprl.codegen.monitor_module import module_name
 
     if out.exists() and not out.is_dir():
         raise fail(f"{out}: error: output directory is an existing file")
     try:
-        paths = write(spec, out, max_states, shield, contracts, shielded)
+        files = generate_all(spec, max_states, shield, contracts, shielded)
+        if svg:
+            files |= {name.removesuffix(".dot") + ".svg": _svg(name, text)
+                      for name, text in list(files.items()) if name.endswith(".dot")}
+        paths = write_files(files, out)
     except CodegenError as err:
         raise fail(_located(spec.file, str(err))) from None
     except OSError as err:
         where = f" ({err.filename})" if err.filename and str(err.filename) != str(out) else ""
         raise fail(f"{out}: error: cannot write: {err.strerror or err}{where}") from None
-    stale = set(out.glob(f"{module_name(spec)}.*.dot")) - set(paths)
-    for path in sorted(stale):
+    drawings = {*out.glob(f"{module_name(spec)}.*.dot"), *out.glob(f"{module_name(spec)}.*.svg")}
+    for path in sorted(drawings - set(paths)):
         path.unlink()
-        path.with_suffix(".svg").unlink(missing_ok=True)
     return paths
 
 
