@@ -187,7 +187,7 @@ def _complementary(a: Formula, b: Formula) -> bool:
 
 
 def normal_form(f: Formula) -> Formula:
-    """What `hprl-ltl check` prints: simplified negation normal form."""
+    """What `hprl-ltl check --nnf` prints: simplified negation normal form."""
     return simplify(nnf(simplify(f)))
 
 
