@@ -232,6 +232,12 @@ def test_shield_refusal_names_the_spec_once(tmp_path: Path) -> None:
     line = one_error(code, out, err)
     assert line.startswith(f"{spec}: error: no shield: no shield can enforce p: ")
     assert line.count(str(spec)) == 1
+    spec.write_text("signal a : bool\ncontrol brake : float [0, 1]\n"
+                    "property p : G(a -> brake == 1.0)\nsafe p : brake = 0.5\n")
+    code, out, err = ltl("compile", str(spec), "--shield", "-o", str(tmp_path / "o"))
+    assert one_error(code, out, err) == (f"{spec}:4: error: no shield: safe p: brake = 0.5 "
+                                         "can leave brake == 1.0 false, which p forbids in its "
+                                         "monitor state 0 when a")
 
 
 def test_compile_svg_needs_dot(files: dict[str, str], tmp_path: Path) -> None:
