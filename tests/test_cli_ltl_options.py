@@ -156,11 +156,13 @@ def test_monitor_property_ignore_columns_and_tsv(files: dict[str, str]) -> None:
     assert code == 1 and "  answer      violated   decided at step 3" in out
 
 
-def test_monitor_trace_from_stdin(files: dict[str, str]) -> None:
+def test_monitor_spec_or_trace_from_stdin(files: dict[str, str]) -> None:
     rows = [json.dumps({"a": bool(i % 2), "b": True}) for i in range(3)]
     code, out, _ = ltl("monitor", "-f", "G(a -> X b)", "-", "--format", "jsonl",
                        stdin="\n".join(rows) + "\n")
     assert code == 0 and out.startswith("-: 3 steps, 1 property, 0 violated")
+    code, out, _ = ltl("monitor", "-", files["csv"], "--ignore-columns", "time", stdin=SPEC)
+    assert code == 1 and "  answer      violated   decided at step 3" in out  # the spec
     code, out, err = ltl("monitor", "-f", "G(a -> X b)", "-", stdin="a,b\n1,maybe\n")
     assert one_error(code, out, err) == ("-: line 2 (step 0), column 'b': expected bool "
                                          "(true/false/1/0), got 'maybe'")
