@@ -91,15 +91,25 @@ def _sources(specs: list[Path], formulas: list[str]) -> list[tuple[str, Callable
     return out
 
 
+def _every_spec(specs: list[Path], formulas: list[str]) -> list[Spec]:
+    """Every spec named (files, `-`, the `-f` formulas), or exit 2 with every error of
+    every one of them."""
+    loaded, errors = [], []
+    for _, load in _sources(specs, formulas):
+        try:
+            loaded.append(load())
+        except SpecError as err:
+            errors.append(err.render())
+    if errors:
+        raise fail("\n".join(errors))
+    return loaded
+
+
 def _one_spec(specs: list[Path], formulas: list[str]) -> Spec:
-    """The one spec (a file, `-` or the `-f` formulas) of `monitor` and `compile`."""
-    sources = _sources(specs, formulas)
-    if len(sources) > 1:
+    """The one spec (a file, `-` or the `-f` formulas) of `monitor`."""
+    if len(_sources(specs, formulas)) > 1:
         raise fail("error: give one spec: a spec file, `-`, or -f FORMULA (repeatable)")
-    try:
-        return sources[0][1]()
-    except SpecError as err:
-        raise fail(err.render()) from None
+    return _every_spec(specs, formulas)[0]
 
 
 SpecsArg = Annotated[list[Path] | None, typer.Argument(
@@ -250,6 +260,8 @@ def monitor(
     if not traces:
         raise fail("error: no trace: monitor takes a SPEC and a TRACE (or -f FORMULA and a "
                    "TRACE)")
+    if formulas and any(p.suffix == ".ltl" for p in traces):
+        raise fail("error: give one spec: a spec file, `-`, or -f FORMULA (repeatable)")
     if steps and len(traces) > 1:
         raise fail("error: --steps takes one trace")
     if sum(str(p) == STDIN for p in given) > 1:
@@ -337,18 +349,25 @@ def compile(
 ) -> None:
     """Generate monitor modules, DOT drawings and the shield.
 
-    Writes a standalone Python monitor module and a DOT drawing per property; with
-    --shield the Nagini-annotated shield of the safety properties."""
-    loaded = _with_properties(_one_spec(specs or [], formulas or []), "compile")
+    Writes, for each spec, a standalone Python monitor module and a DOT drawing per
+    property; with --shield the Nagini-annotated shield of its safety properties."""
+    from hprl.codegen.monitor_module import module_name
+
+    every = [_with_properties(s, "compile") for s in _every_spec(specs or [], formulas or [])]
     if svg and shutil.which("dot") is None:
         raise fail("error: --svg needs Graphviz's `dot` on PATH (install graphviz)")
-    shielded = None
-    if shield or contracts or shield_properties:
-        shielded = _shielded(loaded, _names(shield_properties) or None)
-    paths = write_module(loaded, out, state_limit(max_states), shield or bool(shield_properties),
-                         contracts, shielded, svg)
-    for path in paths:
-        typer.echo(str(path))
+    names = [module_name(s) for s in every]
+    for loaded, name in zip(every, names, strict=True):
+        if names.count(name) > 1:
+            raise fail(f"{loaded.file}: error: another spec of this call also writes {name}.py "
+                       "(compile them into separate folders)")
+    for loaded in every:
+        shielded = None
+        if shield or contracts or shield_properties:
+            shielded = _shielded(loaded, _names(shield_properties) or None)
+        for path in write_module(loaded, out, state_limit(max_states),
+                                 shield or bool(shield_properties), contracts, shielded, svg):
+            typer.echo(str(path))
 
 
 def _shielded(spec: Spec, names: list[str] | None) -> list[str]:

@@ -179,7 +179,10 @@ def test_monitor_spec_or_trace_from_stdin(files: dict[str, str]) -> None:
     (["monitor", "-", "-"], "error: `-` (stdin) can be read once per call"),
     (["monitor", "-f", "G a", "-", "--format", "xls"], "error: --format 'xls': expected csv, "
      "tsv, jsonl or parquet"),
-    (["compile", "SPEC", "-f", "G a"], "error: give one spec: a spec file, `-`, or -f FORMULA"),
+    (["monitor", "SPEC", "-f", "G a", "CSV"], "error: give one spec: a spec file, `-`, or -f "
+     "FORMULA"),
+    (["compile", "SPEC", "SPEC"], "<SPEC>: error: another spec of this call also writes "
+     "s_monitor.py"),
     (["compile", "SPEC", "--shield-properties", "once_a"], "<SPEC>: error: no shield: property "
      "'once_a' is not a safety property"),
     (["compile", "SPEC", "--shield-properties", "answer,nope"], "<SPEC>: error: no property "
@@ -220,11 +223,18 @@ def test_compile_shield_leaves_liveness_to_the_monitors(files: dict[str, str]) -
                        properties=["brake_on_a"]).game.properties == ("brake_on_a",)
 
 
-def test_compile_formula(tmp_path: Path) -> None:
-    code, out, _ = ltl("compile", "-f", "G(a -> X b)", "-o", str(tmp_path))
+def test_compile_formula_and_several_specs(files: dict[str, str], tmp_path: Path) -> None:
+    code, out, _ = ltl("compile", "-f", "G(a -> X b)", files["spec"], DRIVING, "-o",
+                       str(tmp_path))
     assert code == 0
-    assert sorted(Path(p).name for p in out.splitlines()) == ["formula_monitor.f1.dot",
-                                                               "formula_monitor.py"]
+    assert sorted(Path(p).name for p in out.splitlines() if p.endswith(".py")) == [
+        "driving_monitor.py", "formula_monitor.py", "s_monitor.py"]
+    assert "formula_monitor.f1.dot" in out
+    bad = tmp_path / "bad.ltl"
+    bad.write_text("signal a : bool\nproperty p : G(a => a)\n")
+    code, out, err = ltl("compile", files["spec"], str(bad), "-o", str(tmp_path / "new"))
+    assert (code, out) == (2, "") and err.startswith(f"{bad}:2:18: error: unexpected '=>'")
+    assert not (tmp_path / "new").exists()  # one bad spec: nothing written
 
 
 def test_shield_refusal_names_the_spec_once(tmp_path: Path) -> None:
