@@ -22,6 +22,8 @@ the whole automaton.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable, Hashable, Iterable, Iterator
+from typing import TypeVar
 
 from hprl.ltl.errors import HprlError
 from hprl.ltl.formula import Formula, Not
@@ -29,16 +31,18 @@ from hprl.ltl.formula import Formula, Not
 from .automaton import MAX_ATOMS, Automaton, Verdict, order_edges
 from .graph import sccs
 from .guards import Guard, Guards
-from .tableau import Tableau, build_tableau, core
+from .tableau import Edge, StateLimitError, Tableau, build_tableau, core
 
 DEFAULT_MAX_STATES = 10_000
+EDGES_PER_STATE = 10
+"""With a state limit N, the construction also stops past N * EDGES_PER_STATE edges (of
+the tableau, of the product, of the monitor), so that it gives up within seconds even
+where a single state has thousands of successors."""
 
 Node = tuple[int, int]  # (tableau state, past carries)
 Key = tuple[int, frozenset[int], frozenset[int]]  # (carries, φ states, ¬φ states)
+N = TypeVar("N", bound=Hashable)
 
-
-class StateLimitError(HprlError, ValueError):
-    """The whole automaton would exceed the state limit (the message says which part)."""
 
 
 class AtomLimitError(HprlError, ValueError):
@@ -57,16 +61,25 @@ class Explorer:
     """The product, its emptiness and the subset construction, each computed on demand
     and memoised; `build_automaton` and `OnTheFly` drive it."""
 
-    def __init__(self, f: Formula) -> None:
+    def __init__(self, f: Formula, max_states: int | None = None) -> None:
         self.formula = f
         self.atoms = formula_atoms(f)
-        self.tab: Tableau = build_tableau((core(f), core(Not(f))), self.atoms)
+        self.max_edges = None if max_states is None else max_states * EDGES_PER_STATE
+        self.edges_used = 0
+        self.tab: Tableau = build_tableau((core(f), core(Not(f))), self.atoms, self.max_edges)
         self.g = Guards(len(self.atoms))
         self._past: dict[int, tuple[list[int], list[tuple[int, int]]]] = {}
         self._product: dict[Node, list[tuple[int, Node, int]]] = {}
         self._targets: dict[Node, list[tuple[Node, int]]] = {}
+        self._minimal_memo: dict[frozenset[int], frozenset[int]] = {}
         self.alive: set[Node] = set()
         self.dead: set[Node] = set()
+
+    def _spend(self, edges: int, what: str) -> None:
+        """Count `edges` more against the edge budget (none for the on-the-fly monitor)."""
+        self.edges_used += edges
+        if self.max_edges is not None and self.edges_used > self.max_edges:
+            raise StateLimitError(f"the {what} needs more than {self.max_edges} edges")
 
     # -- the product with the past tracker -------------------------------------------
 
@@ -110,6 +123,7 @@ class Explorer:
                 part = g.conj(guard, region)
                 if part != g.false:
                     out.append((part, (e.target, nb), e.marks))
+        self._spend(len(out), "tableau product")
         self._product[node] = out
         return out
 
@@ -133,28 +147,29 @@ class Explorer:
         roots = [(q, self.tab.tracker.initial) for q in self.tab.initials]
         seen: set[Node] = set()
 
-        def successors(node: Node) -> list[Node]:
+        def targets(node: Node) -> list[tuple[Node, int]]:
             seen.add(node)
             if len(seen) > max_nodes:
                 raise StateLimitError(f"the tableau product needs more than {max_nodes} "
                                       "nodes")
-            return [t for t, _ in self.product_targets(node)]
+            return self.product_targets(node)
 
-        all_marks = self.tab.all_marks
-        for scc in sccs(roots, successors):
-            members = set(scc)
-            marks, internal, exits = 0, False, False
-            for v in scc:
-                for t, m in self.product_targets(v):
-                    if t in members:
-                        internal = True
-                        marks |= m
-                    elif t in self.alive:
-                        exits = True
-            if exits or (internal and marks == all_marks):
-                self.alive |= members
-            else:
-                self.dead |= members
+        decide(roots, targets, self.tab.all_marks, self.alive, self.dead)
+
+    def constant_targets(self, letter: int) -> Callable[[Node], list[tuple[Node, int]]]:
+        """The product's edges on `letter` alone: for deciding which nodes accept letter^ω."""
+        def targets(node: Node) -> list[tuple[Node, int]]:
+            q, bits = node
+            values, nb = self.tab.tracker.step(bits, letter)
+            return [((e.target, nb), e.marks) for e in self._enabled(q, letter, values)]
+
+        return targets
+
+    def _enabled(self, q: int, letter: int, values: int) -> Iterator[Edge]:
+        """The tableau edges out of `q` on one letter whose past atoms have `values`."""
+        for e in self.tab.edges(q):
+            if letter & (e.pos | e.neg) == e.pos and values & (e.ppos | e.pneg) == e.ppos:
+                yield e
 
     def is_alive(self, node: Node) -> bool:
         """On-the-fly emptiness (Couvreur's SCC algorithm for generalised Büchi): stops as
@@ -215,10 +230,15 @@ class Explorer:
                 frozenset({neg} if self.is_alive((neg, bits)) else ()))
 
     def _minimal(self, states: set[int]) -> frozenset[int]:
-        """Drop the states another state of the set subsumes."""
-        tab = self.tab
-        return frozenset(q for q in states
-                         if not any(p != q and tab.subsumes(p, q) for p in states))
+        """Drop the states another state of the set subsumes (memoised: the same sets
+        recur in many blocks)."""
+        key = frozenset(states)
+        hit = self._minimal_memo.get(key)
+        if hit is None:
+            tab = self.tab
+            hit = self._minimal_memo[key] = frozenset(
+                q for q in key if not any(p != q and tab.subsumes(p, q) for p in key))
+        return hit
 
     def successors(self, key: Key) -> list[tuple[int, Key]]:
         """The partition of the letters by successor: (guard, successor key) pairs."""
@@ -248,6 +268,7 @@ class Explorer:
                         split.append((yes, (*members, *targets)))
                     if no != g.false:
                         split.append((no, members))
+                self._spend(len(split) - len(blocks), "monitor")
                 blocks = split
             for b, members in blocks:
                 out.append((b, (nb, self._minimal({t for h, t in members if h == 0}),
@@ -261,12 +282,57 @@ class Explorer:
         halves: tuple[set[int], set[int]] = (set(), set())
         for half, group in ((0, phi), (1, neg)):
             for q in group:
-                for e in self.tab.edges(q):
-                    if (letter & (e.pos | e.neg) == e.pos
-                            and values & (e.ppos | e.pneg) == e.ppos
-                            and e.target not in halves[half] and self.is_alive((e.target, nb))):
+                for e in self._enabled(q, letter, values):
+                    if e.target not in halves[half] and self.is_alive((e.target, nb)):
                         halves[half].add(e.target)
         return nb, self._minimal(halves[0]), self._minimal(halves[1])
+
+    def explore(self, max_states: int) -> tuple[list[Key], list[list[tuple[int, int]]]]:
+        """Every reachable monitor state (the initial first) and its (guard, successor
+        index) edges; `StateLimitError` past `max_states` states."""
+        self.compute_alive(max_states)
+        start = self.initial_key()
+        index = {start: 0}
+        keys = [start]
+        edges: list[list[tuple[int, int]]] = []
+        while len(edges) < len(keys):
+            out = []
+            for guard, nxt in self.successors(keys[len(edges)]):
+                if nxt not in index:
+                    if len(keys) >= max_states:
+                        raise StateLimitError(f"the monitor needs more than {max_states} "
+                                              "states")
+                    index[nxt] = len(keys)
+                    keys.append(nxt)
+                out.append((guard, index[nxt]))
+            edges.append(out)
+        return keys, edges
+
+
+def decide(roots: Iterable[N], targets: Callable[[N], list[tuple[N, int]]], all_marks: int,
+           alive: set[N], dead: set[N]) -> None:
+    """Put every node reachable from `roots` in `alive` (an accepting cycle — one whose
+    edges carry every mark of `all_marks` — is reachable from it) or in `dead`; nodes
+    already in either are taken as decided. Tarjan, sinks first."""
+    def successors(v: N) -> list[N]:
+        return [] if v in alive or v in dead else [t for t, _ in targets(v)]
+
+    for scc in sccs(roots, successors):
+        members = set(scc)
+        if members <= alive or members <= dead:
+            continue
+        marks, internal, exits = 0, False, False
+        for v in scc:
+            for t, m in targets(v):
+                if t in members:
+                    internal = True
+                    marks |= m
+                elif t in alive:
+                    exits = True
+        if exits or (internal and marks == all_marks):
+            alive |= members
+        else:
+            dead |= members
 
 
 def verdict_of(key: Key) -> Verdict:
@@ -278,23 +344,10 @@ def build_automaton(f: Formula, max_states: int = DEFAULT_MAX_STATES) -> Automat
     """The minimal LTL3 monitor of `f`; atoms are read by their `atom_key`.
 
     Raises `StateLimitError` when the construction needs more than `max_states` monitor
-    states (or product nodes): such a formula is still monitored exactly by `OnTheFly`."""
-    ex = Explorer(f)
-    ex.compute_alive(max_states)
-    start = ex.initial_key()
-    index = {start: 0}
-    keys = [start]
-    edges: list[list[tuple[int, int]]] = []
-    while len(edges) < len(keys):
-        out = []
-        for guard, nxt in ex.successors(keys[len(edges)]):
-            if nxt not in index:
-                if len(keys) >= max_states:
-                    raise StateLimitError(f"the monitor needs more than {max_states} states")
-                index[nxt] = len(keys)
-                keys.append(nxt)
-            out.append((guard, index[nxt]))
-        edges.append(out)
+    states (or product nodes, or `EDGES_PER_STATE` times as many edges): such a formula is
+    still monitored exactly by `OnTheFly`."""
+    ex = Explorer(f, max_states)
+    keys, edges = ex.explore(max_states)
     table, verdicts = _minimise(ex.g, edges, [verdict_of(k) for k in keys])
     return Automaton(str(f), ex.atoms, 0, table, verdicts)
 

@@ -65,19 +65,23 @@ class Guards:
         self.vars: list[int] = [self.bdd.var(name) for name in self._names]
         self.true: int = self.bdd.true
         self.false: int = self.bdd.false
+        self._ite = self.bdd._ite
 
     # the `Algebra` protocol of `tableau.PastTracker.evaluate`
     def const(self, value: bool) -> int:
         return self.true if value else self.false
 
+    # straight to the memoised if-then-else of dd 0.6 (pinned): `apply` re-checks its
+    # arguments and enters a reordering context on every call, most of the cost of a
+    # small operation; reordering is off, so the result is the same node
     def neg(self, a: int) -> int:
-        return int(self.bdd.apply("not", a))
+        return -a  # complemented edges
 
     def conj(self, a: int, b: int) -> int:
-        return int(self.bdd.apply("and", a, b))
+        return int(self._ite(a, b, self.false))
 
     def disj(self, a: int, b: int) -> int:
-        return int(self.bdd.apply("or", a, b))
+        return int(self._ite(a, self.true, b))
 
     def disj_all(self, items: Iterable[int]) -> int:
         u = self.false

@@ -26,11 +26,16 @@ from functools import lru_cache
 from itertools import combinations
 from typing import Protocol, TypeVar
 
+from hprl.ltl.errors import HprlError
 from hprl.ltl.formula import FALSE, TRUE, And, Formula, Op, Or, R, S, T, U, make
 from hprl.ltl.transform import nnf
 
 _PAST_CORE = frozenset({Op.Y, Op.Z, Op.S, Op.T})
 B = TypeVar("B")
+
+
+class StateLimitError(HprlError, ValueError):
+    """The whole automaton would exceed the state limit (the message says which part)."""
 
 
 @lru_cache(maxsize=1 << 14)
@@ -198,8 +203,13 @@ class Tableau:
     language inclusion L(q) ⊆ L(p): more obligations and fewer commitments only restrict.
     """
 
-    def __init__(self, roots: Iterable[Formula], atoms: tuple[str, ...]) -> None:
+    def __init__(self, roots: Iterable[Formula], atoms: tuple[str, ...],
+                 max_edges: int | None = None) -> None:
         self.roots = tuple(roots)
+        # a budget on all covers expanded (None: unbounded, the on-the-fly monitor): one
+        # state of a wide conjunction can have 2^k covers, so it is checked per cover
+        self.max_edges = max_edges
+        self.expanded = 0
         self.atoms = atoms
         self.atom_index = {a: i for i, a in enumerate(atoms)}
         closure: list[Formula] = []
@@ -250,15 +260,14 @@ class Tableau:
         if hit is not None:
             return hit
         obligations, committed, first = self.keys[q]
-        out: list[Edge] = []
+        out: dict[Edge, None] = {}  # ordered, and duplicates found by hash
         for k in self.commit_sets:
             for c in self._covers(obligations | k):
                 if not c.yreq <= committed or not (first or c.zreq <= committed):
                     continue
                 target = self.state_of((c.nxt, k, False))
-                e = Edge(c.pos, c.neg, c.ppos, c.pneg, target, self.all_marks & ~c.postponed)
-                if e not in out:
-                    out.append(e)
+                out[Edge(c.pos, c.neg, c.ppos, c.pneg, target,
+                         self.all_marks & ~c.postponed)] = None
         self._edges[q] = edges = tuple(out)
         return edges
 
@@ -332,11 +341,17 @@ class Tableau:
                     stack.append((a_pend, done, pos, neg, ppos, pneg, a_nxt, a_y, a_z, a_post))
             if not dead:
                 result.append(_Cover(pos, neg, ppos, pneg, nxt, yreq, zreq, post))
+                self.expanded += 1
+                if self.max_edges is not None and self.expanded > self.max_edges:
+                    raise StateLimitError(f"the tableau needs more than {self.max_edges} "
+                                          "edges")
         if remember:
             self.cover_memo[obligations] = result
         return result
 
 
-def build_tableau(roots: Iterable[Formula], atoms: tuple[str, ...]) -> Tableau:
-    """The (lazy) tableau of each root (already in `core` form) over the given real atoms."""
-    return Tableau(roots, atoms)
+def build_tableau(roots: Iterable[Formula], atoms: tuple[str, ...],
+                  max_edges: int | None = None) -> Tableau:
+    """The (lazy) tableau of each root (already in `core` form) over the given real atoms;
+    `StateLimitError` once it has expanded more than `max_edges` edges."""
+    return Tableau(roots, atoms, max_edges)
