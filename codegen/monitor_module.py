@@ -1,10 +1,14 @@
 """Standalone Python monitor modules from a spec (`hprl-ltl compile`).
 
-The module holds each property's minimal automaton and a class whose `step(<signals>)`
-evaluates the property's atoms inline: up to 8 atoms one lookup in a flat transition
-tuple, above that the state's decision diagram as nested conditionals. It runs without
-hprl at a few million steps per second. The output depends only on the spec (no time
-stamps), so it is byte-for-byte reproducible.
+The module is built from the machine the library monitors with (`machine_of`): each
+property's minimal automaton, or, where the property is a conjunction whose verdict is
+exactly that of a product (`hprl.monitors.product`), one automaton per part and a class
+that steps them all and combines their verdicts. A part's `step(<signals>)` evaluates its
+atoms inline: up to 8 atoms one lookup in a flat transition tuple, above that the state's
+decision diagram as nested conditionals. It runs without hprl at a few million steps per
+second. A part the construction cannot build within `max_states` (one the library would
+monitor on the fly) is refused with the reason. The output depends only on the spec (no
+time stamps), so it is byte-for-byte reproducible.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from hprl.ltl.formula import Formula
 from hprl.ltl.interpret import Interpreter
 from hprl.ltl.spec import Spec
 from hprl.monitors import (
@@ -22,6 +27,7 @@ from hprl.monitors import (
     automaton_of,
 )
 from hprl.monitors.automaton import DENSE_ATOMS
+from hprl.monitors.monitor import product_parts
 from hprl.monitors.signals import signals_used
 
 from .emit import CodegenError, identifier, source_of
@@ -51,20 +57,75 @@ def _tuple(items: list[str], indent: str = "    ", width: int = 96) -> str:
     return "(\n" + "\n".join(lines) + "\n)"
 
 
-def _property_source(spec: Spec, name: str, auto: Automaton, emit: Interpreter[str]) -> str:
-    cls = identifier(name)
-    prop = spec.properties[name]
-    params = signals_used(spec, [prop.formula])
+Part = tuple[Formula, Automaton]
+
+
+def _signature(spec: Spec, formula: Formula) -> tuple[list[str], str, str]:
+    """The signals a formula reads, its `step` parameters, and its `step_row` arguments."""
+    params = signals_used(spec, [formula])
     for p in params:
         identifier(p)
+    signature = "".join(f", {p}: {_PY_TYPE[spec.signals[p].type.kind]}" for p in params)
+    return params, signature, ", ".join(f"row[{p!r}]" for p in params)
+
+
+def _property_source(spec: Spec, name: str, parts: list[Part], emit: Interpreter[str]) -> str:
+    cls = identifier(name)
+    if len(parts) == 1:
+        return _automaton_source(spec, cls, f"Monitor of property {name!r}", parts[0], emit)
+    prop = spec.properties[name]
+    params, signature, row_args = _signature(spec, prop.formula)
+    atoms = tuple(sorted({a for _, auto in parts for a in auto.atoms}))
+    k = len(parts)
+    sources = [_automaton_source(spec, f"_{cls}_{i}", f"Part {i} of property {name!r}",
+                                 part, emit) for i, part in enumerate(parts)]
+    calls = []
+    for i, (f, _) in enumerate(parts):
+        args = ", ".join(signals_used(spec, [f]))
+        calls.append(f"self._{i}.step({args})")
+    init = "\n".join(f"        self._{i} = _{cls}_{i}()" for i in range(k))
+    reset = "\n".join(f"        self._{i}.reset()" for i in range(k))
+    verdicts = ", ".join(f"self._{i}.verdict" for i in range(k))
+    steps = ",\n                         ".join(calls)
+    return "".join(sources) + f'''
+
+class {cls}:
+    """Monitor of property {name!r}: the product of its {k} parts' monitors, whose
+    verdicts combine exactly (violated if a part is, satisfied if all are)."""
+
+    FORMULA = {str(prop.formula)!r}
+    ATOMS = {atoms!r}
+    SIGNALS = {tuple(params)!r}
+    __slots__ = {tuple(f"_{i}" for i in range(k))!r}
+
+    def __init__(self) -> None:
+{init}
+
+    def reset(self) -> None:
+{reset}
+
+    @property
+    def verdict(self) -> str:
+        return _combine(({verdicts},))
+
+    def step(self{signature}) -> str:
+        return _combine(({steps},))
+
+    def step_row(self, row: dict[str, object]) -> str:
+        return self.step({row_args})  # type: ignore[arg-type]
+'''
+
+
+def _automaton_source(spec: Spec, cls: str, doc: str, part: Part,
+                      emit: Interpreter[str]) -> str:
+    formula, auto = part
+    params, signature, row_args = _signature(spec, formula)
     verdict_names = [v.name for v in auto.verdicts]
     n = len(auto.atoms)
     atom_src = []
     for key in auto.atoms:
-        atom = next(a for a in prop.formula.atoms() if a.atom_key == key)
+        atom = next(a for a in formula.atoms() if a.atom_key == key)
         atom_src.append(emit.formula(atom))
-    signature = "".join(f", {p}: {_PY_TYPE[spec.signals[p].type.kind]}" for p in params)
-    row_args = ", ".join(f"row[{p!r}]" for p in params)
     if n <= DENSE_ATOMS:
         flat = [str(t) for row in auto.transitions for t in row]
         terms = [src if i == 0 else f"({src} << {i})" for i, src in enumerate(atom_src)]
@@ -95,9 +156,9 @@ _VERDICT_{cls} = {_tuple(verdict_names)}
 {tables}
 
 class {cls}:
-    """Monitor of property {name!r}; `FORMULA` is its text, `ATOMS` its letter bits."""
+    """{doc}; `FORMULA` is its text, `ATOMS` its letter bits."""
 
-    FORMULA = {str(prop.formula)!r}
+    FORMULA = {str(formula)!r}
     ATOMS = {auto.atoms!r}
     SIGNALS = {tuple(params)!r}
     __slots__ = ("state",)
@@ -142,13 +203,8 @@ def generate(spec: Spec, max_states: int = DEFAULT_MAX_STATES) -> dict[str, str]
     emit = source_of(spec)
     if not re.fullmatch(r"[0-9a-f]{64}", spec.sha256):
         raise CodegenError("spec has no sha256")
-    automata = {}
-    for name, p in spec.properties.items():
-        try:
-            automata[name] = automaton_of(p.formula, max_states)
-        except StateLimitError as err:
-            raise CodegenError(f"property {name!r}: {err}; a generated module needs the whole "
-                               "automaton (raise --max-states)") from None
+    machines = {name: _parts(name, p.formula, max_states)
+                for name, p in spec.properties.items()}
     signals = [identifier(s) for s in spec.signals]
     head = f'''"""Exact LTL3 runtime monitors for the properties of a spec, generated by
 `hprl-ltl compile` from a spec file with sha256 {spec.sha256}.
@@ -166,8 +222,11 @@ PENDING = "pending"
 SOURCE_SHA256 = {spec.sha256!r}
 SIGNALS = {_tuple([repr(s) for s in signals])}
 '''
-    body = "".join(_property_source(spec, name, auto, emit) for name, auto in automata.items())
-    names = ", ".join(f"{n!r}: {n}" for n in automata)
+    if any(len(parts) > 1 for parts in machines.values()):
+        head += _COMBINE
+    body = "".join(_property_source(spec, name, parts, emit)
+                   for name, parts in machines.items())
+    names = ", ".join(f"{n!r}: {n}" for n in machines)
     tail = f'''
 
 PROPERTIES = {{{names}}}
@@ -178,6 +237,32 @@ def monitors() -> dict[str, object]:
     return {{name: cls() for name, cls in PROPERTIES.items()}}
 '''
     files = {f"{mod}.py": head + body + tail}
-    for name, auto in automata.items():
-        files[f"{mod}.{name}.dot"] = auto.to_dot(name)
+    for name, parts in machines.items():  # a product: one graph per part, in one file
+        files[f"{mod}.{name}.dot"] = "".join(
+            auto.to_dot(name if len(parts) == 1 else f"{name}_{i}")
+            for i, (_, auto) in enumerate(parts))
     return files
+
+
+def _parts(name: str, formula: Formula, max_states: int) -> list[Part]:
+    """The property's parts (one: the whole formula) with their minimal automata."""
+    parts = product_parts(formula, max_states)
+    out = []
+    for i, f in enumerate(parts):
+        try:
+            out.append((f, automaton_of(f, max_states)))
+        except StateLimitError as err:
+            which = f" (part {i} of {len(parts)}: {f})" if len(parts) > 1 else ""
+            raise CodegenError(f"property {name!r}{which}: {err}; a generated module needs "
+                               "the whole automaton (raise --max-states)") from None
+    return out
+
+
+_COMBINE = '''
+
+def _combine(verdicts: tuple[str, ...]) -> str:
+    """The verdict of a product property from its parts' verdicts."""
+    if VIOLATED in verdicts:
+        return VIOLATED
+    return SATISFIED if all(v == SATISFIED for v in verdicts) else PENDING
+'''

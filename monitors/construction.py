@@ -31,13 +31,17 @@ from hprl.ltl.formula import Formula, Not
 from .automaton import MAX_ATOMS, Automaton, Verdict, order_edges
 from .graph import sccs
 from .guards import Guard, Guards
-from .tableau import Edge, StateLimitError, Tableau, build_tableau, core
+from .tableau import (
+    EDGES_PER_STATE,
+    Edge,
+    Tableau,
+    build_tableau,
+    core,
+    edge_limit_error,
+)
+from .tableau import StateLimitError as StateLimitError
 
 DEFAULT_MAX_STATES = 10_000
-EDGES_PER_STATE = 10
-"""With a state limit N, the construction also stops past N * EDGES_PER_STATE edges (of
-the tableau, of the product, of the monitor), so that it gives up within seconds even
-where a single state has thousands of successors."""
 
 Node = tuple[int, int]  # (tableau state, past carries)
 Key = tuple[int, frozenset[int], frozenset[int]]  # (carries, φ states, ¬φ states)
@@ -79,7 +83,7 @@ class Explorer:
         """Count `edges` more against the edge budget (none for the on-the-fly monitor)."""
         self.edges_used += edges
         if self.max_edges is not None and self.edges_used > self.max_edges:
-            raise StateLimitError(f"the {what} needs more than {self.max_edges} edges")
+            raise edge_limit_error(what, self.max_edges)
 
     # -- the product with the past tracker -------------------------------------------
 

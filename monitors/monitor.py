@@ -1,8 +1,10 @@
 """Online monitors: one formula (`Monitor`) or every property of a spec (`SpecMonitor`).
 
-A monitor steps the formula's minimal automaton when it has at most `max_states` states,
-else an `OnTheFly` machine that builds states as the trace reaches them; the verdicts
-are the same exact LTL3 verdicts either way.
+A monitor steps the product of its parts' machines where the formula is a conjunction
+whose verdict is exactly that of a product (`hprl.monitors.product`); a part, or the
+whole formula, is its minimal automaton when the construction fits `max_states`, else an
+`OnTheFly` machine that builds states as the trace reaches them. The verdicts are the
+same exact LTL3 verdicts whichever way is taken.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from hprl.ltl.spec import Spec
 
 from .automaton import DENSE_ATOMS, Automaton, Verdict, check_letter, encode, pack
 from .construction import DEFAULT_MAX_STATES, OnTheFly, StateLimitError, build_automaton
-from .product import Machine, Product, components
+from .product import Machine, Product, components, shared_split
 from .signals import AtomEvaluator, SignalError, check_row, signals_used
 
 
@@ -37,13 +39,27 @@ def automaton_of(f: Formula, max_states: int = DEFAULT_MAX_STATES) -> Automaton:
     return out
 
 
+def product_parts(f: Formula, max_states: int = DEFAULT_MAX_STATES) -> list[Formula]:
+    """The parts whose monitors' product is exactly the monitor of `f`: its atom-disjoint
+    components, each split into its conjuncts where they have a common constant witness;
+    `[f]` when nothing splits."""
+    out: list[Formula] = []
+    for part in components(f):
+        out += shared_split(part, max_states) or [part]
+    return out
+
+
 def machine_of(f: Formula, max_states: int = DEFAULT_MAX_STATES) -> Machine:
-    """What a monitor of `f` steps: for a conjunction of parts over disjoint atoms, the
-    product of the parts' machines; else the minimal automaton if it fits `max_states`,
-    else a fresh on-the-fly machine."""
-    parts = components(f)
+    """What a monitor of `f` steps: the product of its parts' machines (`product_parts`),
+    each — or `f` itself, when nothing splits — the minimal automaton if the construction
+    fits `max_states`, else a fresh on-the-fly machine."""
+    parts = product_parts(f, max_states)
     if len(parts) > 1:
-        return Product(f, [machine_of(p, max_states) for p in parts])
+        return Product(f, [_single(p, max_states) for p in parts])
+    return _single(f, max_states)
+
+
+def _single(f: Formula, max_states: int) -> Automaton | OnTheFly:
     out = _explicit(f, max_states)
     return OnTheFly(f) if isinstance(out, StateLimitError) else out
 

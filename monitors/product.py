@@ -1,30 +1,48 @@
-"""Monitors of conjunctions whose conjuncts share no atom: the product of their monitors.
+"""Monitors of conjunctions as the product of their conjuncts' monitors, where that is exact.
 
-`G(p0 -> X p1) & G(p2 -> X p3) & ...` over 2k atoms has a minimal monitor of 2^k + 1
-states with 2^k successors each — no explicit construction scales. Its conjuncts read
-disjoint atoms, so continuations can be chosen for each independently, and the LTL3
-verdict of the conjunction is exactly: violated if a part is, satisfied if all are,
-pending otherwise. `components` splits a formula that way (top-level `&`, with `G`
-distributed over `&`); `Product` steps the parts' machines side by side.
+The LTL3 verdict of φ1 ∧ … ∧ φk is not in general a function of the conjuncts' verdicts:
+`G(a -> X b) & G(a -> X !b)` is violated after `a` while each conjunct is pending. Two
+cases make it one — violated if a part is, satisfied if all are, pending otherwise
+(`combine`):
+
+- **Disjoint atoms** (`components`). Continuations can be chosen for each part
+  independently, so the conjunction has a good continuation exactly when each part has.
+  `G(p0 -> X p1) & G(p2 -> X p3) & ...` over 2k atoms has a minimal monitor of 2^k + 1
+  states with 2^k successors each; its parts have 3 states.
+- **A common constant witness** (`shared_split`, conjuncts that share atoms). Suppose a
+  letter c is such that, for each conjunct φi and every prefix u that φi does not
+  violate, u c^ω satisfies φi. Then at a prefix no conjunct violates, u c^ω satisfies all
+  of them: the conjunction is not violated either. And the conjunction is satisfied
+  exactly when all conjuncts are (the continuations satisfying it are the intersection of
+  theirs). So `combine` is exact. The condition is checked per conjunct on its own monitor
+  construction: the monitor state after u holds the live tableau states whose languages
+  make up the continuations of u, so it is "every reachable monitor state that is not
+  violated has a tableau state accepting c^ω" — a lasso search in the finite product of
+  the tableau and the past tracker restricted to the letter c (`Explorer.constant_targets`).
+  The all-false and the all-true letter are tried: `G(p0 -> X p1) & G(p1 -> X p2) & ...`,
+  `G(p0 -> (p0 U p1)) & ...` and `G((p0 S p1) & (p1 S p2) & ...)` have all-true, `G(p0 ->
+  X !p1) & ...` all-false.
+
+`Product` steps the parts' machines side by side.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import lru_cache
 
 import numpy as np
 
 from hprl.ltl.formula import And, Formula, Op, make
 
-from .automaton import Automaton, Verdict
-from .construction import OnTheFly
+from .automaton import DENSE_ATOMS, Automaton, Verdict
+from .construction import Explorer, OnTheFly, StateLimitError, decide
 
 
-def components(f: Formula) -> list[Formula]:
-    """`f` as a conjunction of parts with pairwise disjoint atoms, as many as possible
-    (`[f]` when nothing splits); each part keeps its conjuncts in their order."""
+def conjuncts(f: Formula) -> list[Formula]:
+    """The top-level conjuncts of `f`, in order, with `G` distributed over `&`."""
     todo = [f]
-    conjuncts: list[Formula] = []
+    out: list[Formula] = []
     while todo:  # iterative: a long chain of `&` must not exhaust the stack
         g = todo.pop()
         if g.op is Op.AND:
@@ -32,9 +50,16 @@ def components(f: Formula) -> list[Formula]:
         elif g.op is Op.G and g.left.op is Op.AND:  # G(a & b) == G a & G b
             todo += [make(Op.G, g.left.right), make(Op.G, g.left.left)]
         else:
-            conjuncts.append(g)
+            out.append(g)
+    return out
+
+
+def components(f: Formula) -> list[Formula]:
+    """`f` as a conjunction of parts with pairwise disjoint atoms, as many as possible
+    (`[f]` when nothing splits); each part keeps its conjuncts in their order."""
+    parts_of = conjuncts(f)
     groups: list[tuple[set[str], list[int]]] = []
-    for i, c in enumerate(conjuncts):
+    for i, c in enumerate(parts_of):
         keys = {a.atom_key for a in c.atoms()}
         touching = [grp for grp in groups if grp[0] & keys]
         merged = (keys.union(*(k for k, _ in touching)),
@@ -44,17 +69,52 @@ def components(f: Formula) -> list[Formula]:
         return [f]
     parts = []
     for _, js in sorted(groups, key=lambda grp: grp[1][0]):
-        part = conjuncts[js[0]]
+        part = parts_of[js[0]]
         for j in js[1:]:
-            part = And(part, conjuncts[j])
+            part = And(part, parts_of[j])
         parts.append(part)
     return parts
 
 
+def shared_split(f: Formula, max_states: int) -> list[Formula] | None:
+    """The conjuncts of `f` when they have a common constant witness (the all-false or
+    the all-true letter), so that the product of their monitors is exact; else None
+    (also when a conjunct's own monitor exceeds `max_states`)."""
+    parts = conjuncts(f)
+    if len(parts) < 2:
+        return None
+    for value in (False, True):
+        if all(constant_witness(p, value, max_states) for p in parts):
+            return parts
+    return None
+
+
+@lru_cache(maxsize=1024)
+def constant_witness(f: Formula, value: bool, max_states: int) -> bool:
+    """Whether u c^ω satisfies `f` for every prefix u that `f` does not violate, c the
+    letter with every atom `value`."""
+    ex = Explorer(f, max_states)
+    try:
+        keys, _ = ex.explore(max_states)
+    except StateLimitError:
+        return False
+    letter = (1 << len(ex.atoms)) - 1 if value else 0
+    alive: set[tuple[int, int]] = set()
+    dead: set[tuple[int, int]] = set()
+    roots = [(q, bits) for bits, phi, _ in keys for q in phi]
+    decide(roots, ex.constant_targets(letter), ex.tab.all_marks, alive, dead)
+    return all(any((q, bits) in alive for q in phi) for bits, phi, _ in keys if phi)
+
+
+Step = Callable[[int, int], int]
+
+
 class Product:
-    """The product of machines over disjoint atoms; states are numbered as reached, and
-    the numbering is dropped (but for the initial and the current state) past
-    `cache_states` states, or when a part renumbers its own (an `OnTheFly` flush)."""
+    """The product of machines whose verdicts `combine` exactly (see the module text);
+    their atoms may overlap. States are numbered as reached and each (state, letter)
+    successor is cached; the numbering is dropped (but for the initial and the current
+    state) past `cache_states` states, or when a part renumbers its own (an `OnTheFly`
+    flush)."""
 
     def __init__(self, formula: Formula, parts: Sequence[Machine],
                  cache_states: int = 1 << 16) -> None:
@@ -63,11 +123,16 @@ class Product:
         self.atoms: tuple[str, ...] = tuple(sorted({a for p in self.parts for a in p.atoms}))
         index = {a: i for i, a in enumerate(self.atoms)}
         self._bits = tuple(tuple(index[a] for a in p.atoms) for p in self.parts)
+        self._bytes = tuple(_byte_tables(bits) for bits in self._bits)
+        self._steps = tuple(_stepper(p) for p in self.parts)
+        # only these can renumber their states (a flush) while stepping
+        self._volatile = tuple(j for j, p in enumerate(self.parts) if not isinstance(p, Automaton))
         self.cache_states = cache_states
         self.initial = 0
         self.verdicts: list[Verdict] = []
         self._index: dict[tuple[int, ...], int] = {}
         self._keys: list[tuple[int, ...]] = []
+        self._next: list[dict[int, int]] = []
         self._id(tuple(p.initial for p in self.parts))
 
     @property
@@ -83,6 +148,7 @@ class Product:
         if hit is None:
             hit = self._index[key] = len(self._keys)
             self._keys.append(key)
+            self._next.append({})
             self.verdicts.append(combine([p.verdicts[s] for p, s in zip(self.parts, key,
                                                                          strict=True)]))
         return hit
@@ -90,8 +156,8 @@ class Product:
     def project(self, j: int, letter: int) -> int:
         """Part j's letter: its atoms' bits out of the product's letter."""
         out = 0
-        for i, bit in enumerate(self._bits[j]):
-            out |= (letter >> bit & 1) << i
+        for shift, table in self._bytes[j]:
+            out |= table[letter >> shift & 255]
         return out
 
     def project_word(self, j: int, word: np.ndarray) -> np.ndarray:
@@ -101,20 +167,51 @@ class Product:
         return out
 
     def successor(self, state: int, letter: int) -> int:
-        sizes = [p.num_states for p in self.parts]
-        key = tuple(p.successor(s, self.project(j, letter))
-                    for j, (p, s) in enumerate(zip(self.parts, self._keys[state], strict=True)))
-        renumbered = any(p.num_states < n for p, n in zip(self.parts, sizes, strict=True))
+        hit = self._next[state].get(letter)
+        if hit is not None:
+            return hit
+        sizes = [self.parts[j].num_states for j in self._volatile]
+        key = []
+        for step, tables, s in zip(self._steps, self._bytes, self._keys[state], strict=True):
+            x = 0
+            for shift, table in tables:
+                x |= table[letter >> shift & 255]
+            key.append(step(s, x))
+        renumbered = any(self.parts[j].num_states < n
+                         for j, n in zip(self._volatile, sizes, strict=True))
         if renumbered or len(self._keys) >= self.cache_states:
             self._index.clear()
             self._keys.clear()
+            self._next.clear()
             self.verdicts.clear()  # shared with `Monitor`: cleared in place
             self._id(tuple(p.initial for p in self.parts))
-        return self._id(key)
+            return self._id(tuple(key))
+        hit = self._next[state][letter] = self._id(tuple(key))
+        return hit
+
+
+def _byte_tables(bits: tuple[int, ...]) -> tuple[tuple[int, tuple[int, ...]], ...]:
+    """Projection by bytes: (shift, table) per byte of the product's letter that holds
+    one of `bits`; table[v] is that byte's contribution to the part's letter."""
+    out = []
+    for shift in sorted({b & ~7 for b in bits}):
+        inside = [(i, b - shift) for i, b in enumerate(bits) if b & ~7 == shift]
+        out.append((shift, tuple(sum(1 << i for i, off in inside if v >> off & 1)
+                                 for v in range(256))))
+    return tuple(out)
+
+
+def _stepper(p: Machine) -> Step:
+    """The part's successor function: one flat-table lookup for a small automaton."""
+    if isinstance(p, Automaton) and len(p.atoms) <= DENSE_ATOMS:
+        flat = tuple(t for row in p.transitions for t in row)
+        k = len(p.atoms)
+        return lambda s, x: flat[(s << k) | x]
+    return p.successor
 
 
 def combine(verdicts: Sequence[Verdict]) -> Verdict:
-    """The LTL3 verdict of a conjunction of parts over disjoint atoms."""
+    """The LTL3 verdict of a conjunction whose parts combine exactly (module text)."""
     if Verdict.VIOLATED in verdicts:
         return Verdict.VIOLATED
     if all(v is Verdict.SATISFIED for v in verdicts):

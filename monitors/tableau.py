@@ -38,6 +38,18 @@ class StateLimitError(HprlError, ValueError):
     """The whole automaton would exceed the state limit (the message says which part)."""
 
 
+EDGES_PER_STATE = 10
+"""With a state limit N, the construction also stops past N * EDGES_PER_STATE edges (of
+the tableau, of the product, of the monitor), so that it gives up within seconds even
+where a single state has thousands of successors."""
+
+
+def edge_limit_error(what: str, max_edges: int) -> StateLimitError:
+    """The one message for every stage that runs past its edge budget."""
+    return StateLimitError(f"the {what} needs more than {max_edges} edges "
+                           f"({EDGES_PER_STATE} per state of the state limit)")
+
+
 @lru_cache(maxsize=1 << 14)
 def core(f: Formula) -> Formula:
     """NNF over `true false ap ! & | X U R Y Z S T` (the other operators are sugar)."""
@@ -343,8 +355,7 @@ class Tableau:
                 result.append(_Cover(pos, neg, ppos, pneg, nxt, yreq, zreq, post))
                 self.expanded += 1
                 if self.max_edges is not None and self.expanded > self.max_edges:
-                    raise StateLimitError(f"the tableau needs more than {self.max_edges} "
-                                          "edges")
+                    raise edge_limit_error("tableau", self.max_edges)
         if remember:
             self.cover_memo[obligations] = result
         return result
