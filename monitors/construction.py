@@ -435,6 +435,8 @@ class OnTheFly:
     def successor(self, state: int, letter: int) -> int:
         hit = self._next[state].get(letter)
         if hit is None:
+            if self.verdicts[state] is not Verdict.PENDING:
+                return state  # LTL3 verdicts, once decided, are final: nothing to build
             key = self.explorer.step(self._keys[state], letter)
             if len(self._keys) >= self.cache_states:
                 return self._flush(key)

@@ -10,18 +10,20 @@ cases make it one — violated if a part is, satisfied if all are, pending other
   `G(p0 -> X p1) & G(p2 -> X p3) & ...` over 2k atoms has a minimal monitor of 2^k + 1
   states with 2^k successors each; its parts have 3 states.
 - **A common constant witness** (`shared_split`, conjuncts that share atoms). Suppose a
-  letter c is such that, for each conjunct φi and every prefix u that φi does not
-  violate, u c^ω satisfies φi. Then at a prefix no conjunct violates, u c^ω satisfies all
-  of them: the conjunction is not violated either. And the conjunction is satisfied
-  exactly when all conjuncts are (the continuations satisfying it are the intersection of
-  theirs). So `combine` is exact. The condition is checked per conjunct on its own monitor
-  construction: the monitor state after u holds the live tableau states whose languages
-  make up the continuations of u, so it is "every reachable monitor state that is not
-  violated has a tableau state accepting c^ω" — a lasso search in the finite product of
-  the tableau and the past tracker restricted to the letter c (`Explorer.constant_targets`).
-  The all-false and the all-true letter are tried: `G(p0 -> X p1) & G(p1 -> X p2) & ...`,
-  `G(p0 -> (p0 U p1)) & ...` and `G((p0 S p1) & (p1 S p2) & ...)` have all-true, `G(p0 ->
-  X !p1) & ...` all-false.
+  letter c (over all the atoms) is such that, for each conjunct φi and every prefix u that
+  φi does not violate, u c^ω satisfies φi. Then at a prefix no conjunct violates, u c^ω
+  satisfies all of them: the conjunction is not violated either. And the conjunction is
+  satisfied exactly when all conjuncts are (the continuations satisfying it are the
+  intersection of theirs). So `combine` is exact. The condition is checked per conjunct
+  on its own monitor construction: the monitor state after u holds the live tableau
+  states whose languages make up the continuations of u, so it is "every reachable
+  monitor state that is not violated has a tableau state accepting c^ω" — a lasso search
+  in the finite product of the tableau and the past tracker restricted to the letter c
+  (`Explorer.constant_targets`).
+  Each conjunct's witnesses are found over its own atoms (`witness_letters`) and joined
+  on a BDD, since conjuncts must agree on the atoms they share: `G(p0 -> X p1) & G(p1 ->
+  X p2) & ...` and `G((p0 S p1) & (p1 S p2) & ...)` have all-true, `G(p0 -> X !p1) & ...`
+  all-false, `G(p0 -> X p1) & G(p1 -> X !p2)` the letter !p0 p1 !p2.
 
 `Product` steps the parts' machines side by side.
 """
@@ -37,6 +39,7 @@ from hprl.ltl.formula import And, Formula, Op, make
 
 from .automaton import DENSE_ATOMS, Automaton, Verdict
 from .construction import Explorer, OnTheFly, StateLimitError, decide
+from .guards import Guards, min_letter
 
 
 def conjuncts(f: Formula) -> list[Formula]:
@@ -76,34 +79,61 @@ def components(f: Formula) -> list[Formula]:
     return parts
 
 
+WITNESS_ATOMS = 8
+"""Every letter of a conjunct's atoms is tried as a witness up to this many atoms; above
+it only the all-false and the all-true letter."""
+
+
 def shared_split(f: Formula, max_states: int) -> list[Formula] | None:
-    """The conjuncts of `f` when they have a common constant witness (the all-false or
-    the all-true letter), so that the product of their monitors is exact; else None
-    (also when a conjunct's own monitor exceeds `max_states`)."""
+    """The conjuncts of `f` when they have a common constant witness (`witness`), so
+    that the product of their monitors is exact; else None."""
     parts = conjuncts(f)
-    if len(parts) < 2:
-        return None
-    for value in (False, True):
-        if all(constant_witness(p, value, max_states) for p in parts):
-            return parts
-    return None
+    return parts if len(parts) > 1 and witness(f, max_states) is not None else None
+
+
+def witness(f: Formula, max_states: int) -> int | None:
+    """The smallest letter over the atoms of `f` that is a constant witness for each of
+    its conjuncts, or None (also when a conjunct's own monitor exceeds `max_states`).
+    The conjuncts' witness sets are joined on a BDD over all the atoms: witnesses of
+    different conjuncts must agree on the atoms they share."""
+    atoms = sorted({a.atom_key for a in f.atoms()})
+    index = {a: i for i, a in enumerate(atoms)}
+    g = Guards(len(atoms))
+    common = g.true
+    for p in conjuncts(f):
+        local, letters = witness_letters(p, max_states)
+        bits = [1 << index[a] for a in local]
+
+        def spread(c: int, bits: list[int] = bits) -> int:
+            return sum(b for i, b in enumerate(bits) if c >> i & 1)
+
+        mask = spread((1 << len(bits)) - 1)
+        common = g.conj(common, g.disj_all(g.cube(spread(c), mask & ~spread(c))
+                                           for c in letters))
+        if common == g.false:
+            return None
+    return min_letter(g.cover(common))
 
 
 @lru_cache(maxsize=1024)
-def constant_witness(f: Formula, value: bool, max_states: int) -> bool:
-    """Whether u c^ω satisfies `f` for every prefix u that `f` does not violate, c the
-    letter with every atom `value`."""
+def witness_letters(f: Formula, max_states: int) -> tuple[tuple[str, ...], frozenset[int]]:
+    """The atoms of `f`, and the letters c over them (all of them up to `WITNESS_ATOMS`
+    atoms, else all-false and all-true) such that u c^ω satisfies `f` for every prefix u
+    that `f` does not violate."""
     ex = Explorer(f, max_states)
     try:
         keys, _ = ex.explore(max_states)
     except StateLimitError:
-        return False
-    letter = (1 << len(ex.atoms)) - 1 if value else 0
-    alive: set[tuple[int, int]] = set()
-    dead: set[tuple[int, int]] = set()
+        return ex.atoms, frozenset()
+    n = len(ex.atoms)
     roots = [(q, bits) for bits, phi, _ in keys for q in phi]
-    decide(roots, ex.constant_targets(letter), ex.tab.all_marks, alive, dead)
-    return all(any((q, bits) in alive for q in phi) for bits, phi, _ in keys if phi)
+    good = []
+    for letter in range(1 << n) if n <= WITNESS_ATOMS else (0, (1 << n) - 1):
+        alive: set[tuple[int, int]] = set()
+        decide(roots, ex.constant_targets(letter), ex.tab.all_marks, alive, set())
+        if all(any((q, bits) in alive for q in phi) for bits, phi, _ in keys if phi):
+            good.append(letter)
+    return ex.atoms, frozenset(good)
 
 
 Step = Callable[[int, int], int]

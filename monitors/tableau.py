@@ -204,6 +204,8 @@ class _Cover:
 
 
 StateKey = tuple[frozenset[Formula], frozenset[Formula], bool]
+Pending = tuple[Formula, "Pending"] | None
+"""Formulas still to expand, as a linked list: (first, rest)."""
 
 
 class Tableau:
@@ -232,6 +234,7 @@ class Tableau:
                     seen.add(g)
                     closure.append(g)
         self._rank = {g: i for i, g in enumerate(closure)}  # a cheap deterministic order
+        self._closure = closure
         past_atoms = [g for g in closure if is_past_atom(g)]
         self.tracker = PastTracker(past_atoms, self.atom_index)
         self.past_index = {g: i for i, g in enumerate(past_atoms)}
@@ -290,26 +293,33 @@ class Tableau:
 
 
     def _covers(self, obligations: frozenset[Formula]) -> list[_Cover]:
-        """Every way to satisfy all obligations at this step (the GPVW node expansion)."""
+        """Every way to satisfy all obligations at this step (the GPVW node expansion).
+        Sets of formulas are bitmasks over the closure's ranks while expanding, and the
+        formulas still to expand a linked list of (formula, rest) pairs: a copy per step
+        would cost the size of the set."""
         memo = self.cover_memo.get(obligations)
         if memo is not None:
             return memo
         result: list[_Cover] = []
         # each state asks once per commit set; only with commit sets can states share
         remember = len(self.commit_sets) > 1
-        empty: frozenset[Formula] = frozenset()
+        rank = self._rank
+        pend: Pending = None
+        for g in sorted(obligations, key=rank.__getitem__, reverse=True):
+            pend = (g, pend)
         # (pending, done, pos, neg, ppos, pneg, next, yreq, zreq, postponed)
-        start = (tuple(sorted(obligations, key=self._rank.__getitem__)), empty, 0, 0, 0, 0,
-                 empty, empty, empty, 0)
-        stack = [start]
+        stack: list[tuple[Pending, int, int, int, int, int, int, int, int, int]] = [
+            (pend, 0, 0, 0, 0, 0, 0, 0, 0, 0)]
         while stack:
             pending, done, pos, neg, ppos, pneg, nxt, yreq, zreq, post = stack.pop()
+            self._count_expansion()
             dead = False
-            while pending and not dead:
-                g, pending = pending[0], pending[1:]
-                if g in done:
+            while pending is not None and not dead:
+                g, pending = pending
+                bit = 1 << rank[g]
+                if done & bit:
                     continue
-                done = done | {g}
+                done |= bit
                 op = g.op
                 if op is Op.TRUE:
                     continue
@@ -325,40 +335,56 @@ class Tableau:
                     neg |= 1 << self.atom_index[g.left.atom_key]
                     dead = bool(pos & neg)
                 elif op is Op.AND:
-                    pending = (g.left, g.right, *pending)
+                    pending = (g.left, (g.right, pending))
                 elif op is Op.X:
-                    nxt = nxt | {g.left}
+                    nxt |= 1 << rank[g.left]
                 elif op is Op.Y:
-                    yreq = yreq | {g.left}
+                    yreq |= 1 << rank[g.left]
                 elif op is Op.Z:
-                    zreq = zreq | {g.left}
+                    zreq |= 1 << rank[g.left]
                 else:
                     # binary choices: first alternative continues here, second is stacked
                     if op is Op.OR:
-                        alt = ((g.right, *pending), nxt, yreq, zreq, post)
-                        pending = (g.left, *pending)
+                        alt = ((g.right, pending), nxt, yreq, zreq, post)
+                        pending = (g.left, pending)
                     elif op is Op.U:  # b | (a & X(a U b))
-                        alt = ((g.left, *pending), nxt | {g}, yreq, zreq, post | self.until_bit[g])
-                        pending = (g.right, *pending)
+                        alt = ((g.left, pending), nxt | bit, yreq, zreq,
+                               post | self.until_bit[g])
+                        pending = (g.right, pending)
                     elif op is Op.R:  # (a & b) | (b & X(a R b))
-                        alt = ((g.right, *pending), nxt | {g}, yreq, zreq, post)
-                        pending = (g.left, g.right, *pending)
+                        alt = ((g.right, pending), nxt | bit, yreq, zreq, post)
+                        pending = (g.left, (g.right, pending))
                     elif op is Op.S:  # b | (a & Y(a S b))
-                        alt = ((g.left, *pending), nxt, yreq | {g}, zreq, post)
-                        pending = (g.right, *pending)
+                        alt = ((g.left, pending), nxt, yreq | bit, zreq, post)
+                        pending = (g.right, pending)
                     else:  # T: b & (a | Z(a T b))
-                        alt = ((g.right, *pending), nxt, yreq, zreq | {g}, post)
-                        pending = (g.right, g.left, *pending)
+                        alt = ((g.right, pending), nxt, yreq, zreq | bit, post)
+                        pending = (g.right, (g.left, pending))
                     a_pend, a_nxt, a_y, a_z, a_post = alt
                     stack.append((a_pend, done, pos, neg, ppos, pneg, a_nxt, a_y, a_z, a_post))
             if not dead:
-                result.append(_Cover(pos, neg, ppos, pneg, nxt, yreq, zreq, post))
-                self.expanded += 1
-                if self.max_edges is not None and self.expanded > self.max_edges:
-                    raise edge_limit_error("tableau", self.max_edges)
+                result.append(_Cover(pos, neg, ppos, pneg, self._formulas(nxt),
+                                     self._formulas(yreq), self._formulas(zreq), post))
         if remember:
             self.cover_memo[obligations] = result
         return result
+
+    def _formulas(self, bits: int) -> frozenset[Formula]:
+        """The closure formulas whose ranks are the set bits."""
+        closure = self._closure
+        out = []
+        while bits:
+            low = bits & -bits
+            out.append(closure[low.bit_length() - 1])
+            bits ^= low
+        return frozenset(out)
+
+    def _count_expansion(self) -> None:
+        """One branch of a node expansion, against the edge budget: dead branches cost
+        as much as live ones, so they count too."""
+        self.expanded += 1
+        if self.max_edges is not None and self.expanded > self.max_edges:
+            raise edge_limit_error("tableau", self.max_edges)
 
 
 def build_tableau(roots: Iterable[Formula], atoms: tuple[str, ...],
