@@ -3,7 +3,7 @@
 
 Run from the repository root with the project's interpreter:
 
-    .venv/bin/python benchmarks/bench_symbolic.py [--steps 1000000] [--quick]
+    .venv/bin/python benchmarks/bench_symbolic.py [--steps 1000000] [--quick] [--only-shared]
 
 Every case runs in a fresh subprocess, so its peak RSS is its own. Times are CPU seconds.
 Baselines measured in the same run: the dense, letter-by-letter construction (the test
@@ -18,12 +18,21 @@ it finishes, and a hand-written loop for the generated module's throughput.
    run, on the fly past the state limit.
 3. One property over 32 atoms (`G(p0 & … & p19 & X p20 -> X((p21|…|p25) Rbar (p26 & …
    & p31)))`): compile, and the generated module's `step` against a hand-written loop.
+4. Conjunctions whose conjuncts share atoms (`G(p0 -> X p1) & G(p1 -> X p2) & ...`, and
+   the until, release, past and mixed families of `tests/test_monitors_product.py`), 8 and
+   16 atoms: `compile_monitor` + 200,000 `Monitor.step_letter` calls, on a trace of random
+   letters, each replaced by the conjunction's witness letter where it would violate (so
+   the trace stays pending and keeps reaching new states). Beside it, the same on the
+   code of `--baseline` (default: the commit before the product of shared-atom conjuncts),
+   run from a `git archive` copy in a subprocess, '-' where it runs past 60 s (8 atoms) or
+   30 s (16 atoms).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -33,6 +42,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
+BASELINE = "1428707"  # the code before conjuncts sharing atoms ran as products
+SHARED_STEPS = 200_000
+BASELINE_TIMEOUT = {8: 60, 16: 30}  # s; the issue measured the baseline at 2.4-15 s on 8
+# atoms and over 120 s on 16
 
 
 def family(atoms: int) -> str:
@@ -48,6 +61,12 @@ WIDE = ("G(" + " & ".join(f"p{i}" for i in range(20)) + " & X p20 -> X((" +
         " & ".join(f"p{i}" for i in range(26, 32)) + ")))")
 
 
+def shared(kind: str, atoms: int) -> str:
+    from conjunction_families import family
+
+    return family(kind, atoms)
+
+
 def peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
@@ -60,7 +79,36 @@ def case(kind: str, arg: str, steps: int) -> dict[str, float]:
     from hprl.monitors import build_automaton, compile_monitor
 
     out: dict[str, float] = {}
-    if kind in ("family", "family_explicit", "family_dense"):
+    if kind == "shared_trace":  # arg: family:atoms:file; written with this code's witness
+        from hprl.monitors.product import witness
+
+        fam, n, path = arg.split(":", 2)
+        f = parse_formula(shared(fam, int(n)))
+        machine = compile_monitor(f).machine
+        c = witness(f, 10_000)
+        assert c is not None
+        rng = np.random.default_rng(24)
+        word = rng.integers(0, 1 << int(n), steps).tolist()
+        s = machine.initial
+        for i, x in enumerate(word):
+            t = machine.successor(s, x)
+            if machine.verdicts[t] == "violated":
+                word[i] = c
+                t = machine.successor(s, c)
+            s = t
+        np.save(path, np.asarray(word, dtype=np.int64))
+    elif kind == "shared":  # arg: family:atoms:file; runs on this code or the baseline's
+        fam, n, path = arg.split(":", 2)
+        letters = np.load(path).tolist()
+        t0 = time.process_time()
+        m = compile_monitor(parse_formula(shared(fam, int(n))))
+        step = m.step_letter
+        pending = sum(step(x) == "pending" for x in letters)
+        out["seconds"] = time.process_time() - t0
+        out["pending"] = pending
+        out["machine"] = {"Automaton": 0, "OnTheFly": 1, "Product": 2}[
+            type(m.machine).__name__]
+    elif kind in ("family", "family_explicit", "family_dense"):
         f = parse_formula(family(int(arg)))
         t0 = time.process_time()
         if kind == "family":
@@ -129,24 +177,68 @@ def case(kind: str, arg: str, steps: int) -> dict[str, float]:
     return out
 
 
-def run(kind: str, arg: str, steps: int, timeout: float) -> dict[str, float] | None:
+def run(kind: str, arg: str, steps: int, timeout: float,
+        code: Path | None = None) -> dict[str, float] | None:
+    """One case in a fresh process: on this checkout, or on the code unpacked at `code`
+    (its folder is put first on the import path, so `import hprl` finds it)."""
+    env = None if code is None else {**os.environ, "PYTHONPATH": str(code)}
     try:
         res = subprocess.run([sys.executable, __file__, "--case", kind, arg, "--steps",
                               str(steps)], capture_output=True, text=True, timeout=timeout,
-                             check=True)
+                             check=True, env=env)
     except subprocess.TimeoutExpired:
         return None
     return dict(json.loads(res.stdout.splitlines()[-1]))
+
+
+def unpack(rev: str, into: Path) -> Path:
+    """The code of `rev`, as `into/hprl` (a checkout's root is a package: __init__.py)."""
+    (into / "hprl").mkdir(parents=True)
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], capture_output=True,
+                             check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(into / "hprl")], input=archive, check=True)
+    return into
+
+
+def shared_atoms(baseline: str) -> None:
+    """Table 4: this code and the baseline's on the same traces."""
+    print(f"\n4. conjuncts sharing atoms: compile + {SHARED_STEPS:,} online steps, CPU s "
+          f"(fresh process each); baseline = {baseline}, '-' = over 60 s (8 atoms) or "
+          "30 s (16)")
+    print(f"{'family':>8} {'atoms':>5} {'machine':>8} {'seconds':>8} {'baseline':>9} "
+          f"{'ratio':>7} {'pending':>8}")
+    tmp = Path(tempfile.mkdtemp())
+    code = unpack(baseline, tmp / "base")
+    machines = {0: "minimal", 1: "on fly", 2: "product"}
+    for fam in ("next", "until", "release", "past", "mixed"):
+        for n in (8, 16):
+            arg = f"{fam}:{n}:{tmp / f'{fam}{n}.npy'}"
+            run("shared_trace", arg, SHARED_STEPS, 600)
+            new = run("shared", arg, SHARED_STEPS, 120)
+            assert new is not None
+            old = run("shared", arg, SHARED_STEPS, BASELINE_TIMEOUT[n], code)
+            if old is not None:
+                assert old["pending"] == new["pending"], (fam, n)  # the same verdicts
+            base = "-" if old is None else f"{old['seconds']:.2f}"
+            ratio = "" if old is None else f"{old['seconds'] / new['seconds']:.1f}x"
+            print(f"{fam:>8} {n:>5} {machines[int(new['machine'])]:>8} "
+                  f"{new['seconds']:>8.2f} {base:>9} {ratio:>7} {new['pending']:>8.0f}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=1_000_000)
     ap.add_argument("--quick", action="store_true", help="fewer rows, smaller trace")
+    ap.add_argument("--baseline", default=BASELINE, help="the revision table 4 compares "
+                    f"with (default {BASELINE})")
+    ap.add_argument("--only-shared", action="store_true", help="only table 4")
     ap.add_argument("--case", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case:
         print(json.dumps(case(args.case[0], args.case[1], args.steps)))
+        return
+    if args.only_shared:
+        shared_atoms(args.baseline)
         return
     steps = 100_000 if args.quick else args.steps
 
@@ -185,6 +277,7 @@ def main() -> None:
     print(f"  generated step: {r['generated_steps_per_s']:,.0f} steps/s; hand-written loop "
           f"{r['handwritten_steps_per_s']:,.0f} steps/s; ratio "
           f"{r['generated_steps_per_s'] / r['handwritten_steps_per_s']:.2f}")
+    shared_atoms(args.baseline)
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ from hprl.monitors.monitor import product_parts
 from hprl.monitors.product import Product, shared_split, witness, witness_letters
 from hprl.monitors.trace import run_letters
 
+from conjunction_families import family
 from monitor_reference import dense_monitor
 from test_codegen_monitor_module import load
 from test_monitors_differential import FUTURE, WITH_PAST, random_formula
@@ -38,18 +39,6 @@ from test_monitors_differential import FUTURE, WITH_PAST, random_formula
 V, P = Verdict.VIOLATED, Verdict.PENDING
 BIN = Path(sys.executable).parent
 ATOMS = ("a", "b", "c")
-
-
-def family(kind: str, n: int) -> str:
-    """The conjunctions over shared atoms p0..p{n-1} of the benchmarks."""
-    pairs = [(f"p{i}", f"p{i + 1}") for i in range(n - 1)]
-    form = {"next": "G({0} -> X {1})", "until": "G({0} -> ({0} U {1}))",
-            "release": "G({0} -> ({1} R {0}))", "past": "G({1} -> ({1} S {0}))",
-            "negated": "G({0} -> X !{1})"}
-    if kind == "mixed":
-        forms = list(form.values())
-        return " & ".join(forms[i % len(forms)].format(a, b) for i, (a, b) in enumerate(pairs))
-    return " & ".join(form[kind].format(a, b) for a, b in pairs)
 
 
 def agree_with_dense(f: Formula, machine: object, rng: random.Random, words: int = 8) -> None:
