@@ -214,6 +214,7 @@ def test_generated_product_module_agrees(tmp_path: Path) -> None:
     text = "".join(f"signal {n} : bool\n" for n in names) + "signal x : float\n"
     text += ("property chain : " + family("mixed", 10).replace("p", "s") + "\n"
              "property plain : G(s0 -> X s1)\n"
+             "property fin : F s0 & G(s0 -> X s1)\n"  # a part satisfied, the other not
              "property wide : G(s0 -> X(x > 2.5)) & G((x > 2.5) -> (s1 U s2))\n")
     spec = parse_spec(text, file=str(tmp_path / "prod.ltl"))
     files = generate(spec)
@@ -226,6 +227,7 @@ def test_generated_product_module_agrees(tmp_path: Path) -> None:
     mod = load(tmp_path / "gen" / "prod_monitor.py")
     gen, ref = mod.monitors(), SpecMonitor(spec)  # type: ignore[attr-defined]
     assert not hasattr(gen["plain"], "_0") and hasattr(gen["chain"], "_8")
+    assert hasattr(gen["fin"], "_1")
     rng = random.Random(6)
     for step in range(3000):
         if step % 150 == 0:
