@@ -26,6 +26,11 @@ it finishes, and a hand-written loop for the generated module's throughput.
    code of `--baseline` (default: the commit before the product of shared-atom conjuncts),
    run from a `git archive` copy in a subprocess, '-' where it runs past 60 s (8 atoms) or
    30 s (16 atoms).
+5. `hprl-ltl compile` on specs whose construction explodes (`G F b0 & … & G F b11`,
+   `F b0 U … U F b11`, 30 nested `U` over three atoms, `G((b0 S b1) & … & (b11 S b0))`,
+   and the 16-atom next and until families): the command's CPU seconds and exit status
+   (0: module written, 2: refused with one error line), with the default state limit and
+   with `--max-states 500`, beside the baseline's (killed after 60 s).
 """
 
 from __future__ import annotations
@@ -200,8 +205,45 @@ def unpack(rev: str, into: Path) -> Path:
     return into
 
 
+def compile_cpu(spec: Path, out: Path, timeout: float, code: Path | None = None,
+                limit: tuple[str, ...] = ()) -> tuple[int, float] | None:
+    """`hprl-ltl compile` in a fresh process: (exit status, its CPU seconds), None if
+    killed at `timeout`."""
+    env = None if code is None else {**os.environ, "PYTHONPATH": str(code)}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    try:
+        res = subprocess.run([sys.executable, "-c", "from hprl.cli import ltl_main; ltl_main()",
+                              "compile", str(spec), "-o", str(out), *limit],
+                             capture_output=True, text=True, timeout=timeout, env=env)
+    except subprocess.TimeoutExpired:
+        return None
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return res.returncode, (after.ru_utime + after.ru_stime - before.ru_utime
+                            - before.ru_stime)
+
+
+def compile_specs(code: Path, tmp: Path) -> None:
+    """Table 5: compile never hangs."""
+    from conjunction_families import SPECS, spec_text
+
+    print("\n5. hprl-ltl compile: CPU s of the command (exit status: 0 written, 2 refused); "
+          "baseline '-' = killed after 60 s")
+    print(f"{'spec':>8} {'default':>12} {'--max-states 500':>17} {'baseline':>12}")
+
+    def cell(r: tuple[int, float] | None) -> str:
+        return "-" if r is None else f"{r[1]:.2f} (rc {r[0]})"
+
+    for name, (atoms, formula) in SPECS.items():
+        spec = tmp / f"{name}.ltl"
+        spec.write_text(spec_text(atoms, formula))
+        new = compile_cpu(spec, tmp / f"out_{name}", 120)
+        small = compile_cpu(spec, tmp / f"out_{name}_500", 120, limit=("--max-states", "500"))
+        old = compile_cpu(spec, tmp / f"old_{name}", 60, code)
+        print(f"{name:>8} {cell(new):>12} {cell(small):>17} {cell(old):>12}")
+
+
 def shared_atoms(baseline: str) -> None:
-    """Table 4: this code and the baseline's on the same traces."""
+    """Tables 4 and 5: this code and the baseline's, on the same traces and specs."""
     print(f"\n4. conjuncts sharing atoms: compile + {SHARED_STEPS:,} online steps, CPU s "
           f"(fresh process each); baseline = {baseline}, '-' = over 60 s (8 atoms) or "
           "30 s (16)")
@@ -223,6 +265,7 @@ def shared_atoms(baseline: str) -> None:
             ratio = "" if old is None else f"{old['seconds'] / new['seconds']:.1f}x"
             print(f"{fam:>8} {n:>5} {machines[int(new['machine'])]:>8} "
                   f"{new['seconds']:>8.2f} {base:>9} {ratio:>7} {new['pending']:>8.0f}")
+    compile_specs(code, tmp)
 
 
 def main() -> None:
@@ -231,7 +274,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer rows, smaller trace")
     ap.add_argument("--baseline", default=BASELINE, help="the revision table 4 compares "
                     f"with (default {BASELINE})")
-    ap.add_argument("--only-shared", action="store_true", help="only table 4")
+    ap.add_argument("--only-shared", action="store_true", help="only tables 4 and 5")
     ap.add_argument("--case", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case:

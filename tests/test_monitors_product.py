@@ -31,7 +31,7 @@ from hprl.monitors.monitor import product_parts
 from hprl.monitors.product import Product, shared_split, witness, witness_letters
 from hprl.monitors.trace import run_letters
 
-from conjunction_families import family
+from conjunction_families import SPECS, family, nested_until, spec_text
 from monitor_reference import dense_monitor
 from test_codegen_monitor_module import load
 from test_monitors_differential import FUTURE, WITH_PAST, random_formula
@@ -160,28 +160,6 @@ def test_state_limit_stops_the_construction_within_seconds() -> None:
         with pytest.raises(StateLimitError, match="needs more than"):
             build_automaton(parse_formula(text))
         assert time.process_time() - t0 < 5, text
-
-
-def nested_until(k: int) -> str:
-    f = "abc"[k % 3]
-    for i in range(k):
-        f = f"{'abc'[i % 3]} U ({f})"
-    return f
-
-
-SPECS = {
-    "gf": (12, " & ".join(f"G F b{i}" for i in range(12))),
-    "fu": (12, " U ".join(f"F b{i}" for i in range(12))),
-    "nested": (3, nested_until(30)),
-    "since": (12, "G(" + " & ".join(f"(b{i} S b{(i + 1) % 12})" for i in range(12)) + ")"),
-    "next16": (16, family("next", 16).replace("p", "b")),
-    "until16": (16, family("until", 16).replace("p", "b")),
-}
-
-
-def spec_text(atoms: int, formula: str) -> str:
-    names = [f"b{i}" for i in range(atoms)] if atoms != 3 else ["a", "b", "c"]
-    return "".join(f"signal {n} : bool\n" for n in names) + f"property p : {formula}\n"
 
 
 @pytest.mark.timeout(120)
