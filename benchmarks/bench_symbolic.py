@@ -30,7 +30,7 @@ it finishes, and a hand-written loop for the generated module's throughput.
    `F b0 U … U F b11`, 30 nested `U` over three atoms, `G((b0 S b1) & … & (b11 S b0))`,
    and the 16-atom next and until families): the command's CPU seconds and exit status
    (0: module written, 2: refused with one error line), with the default state limit and
-   with `--max-states 500`, beside the baseline's (killed after 60 s).
+   with `--max-states 500`, beside the baseline's (killed after 30 s).
 """
 
 from __future__ import annotations
@@ -227,7 +227,7 @@ def compile_specs(code: Path, tmp: Path) -> None:
     from conjunction_families import SPECS, spec_text
 
     print("\n5. hprl-ltl compile: CPU s of the command (exit status: 0 written, 2 refused); "
-          "baseline '-' = killed after 60 s")
+          "baseline '-' = killed after 30 s")
     print(f"{'spec':>8} {'default':>12} {'--max-states 500':>17} {'baseline':>12}")
 
     def cell(r: tuple[int, float] | None) -> str:
@@ -238,7 +238,7 @@ def compile_specs(code: Path, tmp: Path) -> None:
         spec.write_text(spec_text(atoms, formula))
         new = compile_cpu(spec, tmp / f"out_{name}", 120)
         small = compile_cpu(spec, tmp / f"out_{name}_500", 120, limit=("--max-states", "500"))
-        old = compile_cpu(spec, tmp / f"old_{name}", 60, code)
+        old = compile_cpu(spec, tmp / f"old_{name}", 30, code)
         print(f"{name:>8} {cell(new):>12} {cell(small):>17} {cell(old):>12}")
 
 
