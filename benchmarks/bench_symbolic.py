@@ -3,7 +3,9 @@
 
 Run from the repository root with the project's interpreter:
 
-    .venv/bin/python benchmarks/bench_symbolic.py [--steps 1000000] [--quick] [--only-shared]
+    .venv/bin/python benchmarks/bench_symbolic.py [--steps 1000000] [--quick]
+    .venv/bin/python benchmarks/bench_symbolic.py --only-shared    # tables 4 and 5
+    .venv/bin/python benchmarks/bench_symbolic.py --only-compile   # table 5
 
 Every case runs in a fresh subprocess, so its peak RSS is its own. Times are CPU seconds.
 Baselines measured in the same run: the dense, letter-by-letter construction (the test
@@ -212,9 +214,11 @@ def compile_cpu(spec: Path, out: Path, timeout: float, code: Path | None = None,
     env = None if code is None else {**os.environ, "PYTHONPATH": str(code)}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     try:
+        # cwd: not the checkout, whose hprl/ folder `-c` would import ahead of PYTHONPATH
         res = subprocess.run([sys.executable, "-c", "from hprl.cli import ltl_main; ltl_main()",
                               "compile", str(spec), "-o", str(out), *limit],
-                             capture_output=True, text=True, timeout=timeout, env=env)
+                             capture_output=True, text=True, timeout=timeout, env=env,
+                             cwd=spec.parent)
     except subprocess.TimeoutExpired:
         return None
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -222,9 +226,12 @@ def compile_cpu(spec: Path, out: Path, timeout: float, code: Path | None = None,
                             - before.ru_stime)
 
 
-def compile_specs(code: Path, tmp: Path) -> None:
-    """Table 5: compile never hangs."""
+def compile_specs(baseline: str) -> None:
+    """Table 5: compile never hangs (and the baseline's, on the same specs)."""
     from conjunction_families import SPECS, spec_text
+
+    tmp = Path(tempfile.mkdtemp())
+    code = unpack(baseline, tmp / "base")
 
     print("\n5. hprl-ltl compile: CPU s of the command (exit status: 0 written, 2 refused); "
           "baseline '-' = killed after 30 s")
@@ -243,7 +250,7 @@ def compile_specs(code: Path, tmp: Path) -> None:
 
 
 def shared_atoms(baseline: str) -> None:
-    """Tables 4 and 5: this code and the baseline's, on the same traces and specs."""
+    """Table 4: this code and the baseline's, on the same traces."""
     print(f"\n4. conjuncts sharing atoms: compile + {SHARED_STEPS:,} online steps, CPU s "
           f"(fresh process each); baseline = {baseline}, '-' = over 60 s (8 atoms) or "
           "30 s (16)")
@@ -265,7 +272,6 @@ def shared_atoms(baseline: str) -> None:
             ratio = "" if old is None else f"{old['seconds'] / new['seconds']:.1f}x"
             print(f"{fam:>8} {n:>5} {machines[int(new['machine'])]:>8} "
                   f"{new['seconds']:>8.2f} {base:>9} {ratio:>7} {new['pending']:>8.0f}")
-    compile_specs(code, tmp)
 
 
 def main() -> None:
@@ -275,13 +281,16 @@ def main() -> None:
     ap.add_argument("--baseline", default=BASELINE, help="the revision table 4 compares "
                     f"with (default {BASELINE})")
     ap.add_argument("--only-shared", action="store_true", help="only tables 4 and 5")
+    ap.add_argument("--only-compile", action="store_true", help="only table 5")
     ap.add_argument("--case", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case:
         print(json.dumps(case(args.case[0], args.case[1], args.steps)))
         return
-    if args.only_shared:
-        shared_atoms(args.baseline)
+    if args.only_shared or args.only_compile:
+        if args.only_shared:
+            shared_atoms(args.baseline)
+        compile_specs(args.baseline)
         return
     steps = 100_000 if args.quick else args.steps
 
@@ -321,6 +330,7 @@ def main() -> None:
           f"{r['handwritten_steps_per_s']:,.0f} steps/s; ratio "
           f"{r['generated_steps_per_s'] / r['handwritten_steps_per_s']:.2f}")
     shared_atoms(args.baseline)
+    compile_specs(args.baseline)
 
 
 if __name__ == "__main__":
