@@ -14,7 +14,8 @@ it finishes, and a hand-written loop for the generated module's throughput.
 
 1. `G(p0 -> X p1) & G(p2 -> X p3) & ...`, 8…32 atoms: `compile_monitor` (the product of
    the atom-disjoint parts), the whole minimal automaton (`build_automaton`, while it
-   fits 10 s), and the dense construction.
+   fits 10 s; "refused" where the edge budget stops it, with the seconds it took), and the
+   dense construction.
 2. `G(a -> X^n b)`, n = 8…30, on a 1,000,000-step trace (a lane change is triggered on 1%
    of the steps, or 5% for the hard row; b always holds): `hprl-ltl monitor`'s offline
    run, on the fly past the state limit.
@@ -83,7 +84,7 @@ def case(kind: str, arg: str, steps: int) -> dict[str, float]:
     import numpy as np
 
     from hprl.ltl import parse_formula
-    from hprl.monitors import build_automaton, compile_monitor
+    from hprl.monitors import StateLimitError, build_automaton, compile_monitor
 
     out: dict[str, float] = {}
     if kind == "shared_trace":  # arg: family:atoms:file; written with this code's witness
@@ -122,7 +123,10 @@ def case(kind: str, arg: str, steps: int) -> dict[str, float]:
             m = compile_monitor(f)
             out["states"] = m.num_states
         elif kind == "family_explicit":
-            out["states"] = build_automaton(f).num_states
+            try:
+                out["states"] = build_automaton(f).num_states
+            except StateLimitError:  # the edge budget: refused, and how fast
+                out["states"] = -1
         else:
             from monitor_reference import dense_monitor
 
@@ -305,9 +309,12 @@ def main() -> None:
         dense = run("family_dense", str(atoms), steps, 10) if atoms <= 14 else None
 
         def cell(r: dict[str, float] | None) -> str:
+            if r is not None and r["states"] < 0:
+                return f"refused {r['seconds']:.1f}"
             return "-" if r is None else f"{r['seconds']:.3f}"
 
-        ratio = (f"{dense['seconds'] / whole['seconds']:.1f}x" if dense and whole else "")
+        ratio = (f"{dense['seconds'] / whole['seconds']:.1f}x"
+                 if dense and whole and whole["states"] > 0 else "")
         print(f"{atoms:>5} {2 ** (atoms // 2) + 1:>7} {mon['seconds']:>16.3f} "
               f"{mon['peak_mb']:>6.0f} {cell(whole):>16} {cell(dense):>15} {ratio:>14}")
 

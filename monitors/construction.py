@@ -272,7 +272,7 @@ class Explorer:
                         split.append((yes, (*members, *targets)))
                     if no != g.false:
                         split.append((no, members))
-                self._spend(len(split) - len(blocks), "monitor")
+                self._spend(len(blocks), "monitor")  # each block was intersected
                 blocks = split
             for b, members in blocks:
                 out.append((b, (nb, self._minimal({t for h, t in members if h == 0}),

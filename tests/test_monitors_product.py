@@ -154,8 +154,9 @@ def test_product_cache_flush_keeps_verdicts() -> None:
 def test_state_limit_stops_the_construction_within_seconds() -> None:
     """Specs whose tableau explodes: the edge budget gives up in seconds, and monitoring
     still works on the fly where the tableau allows it."""
+    disjoint = " & ".join(f"G(p{2 * i} -> X p{2 * i + 1})" for i in range(7))  # 129 states
     for text in (" U ".join(f"F b{i}" for i in range(12)), nested_until(30),
-                 family("next", 12)):
+                 family("next", 12), disjoint):  # the last: 128 blocks refined per state
         t0 = time.process_time()
         with pytest.raises(StateLimitError, match="needs more than"):
             build_automaton(parse_formula(text))
