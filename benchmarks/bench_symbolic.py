@@ -42,6 +42,7 @@ import argparse
 import json
 import os
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -251,6 +252,7 @@ def compile_specs(baseline: str) -> None:
         small = compile_cpu(spec, tmp / f"out_{name}_500", 120, limit=("--max-states", "500"))
         old = compile_cpu(spec, tmp / f"old_{name}", 30, code)
         print(f"{name:>8} {cell(new):>12} {cell(small):>17} {cell(old):>12}")
+    shutil.rmtree(tmp)
 
 
 def shared_atoms(baseline: str) -> None:
@@ -276,6 +278,7 @@ def shared_atoms(baseline: str) -> None:
             ratio = "" if old is None else f"{old['seconds'] / new['seconds']:.1f}x"
             print(f"{fam:>8} {n:>5} {machines[int(new['machine'])]:>8} "
                   f"{new['seconds']:>8.2f} {base:>9} {ratio:>7} {new['pending']:>8.0f}")
+    shutil.rmtree(tmp)
 
 
 def main() -> None:
