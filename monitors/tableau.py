@@ -26,11 +26,28 @@ from functools import lru_cache
 from itertools import combinations
 from typing import Protocol, TypeVar
 
+from hprl.ltl.errors import HprlError
 from hprl.ltl.formula import FALSE, TRUE, And, Formula, Op, Or, R, S, T, U, make
 from hprl.ltl.transform import nnf
 
 _PAST_CORE = frozenset({Op.Y, Op.Z, Op.S, Op.T})
 B = TypeVar("B")
+
+
+class StateLimitError(HprlError, ValueError):
+    """The whole automaton would exceed the state limit (the message says which part)."""
+
+
+EDGES_PER_STATE = 10
+"""With a state limit N, the construction also stops past N * EDGES_PER_STATE edges (of
+the tableau, of the product, of the monitor), so that it gives up within seconds even
+where a single state has thousands of successors."""
+
+
+def edge_limit_error(what: str, max_edges: int) -> StateLimitError:
+    """The one message for every stage that runs past its edge budget."""
+    return StateLimitError(f"the {what} needs more than {max_edges} edges "
+                           f"({EDGES_PER_STATE} per state of the state limit)")
 
 
 @lru_cache(maxsize=1 << 14)
@@ -187,6 +204,8 @@ class _Cover:
 
 
 StateKey = tuple[frozenset[Formula], frozenset[Formula], bool]
+Pending = tuple[Formula, "Pending"] | None
+"""Formulas still to expand, as a linked list: (first, rest)."""
 
 
 class Tableau:
@@ -198,8 +217,13 @@ class Tableau:
     language inclusion L(q) ⊆ L(p): more obligations and fewer commitments only restrict.
     """
 
-    def __init__(self, roots: Iterable[Formula], atoms: tuple[str, ...]) -> None:
+    def __init__(self, roots: Iterable[Formula], atoms: tuple[str, ...],
+                 max_edges: int | None = None) -> None:
         self.roots = tuple(roots)
+        # a budget on all covers expanded (None: unbounded, the on-the-fly monitor): one
+        # state of a wide conjunction can have 2^k covers, so it is checked per cover
+        self.max_edges = max_edges
+        self.expanded = 0
         self.atoms = atoms
         self.atom_index = {a: i for i, a in enumerate(atoms)}
         closure: list[Formula] = []
@@ -210,6 +234,7 @@ class Tableau:
                     seen.add(g)
                     closure.append(g)
         self._rank = {g: i for i, g in enumerate(closure)}  # a cheap deterministic order
+        self._closure = closure
         past_atoms = [g for g in closure if is_past_atom(g)]
         self.tracker = PastTracker(past_atoms, self.atom_index)
         self.past_index = {g: i for i, g in enumerate(past_atoms)}
@@ -250,15 +275,14 @@ class Tableau:
         if hit is not None:
             return hit
         obligations, committed, first = self.keys[q]
-        out: list[Edge] = []
+        out: dict[Edge, None] = {}  # ordered, and duplicates found by hash
         for k in self.commit_sets:
             for c in self._covers(obligations | k):
                 if not c.yreq <= committed or not (first or c.zreq <= committed):
                     continue
                 target = self.state_of((c.nxt, k, False))
-                e = Edge(c.pos, c.neg, c.ppos, c.pneg, target, self.all_marks & ~c.postponed)
-                if e not in out:
-                    out.append(e)
+                out[Edge(c.pos, c.neg, c.ppos, c.pneg, target,
+                         self.all_marks & ~c.postponed)] = None
         self._edges[q] = edges = tuple(out)
         return edges
 
@@ -269,26 +293,33 @@ class Tableau:
 
 
     def _covers(self, obligations: frozenset[Formula]) -> list[_Cover]:
-        """Every way to satisfy all obligations at this step (the GPVW node expansion)."""
+        """Every way to satisfy all obligations at this step (the GPVW node expansion).
+        Sets of formulas are bitmasks over the closure's ranks while expanding, and the
+        formulas still to expand a linked list of (formula, rest) pairs: a copy per step
+        would cost the size of the set."""
         memo = self.cover_memo.get(obligations)
         if memo is not None:
             return memo
         result: list[_Cover] = []
         # each state asks once per commit set; only with commit sets can states share
         remember = len(self.commit_sets) > 1
-        empty: frozenset[Formula] = frozenset()
+        rank = self._rank
+        pend: Pending = None
+        for g in sorted(obligations, key=rank.__getitem__, reverse=True):
+            pend = (g, pend)
         # (pending, done, pos, neg, ppos, pneg, next, yreq, zreq, postponed)
-        start = (tuple(sorted(obligations, key=self._rank.__getitem__)), empty, 0, 0, 0, 0,
-                 empty, empty, empty, 0)
-        stack = [start]
+        stack: list[tuple[Pending, int, int, int, int, int, int, int, int, int]] = [
+            (pend, 0, 0, 0, 0, 0, 0, 0, 0, 0)]
         while stack:
             pending, done, pos, neg, ppos, pneg, nxt, yreq, zreq, post = stack.pop()
+            self._count_expansion()
             dead = False
-            while pending and not dead:
-                g, pending = pending[0], pending[1:]
-                if g in done:
+            while pending is not None and not dead:
+                g, pending = pending
+                bit = 1 << rank[g]
+                if done & bit:
                     continue
-                done = done | {g}
+                done |= bit
                 op = g.op
                 if op is Op.TRUE:
                     continue
@@ -304,39 +335,60 @@ class Tableau:
                     neg |= 1 << self.atom_index[g.left.atom_key]
                     dead = bool(pos & neg)
                 elif op is Op.AND:
-                    pending = (g.left, g.right, *pending)
+                    pending = (g.left, (g.right, pending))
                 elif op is Op.X:
-                    nxt = nxt | {g.left}
+                    nxt |= 1 << rank[g.left]
                 elif op is Op.Y:
-                    yreq = yreq | {g.left}
+                    yreq |= 1 << rank[g.left]
                 elif op is Op.Z:
-                    zreq = zreq | {g.left}
+                    zreq |= 1 << rank[g.left]
                 else:
                     # binary choices: first alternative continues here, second is stacked
                     if op is Op.OR:
-                        alt = ((g.right, *pending), nxt, yreq, zreq, post)
-                        pending = (g.left, *pending)
+                        alt = ((g.right, pending), nxt, yreq, zreq, post)
+                        pending = (g.left, pending)
                     elif op is Op.U:  # b | (a & X(a U b))
-                        alt = ((g.left, *pending), nxt | {g}, yreq, zreq, post | self.until_bit[g])
-                        pending = (g.right, *pending)
+                        alt = ((g.left, pending), nxt | bit, yreq, zreq,
+                               post | self.until_bit[g])
+                        pending = (g.right, pending)
                     elif op is Op.R:  # (a & b) | (b & X(a R b))
-                        alt = ((g.right, *pending), nxt | {g}, yreq, zreq, post)
-                        pending = (g.left, g.right, *pending)
+                        alt = ((g.right, pending), nxt | bit, yreq, zreq, post)
+                        pending = (g.left, (g.right, pending))
                     elif op is Op.S:  # b | (a & Y(a S b))
-                        alt = ((g.left, *pending), nxt, yreq | {g}, zreq, post)
-                        pending = (g.right, *pending)
+                        alt = ((g.left, pending), nxt, yreq | bit, zreq, post)
+                        pending = (g.right, pending)
                     else:  # T: b & (a | Z(a T b))
-                        alt = ((g.right, *pending), nxt, yreq, zreq | {g}, post)
-                        pending = (g.right, g.left, *pending)
+                        alt = ((g.right, pending), nxt, yreq, zreq | bit, post)
+                        pending = (g.right, (g.left, pending))
                     a_pend, a_nxt, a_y, a_z, a_post = alt
                     stack.append((a_pend, done, pos, neg, ppos, pneg, a_nxt, a_y, a_z, a_post))
             if not dead:
-                result.append(_Cover(pos, neg, ppos, pneg, nxt, yreq, zreq, post))
+                result.append(_Cover(pos, neg, ppos, pneg, self._formulas(nxt),
+                                     self._formulas(yreq), self._formulas(zreq), post))
         if remember:
             self.cover_memo[obligations] = result
         return result
 
+    def _formulas(self, bits: int) -> frozenset[Formula]:
+        """The closure formulas whose ranks are the set bits."""
+        closure = self._closure
+        out = []
+        while bits:
+            low = bits & -bits
+            out.append(closure[low.bit_length() - 1])
+            bits ^= low
+        return frozenset(out)
 
-def build_tableau(roots: Iterable[Formula], atoms: tuple[str, ...]) -> Tableau:
-    """The (lazy) tableau of each root (already in `core` form) over the given real atoms."""
-    return Tableau(roots, atoms)
+    def _count_expansion(self) -> None:
+        """One branch of a node expansion, against the edge budget: dead branches cost
+        as much as live ones, so they count too."""
+        self.expanded += 1
+        if self.max_edges is not None and self.expanded > self.max_edges:
+            raise edge_limit_error("tableau", self.max_edges)
+
+
+def build_tableau(roots: Iterable[Formula], atoms: tuple[str, ...],
+                  max_edges: int | None = None) -> Tableau:
+    """The (lazy) tableau of each root (already in `core` form) over the given real atoms;
+    `StateLimitError` once it has expanded more than `max_edges` edges."""
+    return Tableau(roots, atoms, max_edges)
