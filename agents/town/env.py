@@ -1,6 +1,8 @@
 """The town as a highway-env env: the ego on a route through the town, the lights cycling,
 and `config["vehicles"]` rule-abiding traffic cars (`density.Spawner`, 0 by default).
 
+Scenario events (`events.py`: control loss, obstacles) come as `config["events"]`.
+
 `TownEnv` is the world the option-style manoeuvre envs specialise (start distribution =
 initiation set, termination set = sub-goal); on its own it drives a route from one
 boundary point to another with the full `Control` range and a route-following
@@ -17,8 +19,10 @@ import numpy as np
 from highway_env.road.road import LaneIndex
 from highway_env.vehicle.kinematics import Vehicle
 
+from hprl.agents.control import Control
 from hprl.agents.envs import CAP, ManoeuvreEnv
 from hprl.agents.town.density import Spawner
+from hprl.agents.town.events import Schedule, parse_events
 from hprl.agents.town.map import WIDTH
 from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.town.world import TownEgo, TownRoad
@@ -42,18 +46,27 @@ class TownEnv(ManoeuvreEnv):
         config = super().default_config()
         config.update({"route": ("S.s", "U.e"), "start_s": 20.0, "start_speed": 8.0,
                        "signal_start": 0.0, "screen_width": 800, "screen_height": 600,
-                       "scaling": 3.0, "vehicles": 0,
+                       "scaling": 3.0, "vehicles": 0, "events": [],
                        "neighbour_vehicles_connected_lanes": True})
         return config
 
     def _reset(self) -> None:
         """The scene (`_build`), then `config["vehicles"]` traffic cars, none close to the
-        ego."""
+        ego, and the scenario's `config["events"]` (`events.parse_events`) scheduled."""
         super()._reset()
         count = int(self.config["vehicles"])
         if count:
             self.road.spawner = Spawner(self.road, count, around=[self.ego])
             self.road.spawner.populate()
+        self.schedule = Schedule(self.road, self.ego, parse_events(self.config["events"]))
+
+    def _simulate(self, action: np.ndarray | Control | None = None) -> None:
+        """One policy step; while the ego has lost control what it is sent does nothing,
+        and the events whose time has come are applied after the step."""
+        if action is not None and self.schedule.lost():
+            action = Control()
+        super()._simulate(action)
+        self.schedule.apply()
 
     def place(self, vehicle: Vehicle, lane_index: LaneIndex, s: float, lat: float = 0.0,
               heading_error: float = 0.0, speed: float | None = None) -> None:

@@ -132,6 +132,7 @@ class TownOptionEnv(TownEnv):
         handover): same road, traffic, lights and ego; a new goal on the ego's route."""
         self.road, self.signals = previous.road, previous.signals
         self.ego = self.vehicle = previous.ego
+        self.schedule = previous.schedule
         self.time, self.steps = float(previous.time), int(previous.steps)
         self.red_light_crossings = 0
         self._aim()
