@@ -8,6 +8,7 @@ import pytest
 
 from hprl.agents.envs import CAP
 from hprl.agents.perception import SIGNAL_TYPES
+from hprl.agents.town.env import TownEnv
 from hprl.agents.town.perception import TownPerception
 from hprl.agents.town.priority import runs_red
 from hprl.agents.town.routes import Route
@@ -226,3 +227,33 @@ def test_traffic_approaching_its_red_is_never_taken_for_a_runner() -> None:
         road.act()
         road.step(1 / 15)
         road.signals.update(1 / 15)
+
+
+def test_passing_on_the_two_way_segment_sees_the_oncoming_car() -> None:
+    """A car 40 m ahead in the oncoming lane read as 200 m: once the ego's body is in that
+    lane (passing), the oncoming car is its lead; in its own lane it is not."""
+    road = TownRoad()
+    r = route(road, "S.w", "U.e")
+    east = r.index(road.town.exits["U.e"])
+    ego = road.add(TownEgo, r, 50.0, 8.0, leg=east)
+    own = road.network.get_lane(r[east])
+    feed = road.town.entries["U.e"]
+    s_feed = road.network.get_lane(feed).local_coordinates(own.position(90.0, -4.0))[0]
+    oncoming = road.add(TownTraffic, road.planner.between("U.e", "S.s"), float(s_feed), 8.0)
+    assert oncoming.lane_index == feed
+    assert signals(road, ego)["dist_lead"] == CAP  # in its own lane: nothing ahead
+    for lat in (-3.0, -4.0):
+        ego.position = own.position(50.0, lat)
+        assert signals(road, ego)["dist_lead"] == pytest.approx(35.0, abs=0.1), lat
+
+
+def test_the_oncoming_lane_is_on_the_road_on_the_two_way_segment_only() -> None:
+    env = TownEnv(config={"route": ("S.w", "U.e")})
+    env.reset(seed=0)
+    r = env.ego.route_plan
+    for lane, lat, off in ((env.road.town.exits["U.e"], -6.0, False),
+                           (env.road.town.exits["U.e"], -8.5, True),
+                           (env.road.town.exits["U.e"], 4.5, True),
+                           (r[0], -4.5, True)):
+        env.place(env.ego, lane, 20.0, lat=lat)
+        assert env.is_off_road() is off, (lane, lat)

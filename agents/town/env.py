@@ -101,4 +101,8 @@ class TownEnv(ManoeuvreEnv):
                     and self._lane_coordinates()[0] >= lane.length - self.ego.LENGTH)
 
     def is_off_road(self) -> bool:
-        return bool(abs(self._lane_coordinates()[1]) > WIDTH)
+        """More than a lane width off the lane centre, or, where the oncoming lane may be
+        used for passing (`Town.oncoming`), more than a lane width beyond its centre."""
+        lat = self._lane_coordinates()[1]  # + is to the right
+        left = 2 * WIDTH if self.ego.lane_index in self.road.town.oncoming else WIDTH
+        return bool(lat > WIDTH or lat < -left)

@@ -116,6 +116,9 @@ class Town:
     #: lane -> where it merges with another lane of its segment (both end at one point:
     #: the link's taper)
     merges: dict[LaneIndex, Merge] = field(init=False)
+    #: lane -> the lanes of the other direction beside it on its left, where passing on
+    #: the oncoming lane is allowed (U's two-way east arm, broken centre line)
+    oncoming: dict[LaneIndex, tuple[LaneIndex, ...]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.by_connector = {m.connector: (j, m) for j in self.junctions.values()
@@ -230,4 +233,7 @@ def build_town() -> Town:
     # Westbound: one lane from U's west exit to S's east approach.
     _straight(net, "U.w.exit", "S.e.app", [SPACING - OUTER, -y0], [OUTER + APPROACH, -y0],
               (_N, _C))
-    return Town(net, junctions, entries, exits)
+    # U's east arm: one lane each way, passing allowed on the oncoming lane.
+    east, west = exits["U.e"], (entries["U.e"], ("U.e.app", "U.e.stop", 0))
+    oncoming = {east: west, **{lane: (east,) for lane in west}}
+    return Town(net, junctions, entries, exits, oncoming)

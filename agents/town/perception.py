@@ -28,13 +28,24 @@ def lanes_ahead(ego: TownEgo) -> list[LaneIndex]:
     return lanes
 
 
+def in_oncoming_lane(road: TownRoad, ego: TownEgo) -> bool:
+    """Whether the ego's body reaches into the oncoming lane beside its own (passing on the
+    two-way segment): its left side is past the centre line."""
+    if ego.lane_index not in road.town.oncoming:
+        return False
+    lane = road.network.get_lane(ego.lane_index)
+    lat = float(lane.local_coordinates(ego.position)[1])  # + is to the right
+    return bool(lat - ego.WIDTH / 2 < -float(lane.width) / 2)
+
+
 def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
     """(bumper gap [m], speed [m/s]) of the nearest vehicle or obstacle ahead along the
     route (stop lines excluded), (CAP, 0) if none within CAP: vehicles count on the lane
     they track, obstacles where they lie (at rest). In a taper a vehicle ahead on the
     other lane counts too, but only from where the lanes meet (`Merge.conflict_s`): one
     beside the ego at the taper's start is no lead yet, and the ego may stop short of
-    the merge behind it."""
+    the merge behind it. Passing on the two-way segment (`in_oncoming_lane`), oncoming
+    vehicles ahead count too: they are in the lane the ego's body is in."""
     nearest, offset = (CAP, 0.0), 0.0
     s_ego = road.network.get_lane(ego.lane_index).local_coordinates(ego.position)[0]
     for index in lanes_ahead(ego):
@@ -48,6 +59,9 @@ def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
             meet = float(offset + merge.conflict_s - s_ego - ego.LENGTH / 2)
             ahead += [(v, meet) for v in road.vehicles
                       if v is not ego and v.lane_index == merge.partner]
+        if index == ego.lane_index and in_oncoming_lane(road, ego):
+            ahead += [(v, -CAP) for v in road.vehicles
+                      if v is not ego and v.lane_index in road.town.oncoming[index]]
         for other, least in ahead:
             s = offset + lane.local_coordinates(other.position)[0]
             gap = max(float(s - s_ego - (ego.LENGTH + other.LENGTH) / 2), least)
