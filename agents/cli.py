@@ -87,7 +87,8 @@ def train(
         help="First validation seed for --select-every (100 episodes)")] = 5000,
     set_: Annotated[list[str] | None, typer.Option(
         "--set", metavar="NAME=VALUE",
-        help="Override a hyper-parameter (e.g. learning_rate=3e-4); repeatable")] = None,
+        help="Override a hyper-parameter (e.g. learning_rate=3e-4) or, with --scene town, "
+             "set the env (vehicles=N: N traffic cars); repeatable")] = None,
 ) -> None:
     """Train one agent; TensorBoard logs and the episode monitor go under runs/STEM/
     (STEM: the model file's name, by default AGENT_ALGO or town_AGENT_ALGO)."""
@@ -100,11 +101,11 @@ def train(
     from hprl.agents.training import train as run_training
 
     selection = None if select_every is None else Selection(select_every, select_seed)
-    overrides = _overrides(algo, set_ or [])
+    overrides, env_config = _settings(algo, set_ or [], scene)
     try:
         wall = run_training(agent, algo, steps, seed, target, Path("runs") / target.stem,
                             progress_bar=True, scene=scene, selection=selection,
-                            overrides=overrides)
+                            overrides=overrides, env_config=env_config)
     except OSError as err:
         raise _fail(f"cannot write {err.filename or target}: {err.strerror or err}") from None
     where = " --scene town" if scene == "town" else ""
@@ -112,11 +113,14 @@ def train(
                f"  hprl eval {agent} --algo {algo}{where} --model {target}")
 
 
-def _overrides(algo: str, items: list[str]) -> dict[str, float]:
-    """`--set NAME=VALUE` pairs, checked before any training starts."""
-    from hprl.agents.training import hyperparams
+def _settings(algo: str | None, items: list[str], scene: str
+              ) -> tuple[dict[str, float], dict[str, int]]:
+    """`--set NAME=VALUE` pairs, checked before anything runs: (hyper-parameter overrides,
+    town env settings). With `algo` None (eval) only env settings are allowed."""
+    from hprl.agents.training import ENV_SETTINGS, env_settings, hyperparams
 
-    out: dict[str, float] = {}
+    params: dict[str, float] = {}
+    env: dict[str, float] = {}
     for item in items:
         name, sep, text = item.partition("=")
         try:
@@ -125,12 +129,15 @@ def _overrides(algo: str, items: list[str]) -> dict[str, float]:
             value = math.nan
         if not sep or not math.isfinite(value):
             raise _fail(f"--set {item}: expected NAME=NUMBER")
-        out[name.strip()] = value
+        (env if name.strip() in ENV_SETTINGS or algo is None else params)[name.strip()] = value
+    if env and scene != "town":
+        raise _fail(f"--set {', '.join(env)}: env settings need --scene town")
     try:
-        hyperparams(algo, out)
+        if algo is not None:
+            hyperparams(algo, params)
+        return params, env_settings(env)
     except ValueError as err:
         raise _fail(f"--set: {err}") from None
-    return out
 
 
 @app.command("eval")
@@ -153,12 +160,18 @@ def evaluate(
     model_dir: Annotated[Path | None, typer.Option(
         help="With --chain: folder of town_AGENT_ALGO.zip models (default: the shipped "
              "ones)")] = None,
+    set_: Annotated[list[str] | None, typer.Option(
+        "--set", metavar="NAME=VALUE",
+        help="With --scene town, set the env (vehicles=N: N traffic cars); "
+             "repeatable")] = None,
 ) -> None:
     """Evaluate a trained agent (success rate, collision rate and mean return), or with
     --chain the agents of a handover chain run one after another in one town world."""
     if chain is not None:
         if agent is not None or model is not None:
             raise _fail("--chain names its agents: give no AGENT and no --model")
+        if set_:
+            raise _fail("--set goes with one agent, not with --chain")
         _evaluate_chain(chain, algo, episodes, first_seed, scene, model_dir, as_json)
         return
     if agent is None:
@@ -169,6 +182,7 @@ def evaluate(
     _check_seeds("--first-seed", first_seed, episodes)
     if model is not None and model.is_dir():
         raise _fail(f"--model {model}: is a directory, not a model file")
+    _, env_config = _settings(None, set_ or [], scene)
     from hprl.agents.models import ModelError, load_model
     from hprl.agents.training import evaluate as run_eval
 
@@ -176,7 +190,7 @@ def evaluate(
         loaded = load_model(agent, algo, model, scene)
     except ModelError as exc:
         raise _fail(str(exc)) from exc
-    result = run_eval(loaded, agent, algo, episodes, first_seed, scene)
+    result = run_eval(loaded, agent, algo, episodes, first_seed, scene, env_config)
     if as_json:
         typer.echo(json.dumps(result.as_dict()))
     else:

@@ -32,14 +32,35 @@ def check_algo(algo: str) -> None:
         raise ValueError(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
 
 
-def learner_env(name: str, algo: str, scene: str = "scenes") -> gym.Env[Any, Any]:
-    """The learner's view of agent `name` in `scene` ("scenes" or "town")."""
+#: Town env settings `--set NAME=VALUE` may give (`TownEnv`'s config), with their type
+ENV_SETTINGS: dict[str, type] = {"vehicles": int}
+
+
+def env_settings(items: Mapping[str, float]) -> dict[str, Any]:
+    """Checked town env settings (`ENV_SETTINGS`): whole numbers >= 0."""
+    out: dict[str, Any] = {}
+    for key, value in items.items():
+        if key not in ENV_SETTINGS:
+            raise ValueError(f"{key!r} is not an env setting; expected one of "
+                             + ", ".join(ENV_SETTINGS))
+        if not float(value).is_integer() or value < 0:
+            raise ValueError(f"env setting {key!r} is a whole number >= 0, got {value}")
+        out[key] = ENV_SETTINGS[key](value)
+    return out
+
+
+def learner_env(name: str, algo: str, scene: str = "scenes",
+                env_config: Mapping[str, Any] | None = None) -> gym.Env[Any, Any]:
+    """The learner's view of agent `name` in `scene` ("scenes" or "town"); `env_config`:
+    town env settings (`ENV_SETTINGS`, e.g. {"vehicles": 40} for traffic)."""
     if scene not in SCENE_NAMES:
         raise ValueError(f"unknown scene {scene!r}; expected one of {', '.join(SCENE_NAMES)}")
     if scene == "town":
         from hprl.agents.town.learning import make_town_env
 
-        return make_town_env(name, algo)
+        return make_town_env(name, algo, env_settings(env_config or {}))
+    if env_config:
+        raise ValueError("env settings (" + ", ".join(env_config) + ") need the town scene")
     return make_env(name, algo)
 
 
@@ -64,14 +85,14 @@ def hyperparams(algo: str, overrides: Mapping[str, float] | None = None) -> dict
 
 
 def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None,
-                scene: str = "scenes", overrides: Mapping[str, float] | None = None
-                ) -> BaseAlgorithm:
+                scene: str = "scenes", overrides: Mapping[str, float] | None = None,
+                env_config: Mapping[str, Any] | None = None) -> BaseAlgorithm:
     """A fresh SB3 learner with the configured hyper-parameters (and `overrides`) on a
-    monitored env."""
+    monitored env (with `env_config`: `learner_env`)."""
     check_name(name)
     params = hyperparams(algo, overrides)
     monitor_file = None if log_dir is None else str(log_dir / "monitor")
-    env = Monitor(learner_env(name, algo, scene), monitor_file,
+    env = Monitor(learner_env(name, algo, scene, env_config), monitor_file,
                   info_keywords=("success", "crashed"))
     tensorboard = None if log_dir is None else str(log_dir / "tb")
     if algo == "dqn":
@@ -97,9 +118,10 @@ class _SelectBest(BaseCallback):
     """Keep the checkpoint with the best validation score (success, then fewer collisions,
     then return): DQN's greedy policy swings between checkpoints, so the last is not the best."""
 
-    def __init__(self, name: str, algo: str, scene: str, selection: Selection, out: Path):
+    def __init__(self, name: str, algo: str, scene: str, selection: Selection, out: Path,
+                 env_config: Mapping[str, Any] | None = None):
         super().__init__()
-        self.name, self.algo, self.scene = name, algo, scene
+        self.name, self.algo, self.scene, self.env_config = name, algo, scene, env_config
         self.selection, self.out = selection, out
         self.best: tuple[float, float, float] | None = None
         self.log: list[dict[str, Any]] = []
@@ -112,7 +134,7 @@ class _SelectBest(BaseCallback):
     def consider(self, model: BaseAlgorithm, steps: int) -> None:
         """Score `model` after `steps` steps; save it to `out` if it is the best so far."""
         result = evaluate(model, self.name, self.algo, self.selection.episodes,
-                          self.selection.first_seed, self.scene)
+                          self.selection.first_seed, self.scene, self.env_config)
         score = (result.success_rate, -result.collision_rate, result.mean_return)
         self.log.append({"steps": steps, **result.as_dict()})
         if self.best is None or score > self.best:
@@ -134,8 +156,10 @@ def _save(model: BaseAlgorithm, out: Path) -> None:
 def train(name: str, algo: str, steps: int, seed: int, out: Path,
           log_dir: Path | None = None, progress_bar: bool = False,
           scene: str = "scenes", selection: Selection | None = None,
-          overrides: Mapping[str, float] | None = None) -> float:
-    """Train for `steps` env steps, save to `out` (.zip); return wall time [s].
+          overrides: Mapping[str, float] | None = None,
+          env_config: Mapping[str, Any] | None = None) -> float:
+    """Train for `steps` env steps, save to `out` (.zip); return wall time [s]. The env is
+    `learner_env(name, algo, scene, env_config)`, validation included.
 
     With `selection`, `out` is the best checkpoint on its validation seeds (the final model
     competes too) and `<out>.selection.json` lists every checkpoint's score.
@@ -154,8 +178,9 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
             raise ValueError(problem)
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
-    model = build_model(name, algo, seed, log_dir, scene, overrides)
-    select = None if selection is None else _SelectBest(name, algo, scene, selection, out)
+    model = build_model(name, algo, seed, log_dir, scene, overrides, env_config)
+    select = None if selection is None else _SelectBest(name, algo, scene, selection, out,
+                                                        env_config)
     start = time.perf_counter()
     model.learn(total_timesteps=steps, progress_bar=progress_bar,
                 tb_log_name=f"{name}_{algo}", callback=select)
@@ -186,14 +211,16 @@ class EvalResult:
 
 
 def evaluate(model: BaseAlgorithm, name: str, algo: str, episodes: int,
-             first_seed: int = 0, scene: str = "scenes") -> EvalResult:
-    """Run `episodes` deterministic episodes seeded `first_seed`, `first_seed + 1`, …"""
+             first_seed: int = 0, scene: str = "scenes",
+             env_config: Mapping[str, Any] | None = None) -> EvalResult:
+    """Run `episodes` deterministic episodes seeded `first_seed`, `first_seed + 1`, … on
+    `learner_env(name, algo, scene, env_config)`."""
     if episodes <= 0:
         raise ValueError(f"episodes must be positive, got {episodes}")
     if problem := seed_problem(first_seed, episodes):
         raise ValueError(problem)
     torch.set_num_threads(1)
-    env = learner_env(name, algo, scene)
+    env = learner_env(name, algo, scene, env_config)
     successes = collisions = 0
     returns = []
     for i in range(episodes):

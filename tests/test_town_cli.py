@@ -93,3 +93,44 @@ def test_shipped_town_models_load_and_pass_a_reduced_evaluation() -> None:
                           first_seed=10_000, scene="town")
         assert result.success_rate >= SMOKE_SUCCESS, result
         assert result.collision_rate <= SMOKE_COLLISIONS, result
+
+
+def test_the_town_envs_take_a_traffic_density() -> None:
+    from hprl.agents.town.traffic import GiveWayTraffic
+    from hprl.agents.training import learner_env
+
+    env = learner_env("drive_straight", "dqn", "town", {"vehicles": 20})
+    env.reset(seed=3)
+    road = env.unwrapped.road  # type: ignore[attr-defined]
+    assert sum(isinstance(v, GiveWayTraffic) for v in road.vehicles) >= 15
+    env.close()
+
+
+def test_cli_eval_sets_the_traffic_density() -> None:
+    res = runner.invoke(app, ["eval", "right_turn", "--algo", "dqn", "--scene", "town",
+                              "--episodes", "2", "--first-seed", "7", "--set", "vehicles=15",
+                              "--json"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["episodes"] == 2
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--scene", "town", "--set", "vehicles=-1"], "whole number >= 0"),
+    (["--scene", "town", "--set", "vehicles=2.5"], "whole number >= 0"),
+    (["--set", "vehicles=5"], "env settings need --scene town"),
+    (["--scene", "town", "--set", "learning_rate=0.1"], "not an env setting"),
+])
+def test_cli_eval_refuses_bad_settings_in_one_line(args: list[str], message: str) -> None:
+    res = runner.invoke(app, ["eval", "right_turn", "--algo", "dqn", "--episodes", "1", *args])
+    assert res.exit_code == 2 and message in res.output
+    assert len(res.output.strip().splitlines()) == 1
+
+
+def test_cli_train_on_the_town_with_traffic(tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, ["train", "right_turn", "--algo", "ddpg", "--steps", "100",
+                              "--scene", "town", "--set", "vehicles=10", "--set",
+                              "learning_rate=0.001", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "town_right_turn_ddpg.zip").is_file()
