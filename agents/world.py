@@ -126,6 +126,13 @@ class StopLine(Obstacle):
         super().__init__(road, position, heading)
         self.solid = False
 
+    @classmethod
+    def at_end_of(cls, road: Road, lane_index: LaneIndex) -> StopLine:
+        """The line across the end of `lane_index`, where a light's or a give-way stop is."""
+        lane = road.network.get_lane(lane_index)
+        s = float(lane.length) - cls.LENGTH
+        return cls(road, lane.position(s, 0.0), float(lane.heading_at(s)))
+
 
 class RedLightRunner(Traffic):
     """IDM traffic that does not see stop lines, so it drives through red lights."""
@@ -188,9 +195,7 @@ class SignalController:
         self.lights = list(lights)
         self.time = 0.0
         for light in self.lights:
-            lane = road.network.get_lane(light.lane_index)
-            s = light.stop_s(road)
-            light.stop_line = StopLine(road, lane.position(s, 0.0), float(lane.heading_at(s)))
+            light.stop_line = StopLine.at_end_of(road, light.lane_index)
         self.update(0.0)
 
     def update(self, dt: float) -> None:

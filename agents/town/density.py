@@ -123,12 +123,11 @@ class Spawner:
         same_way = np.abs((turn + np.pi) % (2 * np.pi) - np.pi) < SAME_WAY
         return not bool(np.any((d < APART) | ((d < CLEARANCE) & same_way)))
 
-    def _add(self, lane: LaneIndex, s: float, route: Route | None = None) -> GiveWayTraffic:
-        """A car at rest at `s` on `lane`, on `route` (else a random route through the
-        lane), cruising at its lanes' limits."""
-        if route is None:
-            routes = self.through[lane]
-            route = routes[int(self.road.np_random.integers(len(routes)))]
+    def _add(self, lane: LaneIndex, s: float) -> GiveWayTraffic:
+        """A car at rest at `s` on `lane`, on a random route through the lane, cruising at
+        its lanes' limits."""
+        routes = self.through[lane]
+        route = routes[int(self.road.np_random.integers(len(routes)))]
         return self.road.add(GiveWayTraffic, route, s, 0.0, leg=route.index(lane),
                              target_speed=self.road.network.get_lane(lane).speed_limit)
 

@@ -91,10 +91,7 @@ class TownRoad(Road):
         approach, put on the road only while that car decides: `GiveWayTraffic.act`)."""
         line = self._give_way_lines.get(index)
         if line is None:
-            lane = self.network.get_lane(index)
-            stop_s = float(lane.length) - StopLine.LENGTH
-            line = self._give_way_lines[index] = StopLine(
-                self, lane.position(stop_s, 0.0), float(lane.heading_at(stop_s)))
+            line = self._give_way_lines[index] = StopLine.at_end_of(self, index)
         return line
 
     def moved(self) -> None:
