@@ -5,6 +5,10 @@ One list serves the envs, the shipped models and the command line.
 
 #: The paper's five manoeuvres (Section 4.1), in canonical order.
 NAMES = ("drive_straight", "left_turn", "right_turn", "change_left_lane", "change_right_lane")
+#: The town's options: the five manoeuvres and crossing a junction straight on (the
+#: paper's drive-straight agent does both; the town splits them at the stop line, where
+#: the program decides whether the ego may go).
+TOWN_NAMES = (*NAMES, "straight_through")
 #: Where an agent trains and is evaluated: the shipped per-manoeuvre scene envs, or the
 #: town's option envs (`hprl.agents.town`).
 SCENE_NAMES = ("scenes", "town")
@@ -20,3 +24,11 @@ def seed_problem(first: int, count: int = 1) -> str | None:
         more = f" (with the {count - 1} after it)" if count > 1 and first >= 0 else ""
         return f"seed {first}{more} is out of range: seeds are 0 .. {MAX_SEED}"
     return None
+
+
+def agent_problem(name: str, scene: str = "scenes") -> str | None:
+    """Why `name` is not an agent of `scene` ("scenes": NAMES, "town": TOWN_NAMES), or None."""
+    names = TOWN_NAMES if scene == "town" else NAMES
+    if name in names:
+        return None
+    return f"unknown agent {name!r}; expected one of: {', '.join(names)}"

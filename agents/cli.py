@@ -14,7 +14,7 @@ from typing import Annotated
 
 import typer
 
-from hprl.agents.catalog import ALGO_NAMES, NAMES, SCENE_NAMES, seed_problem
+from hprl.agents.catalog import ALGO_NAMES, SCENE_NAMES, TOWN_NAMES, agent_problem, seed_problem
 
 app = typer.Typer(help="Train and evaluate the manoeuvre agents.", no_args_is_help=True,
                   pretty_exceptions_enable=False,
@@ -26,8 +26,8 @@ def _fail(message: str) -> typer.Exit:
 
 
 def _check(agent: str, algo: str, scene: str = "scenes") -> None:
-    if agent not in NAMES:
-        raise _fail(f"unknown agent {agent!r}; expected one of: {', '.join(NAMES)}")
+    if scene in SCENE_NAMES and (problem := agent_problem(agent, scene)):
+        raise _fail(problem)
     if algo not in ALGO_NAMES:
         raise _fail(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
     if scene not in SCENE_NAMES:
@@ -68,7 +68,9 @@ def _target(stem: str, out: Path | None, force: bool) -> Path:
 
 @app.command()
 def train(
-    agent: Annotated[str, typer.Argument(metavar="AGENT", help="Manoeuvre: " + ", ".join(NAMES))],
+    agent: Annotated[str, typer.Argument(
+        metavar="AGENT", help="Manoeuvre: " + ", ".join(TOWN_NAMES)
+                              + " (straight_through: town only)")],
     algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
     steps: Annotated[int, typer.Option(min=1, help="Environment steps")] = 20_000,
     seed: Annotated[int, typer.Option(help="Learner and env seed")] = 0,
@@ -143,7 +145,7 @@ def _settings(algo: str | None, items: list[str], scene: str
 @app.command("eval")
 def evaluate(
     agent: Annotated[str | None, typer.Argument(
-        metavar="[AGENT]", help="Manoeuvre: " + ", ".join(NAMES) + " (not with --chain)")
+        metavar="[AGENT]", help="Manoeuvre: " + ", ".join(TOWN_NAMES) + " (not with --chain)")
     ] = None,
     algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
     episodes: Annotated[int, typer.Option(min=1, help="Seeded episodes")] = 100,

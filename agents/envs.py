@@ -32,7 +32,7 @@ from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, Road, RoadNetwork
 from highway_env.vehicle.kinematics import Vehicle
 
-from hprl.agents.catalog import NAMES
+from hprl.agents.catalog import agent_problem
 from hprl.agents.control import Control
 from hprl.agents.rewards import lane_change_terms, straight_terms, turn_terms
 from hprl.agents.world import (
@@ -531,9 +531,10 @@ def env_id(name: str) -> str:
     return f"hprl/{name}-v0"
 
 
-def check_name(name: str) -> None:
-    if name not in SPECS:
-        raise ValueError(f"unknown agent {name!r}; expected one of: {', '.join(NAMES)}")
+def check_name(name: str, scene: str = "scenes") -> None:
+    """A ValueError unless `name` is an agent of `scene` (`catalog.agent_problem`)."""
+    if problem := agent_problem(name, scene):
+        raise ValueError(problem)
 
 
 for _name, (_cls, _steps, _) in SPECS.items():

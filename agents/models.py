@@ -6,7 +6,7 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from hprl.agents.catalog import ALGO_NAMES, NAMES
+from hprl.agents.catalog import ALGO_NAMES, NAMES, TOWN_NAMES
 from hprl.agents.envs import check_name
 from hprl.ltl.errors import HprlError
 
@@ -34,7 +34,8 @@ def model_path(agent: str, algo: str, scene: str = "scenes") -> Path:
 
 def shipped_models(scene: str = "scenes") -> list[tuple[str, str]]:
     """(agent, algo) pairs whose model file for `scene` is present, in canonical order."""
-    return [(a, g) for a in NAMES for g in ALGO_NAMES if model_path(a, g, scene).is_file()]
+    names = TOWN_NAMES if scene == "town" else NAMES
+    return [(a, g) for a in names for g in ALGO_NAMES if model_path(a, g, scene).is_file()]
 
 
 def load_model(agent: str, algo: str, path: Path | None = None,
@@ -46,7 +47,7 @@ def load_model(agent: str, algo: str, path: Path | None = None,
     """
     from hprl.agents.training import ALGOS, check_algo, learner_env
 
-    check_name(agent)
+    check_name(agent, scene)
     check_algo(algo)
     path = path or model_path(agent, algo, scene)
     if not path.is_file():

@@ -89,7 +89,7 @@ def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None,
                 env_config: Mapping[str, Any] | None = None) -> BaseAlgorithm:
     """A fresh SB3 learner with the configured hyper-parameters (and `overrides`) on a
     monitored env (with `env_config`: `learner_env`)."""
-    check_name(name)
+    check_name(name, scene)
     params = hyperparams(algo, overrides)
     monitor_file = None if log_dir is None else str(log_dir / "monitor")
     env = Monitor(learner_env(name, algo, scene, env_config), monitor_file,

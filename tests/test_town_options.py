@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from hprl.agents.catalog import NAMES
+from hprl.agents.catalog import NAMES, TOWN_NAMES
 from hprl.agents.control import (
     DRAG,
     EMERGENCY_STOP,
@@ -18,7 +18,7 @@ from hprl.agents.control import (
     MAX_THROTTLE_ACCEL,
     coast_distance,
 )
-from hprl.agents.envs import make_env
+from hprl.agents.envs import LeftTurnEnv, make_env
 from hprl.agents.rewards import C1, R_SUB_GOAL, safe_gap
 from hprl.agents.town.chains import CHAINS, program_stop, run_chain, run_option
 from hprl.agents.town.learning import make_town_env
@@ -42,19 +42,20 @@ from hprl.agents.world import StopLine
 
 
 def test_every_termination_set_lies_in_each_followers_initiation_set() -> None:
-    assert set(OPTIONS) == set(FOLLOWERS) == set(TOWN_OPTIONS) == set(NAMES)
+    assert set(OPTIONS) == set(FOLLOWERS) == set(TOWN_OPTIONS) == set(TOWN_NAMES)
     assert handover_gaps() == []
-    for name in NAMES:  # drive_straight can follow every manoeuvre
+    for name in TOWN_NAMES:  # drive_straight can follow every manoeuvre
         assert name == "drive_straight" or FOLLOWERS[name] == ("drive_straight",)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", TOWN_NAMES)
 def test_starts_are_in_the_initiation_set_at_the_trigger_place(name: str) -> None:
     env = TOWN_OPTIONS[name]()
     # the paper's tuple; drive_straight also sees its heading error (its termination set
-    # asks for alignment)
+    # asks for alignment); straight_through sees what a turn sees, with straight's ranges
     extra = ("d_angle",) if name == "drive_straight" else ()
-    assert (*env.PAPER_ENV.OBS_NAMES, *extra) == env.OBS_NAMES
+    paper = LeftTurnEnv if name == "straight_through" else env.PAPER_ENV
+    assert (*paper.OBS_NAMES, *extra) == env.OBS_NAMES
     assert env.observation_space.shape == (len(env.OBS_NAMES),)
     assert (env.action_space.low == env.PAPER_ENV().action_space.low).all()
     leads = 0
@@ -297,7 +298,7 @@ def test_reference_controllers_hand_over_in_one_world(chain: str) -> None:
     assert sum(r.success for r in results) >= 3, [r.completed for r in results]
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", TOWN_NAMES)
 def test_town_dqn_grid_includes_table_1_range_ends(name: str) -> None:
     env = make_town_env(name, "dqn")
     raw = env.unwrapped
@@ -309,9 +310,9 @@ def test_town_dqn_grid_includes_table_1_range_ends(name: str) -> None:
     env.reset(seed=0)
     env.step(0)  # the corner (low throttle, low steer) drives the ego
     assert raw.ego.control.throttle == pytest.approx(float(low[0]))
-    # the scene envs keep bin centres: the shipped DQN models were trained on them
-    shipped = make_env(name, "dqn")
-    assert shipped.action(0)[0] > shipped.unwrapped.action_space.low[0]
+    if name in NAMES:  # the scene envs keep bin centres: their DQN models were trained on them
+        shipped = make_env(name, "dqn")
+        assert shipped.action(0)[0] > shipped.unwrapped.action_space.low[0]
 
 
 @pytest.mark.parametrize("name", ["left_turn", "right_turn"])

@@ -202,11 +202,15 @@ CHAINS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
     "change_right_lane>drive_straight": (("change_right_lane", "drive_straight"),
                                          {"route": ("S.w", "U.e")}),
     "left_turn>drive_straight": (("left_turn", "drive_straight"), {"route": ("U.s", "S.s")}),
+    "straight_through>drive_straight": (("straight_through", "drive_straight"),
+                                        {"route": ("S.s", "S.n")}),
     "right_turn>drive_straight": (("right_turn", "drive_straight"),
                                   {"route": ("S.s", "U.e")}),
     "drive_straight>left_turn": (("drive_straight", "left_turn"), {"route": ("U.s", "S.s")}),
     "drive_straight>right_turn": (("drive_straight", "right_turn"),
                                   {"route": ("U.s", "U.e")}),
+    "drive_straight>straight_through>drive_straight": (
+        ("drive_straight", "straight_through", "drive_straight"), {"route": ("U.s", "U.n")}),
     # from S's east exit (leg 2 of S.s -> U.e: a right turn at S) along the link
     "drive_straight>change_right_lane>drive_straight": (
         ("drive_straight", "change_right_lane", "drive_straight"),

@@ -15,7 +15,7 @@ from hprl.agents.town.manoeuvres import TOWN_OPTIONS
 
 def town_env_id(name: str) -> str:
     """Gymnasium id of a town option env, e.g. "hprl/town-drive_straight-v0"."""
-    check_name(name)
+    check_name(name, "town")
     return f"hprl/town-{name}-v0"
 
 

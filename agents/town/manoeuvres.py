@@ -489,6 +489,22 @@ class TownRightTurn(_TownTurn):
     ROUTES = (("S.s", "U.e"), ("U.s", "U.e"))
 
 
+class TownStraightThrough(_TownTurn):
+    """Straight through a junction the program released the ego into: from the stop line
+    to 2 m into the exit lane across the box, with drive_straight's Table 1 ranges (the
+    paper's drive-straight agent crosses junctions; ours hands over before the line, where
+    the program decides). Triggered from drive_straight's termination set or from where
+    the program stopped the ego at the line (its hand-back set: up to 2 m off and 0.35 rad
+    closing), so it must straighten the ego out while crossing; at U the cross traffic
+    gives way as for the turns."""
+
+    NAME, PAPER_ENV = "straight_through", DriveStraightEnv
+    THROTTLE, STEER = DriveStraightEnv.THROTTLE, DriveStraightEnv.STEER
+    ROUTES = (("S.s", "S.n"), ("U.s", "U.n"))
+    #: drive_straight's 5 throttle and 5 steer levels
+    DQN_BINS = TownDriveStraight.DQN_BINS
+
+
 class _TownLaneChange(TownOptionEnv):
     """On the link's two-lane section behind a slow or stopped lead, into the neighbour
     lane, closing gently enough for drive_straight, with traffic in the target lane.
@@ -635,6 +651,7 @@ class TownChangeRightLane(_TownLaneChange):
     FROM_LANE, TO_LANE = 0, 1
 
 
-#: The five option envs by manoeuvre name.
+#: The option envs by manoeuvre name.
 TOWN_OPTIONS: dict[str, type[TownOptionEnv]] = {cls.NAME: cls for cls in (
-    TownDriveStraight, TownLeftTurn, TownRightTurn, TownChangeLeftLane, TownChangeRightLane)}
+    TownDriveStraight, TownLeftTurn, TownRightTurn, TownChangeLeftLane, TownChangeRightLane,
+    TownStraightThrough)}

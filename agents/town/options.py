@@ -22,11 +22,11 @@ radius at higher speed exceeds any tyre).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hprl.agents.catalog import NAMES
+from hprl.agents.catalog import TOWN_NAMES
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,9 @@ _TRIGGER = StateBox(offset=(0.0, 0.4), closing=(-0.05, 0.05), speed=(0.0, 10.0))
 #: A turn may end anywhere drive_straight may start (it was 1.5 m: drive_straight now
 #: takes over from the whole of its initiation set, 100% on its own scene).
 _TURNED = _STRAIGHT_IN
+#: Where the program may trigger straight_through: its stop at the line (drive_straight's
+#: hand-back set) or drive_straight's handover, at most the trigger speed.
+_CROSSING = replace(_STRAIGHT_IN, speed=_TRIGGER.speed)
 _CHANGED = StateBox(offset=(0.0, 2.0), closing=(0.0, 0.35), speed=(0.0, 15.0))
 
 OPTIONS: dict[str, OptionSets] = {
@@ -90,15 +93,17 @@ OPTIONS: dict[str, OptionSets] = {
     "right_turn": OptionSets(_TRIGGER, _TURNED),
     "change_left_lane": OptionSets(_TRIGGER, _CHANGED),
     "change_right_lane": OptionSets(_TRIGGER, _CHANGED),
+    "straight_through": OptionSets(_CROSSING, _TURNED),
 }
 
 #: Which option the program may trigger when another one terminates.
 FOLLOWERS: dict[str, tuple[str, ...]] = {
-    "drive_straight": NAMES,
+    "drive_straight": TOWN_NAMES,
     "left_turn": ("drive_straight",),
     "right_turn": ("drive_straight",),
     "change_left_lane": ("drive_straight",),
     "change_right_lane": ("drive_straight",),
+    "straight_through": ("drive_straight",),
 }
 
 

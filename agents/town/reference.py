@@ -1,6 +1,6 @@
 """Reference controllers inside Table 1's ranges: witnesses that each option's termination
-set is reachable from its initiation set, and the stand-in agents for handover chains until
-the models are retrained on the town. Not learned, not shipped as agents.
+set is reachable from its initiation set, and the floor a trained agent is compared with.
+Not learned, not shipped as agents.
 
 Each maps an option env to a raw `[throttle, steer]` action from the env's own state.
 """
@@ -64,4 +64,5 @@ REFERENCE: dict[str, Controller] = {
     "right_turn": turn(0.40),
     "change_left_lane": lane_change,
     "change_right_lane": lane_change,
+    "straight_through": drive_straight,
 }
