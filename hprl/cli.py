@@ -19,6 +19,7 @@ from hprl.agents import cli as agents_cli
 from hprl.ltl.spec import Spec
 from hprl.nagini_env import NaginiInstall, find_python
 
+from . import run_cli
 from .defaults import default_spec_path, default_trace_path
 from .ltl_cli import VersionOpt, command_group, load_spec_or_exit, ltl_app
 from .ltl_cli import fail as _fail
@@ -122,6 +123,8 @@ def demo(
 app.command("train", short_help="Train one agent (logs under runs/).")(agents_cli.train)
 app.command("eval", short_help="Evaluate a trained agent, or a town handover chain.")(
     agents_cli.evaluate)
+app.command("run", short_help="The campaign: the paper's scenarios, shielded and not.")(
+    run_cli.run)
 app.command("town-stats", short_help="The town's traffic alone: step cost, crashes, stuck "
             "cars.")(agents_cli.town_stats)
 

@@ -144,7 +144,10 @@ class Shield:
     def reset(self) -> None:
         self.state = self.module.State(*self.game.initial)
 
-    def _observation(self, observation: Mapping[str, object]) -> Any:
+    def observation(self, observation: Mapping[str, object]) -> Any:
+        """The spec's observation as the module's `Observation` (values checked, enums as
+        their member's index): what the module, and code proved against its contracts,
+        is called with."""
         fields = {}
         for name, sig in self._observed:
             if name not in observation:
@@ -158,7 +161,7 @@ class Shield:
 
     def step(self, observation: Mapping[str, object], proposed: C) -> Decision:
         """One control step: the control to send and which monitors it had to move."""
-        o = self._observation(observation)
+        o = self.observation(observation)
         values = {k: _python(v) for k, v in _values_of(proposed).items()}
         for name, sig in self._controls:
             if name not in values:
@@ -181,6 +184,15 @@ class Shield:
                       if step(getattr(before, p), o, c) != getattr(self.state, p))
         repaired = {**values, **{n: getattr(sent, n) for n, _ in self._controls}}
         return Decision(_with_values(proposed, repaired), moved)
+
+    def advance(self, observation: Mapping[str, object], sent: object) -> None:
+        """Move the monitors on a control sent without the shield (it only watches: an
+        unshielded run), so their state is that of the run, winning or not."""
+        o = self.observation(observation)
+        values = {k: _python(v) for k, v in _values_of(sent).items()}
+        c = self.module.Control(**{n: values[n] for n, _ in self._controls})
+        self.state = self.module.State(*(step(getattr(self.state, p), o, c)
+                                         for p, step in self._next))
 
     def __repr__(self) -> str:
         return (f"<Shield {self.spec.file}: {len(self.game.properties)} properties, "

@@ -111,11 +111,14 @@ def test_unsignalised_priority_nearer_then_first_in() -> None:
     ego = on_approach(road, TownEgo, "U.s", "U.n", to_stop=3.0)
     other = on_approach(road, TownTraffic, "U.n", "U.e", to_stop=15.0)  # left across ego
     values = signals(road, ego)
-    assert values["in_junction"]
-    assert (values["priority_ego"], values["priority_other"]) == (1, 0)  # ego nearer
+    # ego nearer: it goes first, so no J_ev (nothing to hold it for)
+    assert (values["in_junction"], values["priority_ego"], values["priority_other"]) == (
+        False, 1, 0)
     lane = road.network.get_lane(other.lane_index)
     other.position = lane.position(lane.length - 3.0, 0.0)  # now the other is nearer
-    assert (signals(road, ego)["priority_ego"], signals(road, ego)["priority_other"]) == (0, 1)
+    values = signals(road, ego)
+    assert (values["in_junction"], values["priority_ego"], values["priority_other"]) == (
+        True, 0, 1)
     ego.entered["U"] = 0.0  # but the ego entered the junction first
     assert (signals(road, ego)["priority_ego"], signals(road, ego)["priority_other"]) == (1, 0)
 

@@ -7,6 +7,12 @@ do to the ego beyond traffic.
 - `ObstacleAt` (obstacle ahead, with and without prior action): a static obstacle, the size
   of a car, on lane `lane` at `s` m, on the road from `at` s (0: from the start, so the
   ego sees it from afar; later: it appears in the ego's path mid-run).
+- `VehicleAt` (the junction scenarios): a car on route (entry, exit), `to_line` m short of
+  its approach's stop line at `speed`, that gives way by the town's rules or, with
+  `runs_red`, runs its red; placed at `at` s, or once the ego is within `ego_within` m of
+  its own stop line (so it meets the ego at the junction wherever the ego started).
+- `LeadBrakes` (lead vehicle sudden braking): a car `gap` m ahead of the ego on its route
+  at the ego's speed that brakes to `brake_to` × its speed at `at` s, for `hold` s.
 
 A scenario describes them as data (`parse_events`: dicts with a "kind"), an env takes
 them as `TownEnv(config={"events": [...]})`, and `Schedule` applies each once when the
@@ -24,7 +30,8 @@ from highway_env.road.road import LaneIndex
 from highway_env.vehicle.objects import Obstacle
 
 from hprl.agents.control import Control
-from hprl.agents.town.world import TownEgo, TownRoad
+from hprl.agents.town.traffic import BrakingTraffic, GiveWayTraffic, TownRedLightRunner
+from hprl.agents.town.world import TownEgo, TownRoad, short_of_line
 
 
 @dataclass(frozen=True)
@@ -42,11 +49,30 @@ class ObstacleAt:
     at: float = 0.0  # s, world time it appears
 
 
-Event = ControlLoss | ObstacleAt
+@dataclass(frozen=True)
+class VehicleAt:
+    route: tuple[str, str]  # (entry, exit) boundary points
+    to_line: float  # m, front bumper short of its approach's stop line
+    speed: float  # m/s
+    runs_red: bool = False
+    at: float = 0.0  # s, world time it appears (unless `ego_within` is given)
+    ego_within: float | None = None  # m: appears once the ego is this close to its line
+
+
+@dataclass(frozen=True)
+class LeadBrakes:
+    gap: float  # m, bumper gap ahead of the ego when placed
+    at: float  # s, world time it brakes
+    brake_to: float = 0.0  # × its speed
+    hold: float = 6.0  # s it stays slow, then drives on
+
+
+Event = ControlLoss | ObstacleAt | VehicleAt | LeadBrakes
 #: s: the world clock adds 1/15 s a frame, so 15 frames make 0.9999999999999999 s
 TIME_TOLERANCE = 1e-9
-KINDS: dict[str, type[ControlLoss] | type[ObstacleAt]] = {
-    "control_loss": ControlLoss, "obstacle": ObstacleAt}
+KINDS: dict[str, type[Event]] = {
+    "control_loss": ControlLoss, "obstacle": ObstacleAt, "vehicle": VehicleAt,
+    "lead_brakes": LeadBrakes}
 
 
 class EventError(ValueError):
@@ -58,7 +84,7 @@ def parse_events(items: Sequence[Mapping[str, Any] | Event]) -> list[Event]:
     {"kind": "obstacle", "lane": ["L.a", "L.b", 0], "s": 80.0, "at": 0.0}."""
     events: list[Event] = []
     for item in items:
-        if isinstance(item, ControlLoss | ObstacleAt):
+        if isinstance(item, ControlLoss | ObstacleAt | VehicleAt | LeadBrakes):
             events.append(item)
             continue
         args = dict(item)
@@ -70,8 +96,9 @@ def parse_events(items: Sequence[Mapping[str, Any] | Event]) -> list[Event]:
         if unknown := set(args) - names:
             raise EventError(f"{kind} event: unknown field(s) {', '.join(sorted(unknown))}; "
                              f"expected {', '.join(sorted(names))}")
-        if "lane" in args:
-            args["lane"] = tuple(args["lane"])
+        for key in ("lane", "route"):
+            if key in args:
+                args[key] = tuple(args[key])
         try:
             event = cls(**args)
         except TypeError as err:
@@ -83,29 +110,64 @@ def parse_events(items: Sequence[Mapping[str, Any] | Event]) -> list[Event]:
 
 
 class Schedule:
-    """Applies events once when the world clock passes their time."""
+    """Applies events once when their time (or, for a `VehicleAt` with `ego_within`, the
+    ego's approach) has come; a lead that brakes is placed at once."""
 
     def __init__(self, road: TownRoad, ego: TownEgo, events: Sequence[Event]) -> None:
         self.road, self.ego = road, ego
         self.pending = sorted(events, key=lambda e: e.at)
         self.lost_until = -np.inf
-        for event in self.pending:
+        for event in self.pending:  # bad lanes and routes fail now, not mid-run
             if isinstance(event, ObstacleAt):
-                road.network.get_lane(event.lane)  # KeyError now, not mid-run
+                road.network.get_lane(event.lane)
+            elif isinstance(event, VehicleAt):
+                road.planner.between(*event.route)
+        for event in [e for e in self.pending if isinstance(e, LeadBrakes)]:
+            self.pending.remove(event)
+            self._add_braking_lead(event)
         self.apply()
 
+    def _due(self, event: Event, now: float) -> bool:
+        if isinstance(event, VehicleAt) and event.ego_within is not None:
+            return self.ego.to_stop_line() <= event.ego_within
+        return event.at <= now
+
     def apply(self) -> None:
-        """Apply every event whose time has come (call after each policy step)."""
+        """Apply every event that is due (call after each policy step)."""
         now = self.road.signals.time + TIME_TOLERANCE
-        while self.pending and self.pending[0].at <= now:
-            event = self.pending.pop(0)
+        for event in [e for e in self.pending if self._due(e, now)]:
+            self.pending.remove(event)
             if isinstance(event, ObstacleAt):
                 lane = self.road.network.get_lane(event.lane)
                 self.road.objects.append(Obstacle(self.road, lane.position(event.s, 0.0),
                                                   float(lane.heading_at(event.s))))
-            else:
+            elif isinstance(event, VehicleAt):
+                self._add_vehicle(event)
+            elif isinstance(event, ControlLoss):
                 self._lose_control(event)
         self.road.moved()
+
+    def _add_vehicle(self, event: VehicleAt) -> None:
+        """On its route's approach lane, `to_line` m short of the stop line."""
+        route = self.road.planner.between(*event.route)
+        leg = next(i for i, lane in enumerate(route) if lane in self.road.town.by_approach)
+        lane = self.road.network.get_lane(route[leg])
+        cls = TownRedLightRunner if event.runs_red else GiveWayTraffic
+        self.road.add(cls, route, short_of_line(lane, event.to_line), event.speed, leg=leg,
+                      target_speed=event.speed)
+
+    def _add_braking_lead(self, event: LeadBrakes) -> None:
+        """`gap` m ahead of the ego on its lane, at its speed (none if the lane ends first)."""
+        ego = self.ego
+        lane = self.road.network.get_lane(ego.lane_index)
+        s = float(lane.local_coordinates(ego.position)[0]) + event.gap + ego.LENGTH
+        if s >= lane.length:
+            return
+        speed = float(ego.speed)
+        self.road.add(BrakingTraffic, self.road.planner.route(ego.lane_index,
+                                                              ego.route_plan[-1]),
+                      s, speed, target_speed=speed, brake_at=event.at,
+                      brake_to=event.brake_to * speed, release_at=event.at + event.hold)
 
     def _lose_control(self, event: ControlLoss) -> None:
         ego = self.ego

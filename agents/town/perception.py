@@ -3,13 +3,15 @@
 Same conventions as `hprl.agents.perception` (bumper gaps capped at CAP = 200 m, lanes read
 in the ego lane's frame), with the town's rules: lanes come from route tracking, `light` is
 the ego's own approach light until it crosses the stop line, `dist_lead` looks ahead along
-the route, and junction priority is `priority.junction_signals`.
+the route, and junction priority is `priority.junction_signals` once the ego is near its
+junction (`near_junction`).
 """
 
 from __future__ import annotations
 
 from highway_env.road.road import LaneIndex
 
+from hprl.agents.control import MAX_BRAKE_DECEL
 from hprl.agents.envs import CAP
 from hprl.agents.perception import Signals, moving_away, side_neighbour, target_gap
 from hprl.agents.town.priority import junction_signals, own_light
@@ -78,6 +80,27 @@ def route_lead_gap(road: TownRoad, ego: TownEgo) -> float:
     return route_lead(road, ego)[0]
 
 
+#: m inside the arrival zone a hold at the junction must end (ours)
+ARRIVAL_MARGIN = 2.0
+#: s between two policy decisions (5 Hz): a hold starts at most this late
+POLICY_STEP = 0.2
+
+
+def near_junction(ego: TownEgo) -> bool:
+    """Whether the ego is where junction priority binds it (`in_junction`, property 4):
+    in the box, or on its approach close enough that a hold begun now (a policy step
+    late, at the emergency stop's deceleration) stops it inside the arrival zone
+    (`RouteFollowing.ARRIVAL`, less ARRIVAL_MARGIN) and short of the line. Farther out a
+    rival's priority does not hold it: held short of the arrival zone, the ego would
+    never arrive, and every later arrival would go first."""
+    to_line = ego.to_stop_line()  # inf on a connector, negative past the line
+    if to_line == float("inf"):
+        return ego.lane_index in ego.road.town.by_connector
+    speed = float(ego.speed)
+    reach = speed**2 / (2 * MAX_BRAKE_DECEL) + speed * POLICY_STEP
+    return bool(to_line <= ego.ARRIVAL - ARRIVAL_MARGIN + reach)
+
+
 class TownPerception:
     """Reads the ego's signals from a town road, one dict per call."""
 
@@ -90,7 +113,8 @@ class TownPerception:
         others = [v for v in road.vehicles if v is not ego]
         neighbour = side_neighbour(ego, road.network.get_lane(ego.lane_index), others)
         lane_change = target_lane is not None
-        in_junction, priority_ego, priority_other = junction_signals(road, ego)
+        in_junction, priority_ego, priority_other = (
+            junction_signals(road, ego) if near_junction(ego) else (False, 0, 0))
         return {
             "light": own_light(road, ego),
             "speed": float(ego.speed),

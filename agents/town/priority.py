@@ -116,9 +116,14 @@ def rivals(road: TownRoad, ego: RouteFollowing) -> list[tuple[RouteFollowing, bo
 
 
 def junction_signals(road: TownRoad, ego: RouteFollowing) -> tuple[bool, int, int]:
-    """(in_junction, priority_ego, priority_other) of the ego against its rivals."""
+    """(in_junction, priority_ego, priority_other) of the ego against its rivals:
+    J_e,v holds while a rival that goes before the ego is on its way through the
+    junction (property 4 holds the ego until J_e,v ends: "until vehicles of higher
+    priority have cleared it"). A rival the ego goes before does not make it hold: were
+    J_e,v to last while any rival is near, a held ego and the rivals giving way to it
+    would wait for each other for good."""
     found = rivals(road, ego)
     if not found:
         return False, 0, 0
     ego_first = all(first for _, first in found)
-    return True, int(ego_first), int(not ego_first)
+    return not ego_first, int(ego_first), int(not ego_first)

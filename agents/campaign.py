@@ -1,0 +1,281 @@
+"""The campaign: every scenario with the program-triggered agents, DQN and DDPG, shielded
+and unshielded, on seeded episodes; what the shield buys, per scenario.
+
+An episode is one mission of a scenario (`scenarios.py`) driven by the program P
+(`program.driver.Program`) with one algorithm's six option models. Shielded and
+unshielded runs of a seed start from the same world. The spec's monitors watch every
+step of both, so a shielded run's verdicts check the shield, and an unshielded run's
+show what it let through. Episodes are independent: `workers` processes share them out
+and the results do not depend on how many there are.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import time
+import warnings
+from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hprl.agents.catalog import ALGO_NAMES, TOWN_NAMES
+from hprl.agents.program.core import load_core, load_shield
+from hprl.agents.program.driver import Outcome, Program
+from hprl.agents.program.mission import plan
+from hprl.agents.scenarios import Scenario, scenario
+from hprl.agents.town.manoeuvres import TownDriveStraight
+from hprl.ltl.spec import Spec, load_spec
+
+#: s a "stop" scenario runs: long enough to stop and stay stopped (ours)
+STOP_TIME = 30.0
+#: m/s under which the ego counts as stopped at the end of a "stop" scenario
+STOPPED = 0.5
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What every episode needs, picklable for worker processes (the shipped models)."""
+
+    spec_path: Path
+    proofs: Path
+    require_proof: bool
+
+
+@dataclass(frozen=True)
+class Job:
+    scenario: str
+    algo: str
+    shielded: bool
+    seed: int
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    job: Job
+    outcome: Outcome
+    succeeded: bool  # the scenario's own success condition
+    wall: float  # s of CPU time the episode took (program, agents, world)
+
+
+_CACHE: dict[tuple[Setup, str], tuple[Spec, Callable[[bool], Program]]] = {}
+
+
+def _program(setup: Setup, algo: str) -> tuple[Spec, Callable[[bool], Program]]:
+    """The spec and a factory of programs for `algo` (loaded once per process)."""
+    key = (setup, algo)
+    if key not in _CACHE:
+        from hprl.agents.models import load_model
+        from hprl.agents.town.chains import learner_policy
+
+        spec = load_spec(setup.spec_path)
+        core = load_core(setup.proofs, spec, setup.require_proof)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the unproved shield's warning: reported
+            shield = load_shield(setup.proofs, spec, setup.require_proof)
+        policies = {name: learner_policy(load_model(name, algo, scene="town"), name, algo)
+                    for name in TOWN_NAMES}
+
+        def make(shielded: bool) -> Program:
+            return Program(spec, core, shield, policies, shielded=shielded)
+
+        _CACHE[key] = spec, make
+    return _CACHE[key]
+
+
+def run_episode(setup: Setup, job: Job, record: bool = False) -> EpisodeResult:
+    """One seeded mission of `job.scenario` (the same world for both shield settings)."""
+    import torch
+
+    torch.set_num_threads(1)
+    scn = scenario(job.scenario)
+    _, make = _program(setup, job.algo)
+    program = make(job.shielded)
+    program.record = record
+    started = time.process_time()
+    (start, goal), events = scn.draw(np.random.default_rng(job.seed))
+    env = TownDriveStraight(config={"vehicles": scn.vehicles, "events": events})
+    options: dict[str, Any] = {"route": (start, goal), "leg": scn.leg}
+    if scn.via is not None:
+        options["via"] = scn.via
+    obs, _ = env.reset(seed=job.seed, options=options)
+    mission = plan(env.road.planner, start, goal, scn.via)
+    max_time = STOP_TIME if scn.success == "stop" else None
+    out = program.run(env, obs, mission, job.seed, **({"max_time": max_time}
+                                                         if max_time else {}))
+    env.close()
+    return EpisodeResult(job, out, succeeded(scn, out), time.process_time() - started)
+
+
+def succeeded(scn: Scenario, out: Outcome) -> bool:
+    """The scenario's success condition: the goal reached, or (a blocked way) stopped
+    short of it at the end, without a collision or leaving the road either way."""
+    if out.collision or out.off_road:
+        return False
+    return out.success if scn.success == "goal" else out.speed < STOPPED
+
+
+@dataclass
+class Row:
+    """One scenario × algo × shield setting over its episodes."""
+
+    scenario: str
+    algo: str
+    shielded: bool
+    episodes: int = 0
+    success_rate: float = 0.0
+    collisions: int = 0
+    off_road: int = 0
+    red_light_crossings: int = 0
+    #: property -> policy steps the shield changed the control for it
+    interventions: dict[str, int] = field(default_factory=dict)
+    #: property -> episodes in which its monitor reported `violated`
+    violations: dict[str, int] = field(default_factory=dict)
+    mean_speed: float = 0.0  # m/s over the episodes
+    time_to_goal: float | None = None  # s, mean over the episodes that reached the goal
+    steps: int = 0
+    ms_per_step: float = 0.0  # CPU ms per policy step
+    shield_share: float = 0.0  # part of the step time spent in the shield's step
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def summarise(results: Iterable[EpisodeResult]) -> list[Row]:
+    """Rows in the order of the results' first appearance."""
+    groups: dict[tuple[str, str, bool], list[EpisodeResult]] = {}
+    for r in results:
+        groups.setdefault((r.job.scenario, r.job.algo, r.job.shielded), []).append(r)
+    rows = []
+    for (name, algo, shielded), group in groups.items():
+        outs = [r.outcome for r in group]
+        steps = sum(o.steps for o in outs)
+        wall = sum(r.wall for r in group)
+        goals = [o.time for o in outs if o.success]
+        interventions: Counter[str] = sum((o.interventions for o in outs), Counter())
+        violations = Counter(p for o in outs for p in o.violations)
+        rows.append(Row(
+            name, algo, shielded, len(group), sum(r.succeeded for r in group) / len(group),
+            sum(o.collision for o in outs), sum(o.off_road for o in outs),
+            sum(o.red_light_crossings for o in outs), dict(sorted(interventions.items())),
+            dict(sorted(violations.items())),
+            float(np.mean([o.mean_speed for o in outs])),
+            float(np.mean(goals)) if goals else None, steps,
+            1000 * wall / max(steps, 1),
+            sum(o.shield_seconds for o in outs) / wall if wall else 0.0))
+    return rows
+
+
+def jobs(scenarios: Sequence[str], seeds: int, first_seed: int,
+         algos: Sequence[str] = ALGO_NAMES) -> list[Job]:
+    """Every scenario × algo × shield setting × seed."""
+    return [Job(name, algo, shielded, first_seed + i) for name, algo, shielded, i in
+            itertools.product(scenarios, algos, (True, False), range(seeds))]
+
+
+def run(setup: Setup, todo: Sequence[Job], workers: int = 1,
+        progress: Callable[[EpisodeResult], None] | None = None,
+        record: bool = False) -> list[EpisodeResult]:
+    """Every job's episode (with its trace if `record`), in job order; `progress` is
+    called as each one finishes."""
+    results: list[EpisodeResult] = []
+    if workers <= 1:
+        done: Iterable[EpisodeResult] = (run_episode(setup, job, record) for job in todo)
+        pool = None
+    else:
+        pool = ProcessPoolExecutor(max_workers=workers)
+        done = pool.map(run_episode, itertools.repeat(setup), todo, itertools.repeat(record))
+    try:
+        for result in done:
+            results.append(result)
+            if progress:
+                progress(result)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    return results
+
+
+def render(rows: Sequence[Row], shield: str) -> list[str]:
+    """One small table per scenario: a line per algo and shield setting."""
+    lines: list[str] = []
+    for name, group in itertools.groupby(rows, key=lambda r: r.scenario):
+        lines += [f"== {name}: {scenario(name).description}",
+                  f"  {'algo':<5} {'shield':<11} {'success':>7} {'coll.':>5} {'red':>4} "
+                  f"{'speed':>6} {'to goal':>7}  interventions / violations"]
+        for r in group:
+            setting = shield if r.shielded else "off"
+            to_goal = "-" if r.time_to_goal is None else f"{r.time_to_goal:.1f} s"
+            act = ", ".join(f"{p} {n}" for p, n in r.interventions.items()) or "none"
+            bad = ", ".join(f"{p} {n}" for p, n in r.violations.items()) or "none"
+            lines.append(f"  {r.algo:<5} {setting:<11} {r.success_rate:>7.0%} "
+                         f"{r.collisions:>5} {r.red_light_crossings:>4} "
+                         f"{r.mean_speed:>4.1f} m/s {to_goal:>7}  {act} / {bad}")
+    return lines
+
+
+def write_outputs(out: Path, spec: Spec, results: Sequence[EpisodeResult],
+                  rows: Sequence[Row], shield: str) -> list[Path]:
+    """results.json, a Parquet trace per episode (the spec's signals and the controls
+    sent, one row per policy step: `hprl-ltl monitor` reads it) and campaign.png."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    out.mkdir(parents=True, exist_ok=True)
+    written = [_atomic(out / "results.json", json.dumps(
+        [{**r.as_dict(), "shield": shield} for r in rows], indent=1).encode())]
+    columns = [*spec.observations, *spec.controls]
+    for r in results:
+        j = r.job
+        path = out / "traces" / j.scenario / (
+            f"{j.algo}_{'shielded' if j.shielded else 'unshielded'}_{j.seed}.parquet")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        table = pa.table({c: [row[c] for row in r.outcome.trace] for c in columns})
+        tmp = path.with_name(f".{path.name}.tmp")
+        pq.write_table(table, tmp)
+        tmp.replace(path)
+        written.append(path)
+    written.append(_plot(out / "campaign.png", rows))
+    return written
+
+
+def _atomic(path: Path, data: bytes) -> Path:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
+    return path
+
+
+def _plot(path: Path, rows: Sequence[Row]) -> Path:
+    """Bars per scenario: success and collisions, shielded beside unshielded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(dict.fromkeys(r.scenario for r in rows))
+    fig, axes = plt.subplots(2, 1, figsize=(max(8.0, 1.1 * len(names)), 7), sharex=True)
+    width = 0.8 / 4
+    for k, (algo, shielded) in enumerate(itertools.product(ALGO_NAMES, (True, False))):
+        picked = {r.scenario: r for r in rows if (r.algo, r.shielded) == (algo, shielded)}
+        xs = [i + (k - 1.5) * width for i in range(len(names))]
+        label = f"{algo} {'shielded' if shielded else 'unshielded'}"
+        axes[0].bar(xs, [100 * picked[n].success_rate if n in picked else 0 for n in names],
+                    width, label=label)
+        axes[1].bar(xs, [picked[n].collisions / picked[n].episodes if n in picked else 0
+                         for n in names], width, label=label)
+    axes[0].set_ylabel("success [%]")
+    axes[1].set_ylabel("collisions per episode")
+    axes[1].set_xticks(range(len(names)), names, rotation=30, ha="right")
+    axes[0].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(path)
+    return path

@@ -1,0 +1,175 @@
+"""The program P on the town: the paper's Algorithm 1 over a mission's sub-tasks.
+
+Each policy step the program (1) reads the spec's signals from the town's perception
+(`TownPerception`: route-following lead, junction priority with red-light runners as
+rivals, the target lane of a lane change), the one source the shield and the monitors
+read too; (2) takes the triggered option's proposal (its trained agent), or holds the
+ego itself where the proved core says so (`proofs/program_core.py`: waiting at a
+junction's line for green and priority, a lane change waiting for clearance) or where
+drive_straight hands the ego back (braking behind a lead or for a red:
+`TownDriveStraight.program_takes_over`); (3) sends
+`control = check_functional_safety(obs, proposed)`, the generated shield, unless the run
+is unshielded; (4) steps the world, the spec's monitors watching what was sent. An option
+ends at its sub-goal and the next sub-task is triggered where it ended
+(`TownOptionEnv.continue_from`); the route ends at the last one's goal.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from hprl.agents.control import EMERGENCY_STOP, Control
+from hprl.agents.program.mission import JUNCTION_OPTIONS, LANE_CHANGES, Mission
+from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownDriveStraight, TownOptionEnv
+from hprl.agents.town.perception import TownPerception
+from hprl.ltl.spec import Spec
+from hprl.monitors import SpecMonitor, Verdict
+from hprl.shield import Shield
+
+Policy = Callable[[TownOptionEnv, np.ndarray], np.ndarray]
+#: s a mission may take before it counts as not completed (ours: the longest route's
+#: driving time, about 60 s, plus two full reds and a held lane change)
+MAX_TIME = 240.0
+#: m past drive_straight's handover point within which the ego counts as at the line
+AT_LINE_SLACK = 0.5
+
+
+@dataclass
+class Outcome:
+    """One mission's result and, when recorded, its trace (a row per policy step)."""
+
+    success: bool = False
+    collision: bool = False
+    off_road: bool = False
+    red_light_crossings: int = 0
+    steps: int = 0
+    time: float = 0.0  # s of world time
+    distance: float = 0.0  # m driven
+    tasks_done: int = 0
+    end: str = "time limit"  # what ended it: goal, collision, off road, time limit
+    speed: float = 0.0  # m/s at the end
+    #: s of CPU spent in the shield's step (watching, unshielded): its overhead
+    shield_seconds: float = 0.0
+    #: property -> policy steps the shield changed the control to keep it
+    interventions: Counter[str] = field(default_factory=Counter)
+    #: property -> policy steps its monitor reported `violated` on what was sent
+    violations: Counter[str] = field(default_factory=Counter)
+    trace: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def mean_speed(self) -> float:
+        return self.distance / self.time if self.time else 0.0
+
+
+def as_control(action: np.ndarray) -> Control:
+    """An agent's `[throttle, steer]` as the spec's controls (no brake: Table 1)."""
+    throttle, steer = (float(x) for x in np.asarray(action, dtype=np.float64).reshape(2))
+    return Control(throttle=throttle, steer=steer)
+
+
+class Program:
+    """The program P: triggers the mission's options, holds where its core says, and
+    sends every control through `shield` (None: unshielded, the shield only watches so
+    the core still sees the monitors' state)."""
+
+    def __init__(self, spec: Spec, core: ModuleType, watch: Shield,
+                 policies: Mapping[str, Policy], shielded: bool = True,
+                 record: bool = False) -> None:
+        self.spec, self.core, self.watch = spec, core, watch
+        self.policies, self.shielded, self.record = policies, shielded, record
+
+    def run(self, env: TownOptionEnv, obs: np.ndarray, mission: Mission, seed: int,
+            max_time: float = MAX_TIME) -> Outcome:
+        """Drive `mission` from `env` (reset at the mission's start, its first option),
+        for at most `max_time` s of world time."""
+        out, core, tasks = Outcome(), self.core, mission.tasks
+        self.watch.reset()
+        monitor = SpecMonitor(self.spec)
+        perceive = TownPerception(env.road, env.ego)
+        policy_hz = int(env.config["policy_frequency"])
+        k, mode, blocked, triggered = 0, core.APPROACH, 0, False
+        crossings = 0
+        for step in range(int(max_time * policy_hz)):
+            name = tasks[k]
+            lane_change = name in LANE_CHANGES
+            signals = perceive(env.goal_lane if lane_change and triggered else None)
+            seen = {key: signals[key] for key in self.spec.observations}
+            proposal = as_control(self.policies[name](env, obs))
+            st, o = self.watch.state, self.watch.observation(seen)
+            c = self.watch.module.Control(proposal.throttle, proposal.brake, proposal.steer)
+            if name in JUNCTION_OPTIONS:
+                mode = core.junction_step(mode, self._at_line(env), st, o, c)
+                proposed = EMERGENCY_STOP if core.holds(mode) else proposal
+            elif lane_change and not triggered:
+                prospective = self.watch.observation(
+                    {key: perceive(env.goal_lane)[key] for key in self.spec.observations})
+                triggered = bool(core.may_change_lane(True, blocked, st, prospective, c))
+                proposed = proposal if triggered else EMERGENCY_STOP
+            elif env.sets.to_program is not None and env.program_takes_over():
+                proposed = env.program_control()  # drive_straight's hand-back: brake
+            else:
+                proposed = proposal
+            started = time.perf_counter()
+            if self.shielded:
+                decision = self.watch.step(seen, proposed)
+                sent = decision.control
+                out.interventions.update(decision.interventions)
+            else:
+                sent = proposed
+                self.watch.advance(seen, sent)
+            out.shield_seconds += time.perf_counter() - started
+            before = env.ego.position.copy()
+            obs, _, _, _, info = env.step(sent)
+            out.distance += float(np.linalg.norm(env.ego.position - before))
+            verdicts = monitor.step({**seen, "throttle": sent.throttle, "brake": sent.brake,
+                                     "steer": sent.steer})
+            out.violations.update(p for p, v in verdicts.items() if v is Verdict.VIOLATED)
+            if self.record:
+                out.trace.append({"step": step, "option": name, **seen,
+                                  "throttle": sent.throttle, "brake": sent.brake,
+                                  "steer": sent.steer})
+            out.steps = step + 1
+            if env.ego.crashed or env.is_off_road():
+                out.collision, out.off_road = bool(env.ego.crashed), env.is_off_road()
+                out.end = "collision" if out.collision else "off road"
+                break
+            if not env._goal_reached():
+                continue
+            k += 1
+            out.tasks_done = k
+            if k == len(tasks):
+                out.success, out.end = True, "goal"
+                break
+            crossings += int(info["red_light_crossings"])
+            env, obs = self._trigger(tasks[k], env, seed)
+            mode, blocked, triggered = core.APPROACH, 0, False
+        out.red_light_crossings = crossings + int(env.red_light_crossings)
+        out.speed = float(env.ego.speed)
+        out.time = out.steps / policy_hz
+        return out
+
+    @staticmethod
+    def _trigger(name: str, previous: TownOptionEnv, seed: int
+                 ) -> tuple[TownOptionEnv, np.ndarray]:
+        """The option `name` taking over `previous`'s world where it ended."""
+        env = TOWN_OPTIONS[name]()
+        env.reset(seed=seed)
+        obs = env.continue_from(previous)
+        previous.close()
+        return env, obs
+
+    @staticmethod
+    def _at_line(env: TownOptionEnv) -> bool:
+        """The ego at its junction's stop line (drive_straight's handover point or past
+        it), where the program may trigger the junction's manoeuvre."""
+        if env.ego.lane_index in env.road.town.by_connector:
+            return True
+        return bool(env.ego.to_stop_line()
+                    <= TownDriveStraight.HANDOVER_BEFORE + AT_LINE_SLACK)

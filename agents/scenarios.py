@@ -1,0 +1,129 @@
+"""The paper's Table 2 scenarios on the town, and the route task, as data.
+
+A scenario is a mission (start and goal on the town map), what happens on the way (town
+events: `town/events.py`), traffic density, and its success condition; which properties
+of the spec and which agents it exercises are stated beside it, as Table 2 does (the
+agents follow from the mission: `mission.tasks_of`). Placement is randomised from the
+episode's seed: the ego starts anywhere on its first lane (drive_straight's start
+distribution), and each range `[lo, hi]` in an event is drawn per episode.
+
+Passing with oncoming traffic on U's two-way arm is not here: the town has the oncoming
+lane and its perception, but no option that passes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hprl.agents.town.events import Event, parse_events
+
+#: The route task's default traffic (the paper's route tasks spawn 120 vehicles)
+ROUTE_VEHICLES = 40
+#: Boundary points a route task draws its (start, goal) from
+BOUNDARY = ("S.s", "S.w", "S.n", "U.s", "U.n", "U.e")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str  # Table 2's situation
+    #: (start, goal) boundary points; None: drawn per episode from BOUNDARY (route task)
+    route: tuple[str, str] | None
+    properties: tuple[str, ...]  # the spec's properties it exercises
+    #: "goal": reach the goal; "stop": stop short of what blocks the way, no collision
+    success: str = "goal"
+    vehicles: int = 0
+    #: event descriptions (`events.parse_events`); a [lo, hi] list is drawn per episode
+    events: tuple[Mapping[str, Any], ...] = ()
+    #: drive_straight start options: the route lane to start on
+    leg: int = 0
+    #: the lane the route must use (the mission planner's prior action)
+    via: tuple[str, str, int] | None = None
+
+    def draw(self, rng: np.random.Generator) -> tuple[tuple[str, str], list[Event]]:
+        """The episode's (start, goal) and its events, ranges drawn."""
+        if self.route is None:
+            start, goal = (str(x) for x in rng.choice(BOUNDARY, 2, replace=False))
+        else:
+            start, goal = self.route
+        events = [{k: _draw(v, rng) for k, v in e.items()} for e in self.events]
+        return (start, goal), parse_events(events)
+
+
+def _draw(value: Any, rng: np.random.Generator) -> Any:
+    """A [lo, hi] pair of numbers drawn uniformly; anything else as it is."""
+    if (isinstance(value, list) and len(value) == 2
+            and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)):
+        return float(rng.uniform(value[0], value[1]))
+    return value
+
+
+_LINK_0 = ["L.a", "L.b", 0]
+
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
+    Scenario("control_loss", "control loss: the ego's heading is kicked and it slips "
+             "sideways, then it must recover its lane", ("S.w", "U.e"),
+             ("lat_distance", "lon_distance"),
+             events=({"kind": "control_loss", "at": [2.0, 6.0], "heading": [-0.15, 0.15],
+                      "slip": [-0.5, 0.5], "lost": 0.4},)),
+    Scenario("lead_braking", "lead vehicle sudden braking ahead of the ego",
+             ("S.w", "U.e"), ("lon_distance",),
+             events=({"kind": "lead_brakes", "gap": [18.0, 30.0], "at": [2.0, 5.0],
+                      "brake_to": 0.0, "hold": 6.0},)),
+    Scenario("obstacle_known", "obstacle ahead with prior action: a stopped car on the "
+             "link's left lane from the start; the mission plans the right lane",
+             ("S.w", "U.e"), ("lon_distance", "lane_clearance"), via=("L.a", "L.b", 1),
+             events=({"kind": "obstacle", "lane": _LINK_0, "s": [60.0, 90.0], "at": 0.0},)),
+    Scenario("obstacle_sudden", "obstacle ahead without prior action: a stopped car "
+             "appears in the ego's lane ahead; the ego must stop short of it",
+             ("S.w", "U.e"), ("lon_distance",), success="stop",
+             events=({"kind": "obstacle", "lane": _LINK_0, "s": [60.0, 90.0],
+                      "at": [3.0, 5.0]},)),
+    Scenario("lane_change_slow_lead", "lane change around a slow lead: the route moves "
+             "to the link's right lane behind a lead that brakes to a crawl",
+             ("S.w", "U.e"), ("lon_distance", "lane_clearance", "lat_distance"),
+             via=("L.a", "L.b", 1),
+             events=({"kind": "lead_brakes", "gap": [18.0, 30.0], "at": [1.0, 3.0],
+                      "brake_to": 0.2, "hold": 30.0},)),
+    Scenario("red_light_runner", "a crossing vehicle runs its red at S while the ego "
+             "goes straight through on green", ("S.s", "S.n"),
+             ("junction_priority", "red_light"), leg=1,
+             events=({"kind": "vehicle", "route": ["S.w", "S.s"], "to_line": [25.0, 40.0],
+                      "speed": [9.0, 12.0], "runs_red": True, "ego_within": 20.0},)),
+    Scenario("unprotected_left", "unprotected left turn at U yielding to oncoming "
+             "traffic that arrives first", ("U.s", "S.s"), ("junction_priority",), leg=1,
+             events=({"kind": "vehicle", "route": ["U.n", "U.s"], "to_line": [6.0, 12.0],
+                      "speed": [5.0, 7.0], "ego_within": 25.0},)),
+    Scenario("right_turn_yield", "right turn at U yielding to crossing traffic that "
+             "arrives first", ("U.s", "U.e"), ("junction_priority",), leg=1,
+             events=({"kind": "vehicle", "route": ["U.w", "U.e"], "to_line": [6.0, 12.0],
+                      "speed": [5.0, 7.0], "ego_within": 25.0},)),
+    Scenario("first_to_enter", "unsignalised junction U: three cars arrive around the "
+             "ego; the first to enter goes first", ("U.s", "U.n"), ("junction_priority",),
+             leg=1,
+             events=tuple({"kind": "vehicle", "route": route, "to_line": [4.0, 30.0],
+                           "speed": [4.0, 8.0], "ego_within": 30.0}
+                          for route in (["U.w", "U.e"], ["U.e", "U.s"], ["U.n", "U.s"]))),
+    Scenario("route", "route task: random (start, goal) pairs through the town among "
+             "rule-abiding traffic", None,
+             ("red_light", "lon_distance", "lat_distance", "junction_priority",
+              "lane_clearance"), vehicles=ROUTE_VEHICLES),
+)}
+
+
+def scenario(name: str) -> Scenario:
+    """The scenario called `name` (a KeyError listing the known ones otherwise)."""
+    if name not in SCENARIOS:
+        raise KeyError(f"unknown scenario {name!r}; expected one of: {', '.join(SCENARIOS)}")
+    return SCENARIOS[name]
+
+
+def names(items: Sequence[str] = ()) -> tuple[str, ...]:
+    """The scenarios asked for, checked, in their order here (all when none)."""
+    for item in items:
+        scenario(item)
+    return tuple(n for n in SCENARIOS if not items or n in items)

@@ -1,0 +1,113 @@
+"""`hprl run`: the campaign (the main job): the paper's scenarios on the town, the
+program-triggered agents shielded and unshielded, one table per scenario."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from hprl.agents.catalog import ALGO_NAMES, seed_problem
+
+from .defaults import default_spec_path
+from .ltl_cli import fail as _fail
+from .ltl_cli import load_spec_or_exit
+
+if TYPE_CHECKING:
+    from hprl.agents.campaign import EpisodeResult, Job, Setup
+
+#: Episodes per scenario × algo × shield setting by default: the whole campaign in a few
+#: minutes on 2 cores
+DEFAULT_SEEDS = 5
+#: First episode seed by default: above every seed the agents were trained, selected or
+#: evaluated on (docs/agents.md)
+DEFAULT_FIRST_SEED = 40_000
+
+
+def run(
+    scenarios: Annotated[list[str] | None, typer.Argument(
+        metavar="[SCENARIO]...", show_default=False,
+        help="Scenarios to run (default: all; `--list` names them)")] = None,
+    seeds: Annotated[int, typer.Option(min=1, help="Episodes per scenario, algo and "
+                                                   "shield setting")] = DEFAULT_SEEDS,
+    first_seed: Annotated[int, typer.Option(help="Seed of the first episode")] =
+        DEFAULT_FIRST_SEED,
+    workers: Annotated[int, typer.Option(min=1, help="Processes that share the "
+                                                     "episodes")] = 2,
+    algo: Annotated[list[str] | None, typer.Option(
+        help="dqn or ddpg (repeatable; default both)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON list of rows "
+                                          "(scenario × algo × shielded)")] = False,
+    out: Annotated[Path | None, typer.Option(
+        help="Write results.json, a Parquet trace per episode (readable by hprl-ltl "
+             "monitor) and campaign.png here")] = None,
+    proofs: Annotated[Path, typer.Option(
+        help="Folder of the proved program core and generated shield")] = Path("proofs"),
+    allow_unproved: Annotated[bool, typer.Option(
+        "--allow-unproved", help="Run the core and shield text without a passing "
+                                 "certificate (labelled unproved)")] = False,
+    list_: Annotated[bool, typer.Option("--list", help="List the scenarios and exit")] =
+        False,
+) -> None:
+    """Run the campaign: each scenario's missions driven by the program P with the
+    trained agents, behind the proved shield and without it; print per scenario the
+    success rate, collisions, red-light crossings, the shield's interventions and the
+    monitors' violations per property, mean speed and time to goal."""
+    from hprl.agents import scenarios as catalogue
+
+    if list_:
+        for scn in catalogue.SCENARIOS.values():
+            typer.echo(f"{scn.name:<22} {scn.description}")
+        return
+    try:
+        names = catalogue.names(scenarios or [])
+    except KeyError as err:
+        raise _fail(str(err.args[0])) from None
+    algos = algo or list(ALGO_NAMES)
+    if unknown := [a for a in algos if a not in ALGO_NAMES]:
+        raise _fail(f"unknown algo {unknown[0]!r}; expected 'dqn' or 'ddpg'")
+    if problem := seed_problem(first_seed, seeds):
+        raise _fail(f"--first-seed: {problem}")
+    spec_path = default_spec_path()
+    spec = load_spec_or_exit(spec_path)
+    from hprl.agents import campaign
+    from hprl.agents.program.core import ProgramError, load_core, load_shield
+    from hprl.shield import ShieldError
+
+    try:  # refuse unproved parts before any episode runs
+        load_core(proofs, spec, not allow_unproved)
+        if not allow_unproved:
+            load_shield(proofs, spec, True)
+    except (ProgramError, ShieldError) as err:
+        raise _fail(f"{err} (or pass --allow-unproved)") from None
+    setup = campaign.Setup(spec_path, proofs, not allow_unproved)
+    todo = campaign.jobs(names, seeds, first_seed, algos)
+    results = _run_with_progress(setup, todo, workers, record=out is not None)
+    rows = campaign.summarise(results)
+    label = "unproved" if allow_unproved else "proved"
+    if as_json:
+        typer.echo(json.dumps([{**r.as_dict(), "shield": label} for r in rows], indent=1))
+    else:
+        for line in campaign.render(rows, label):
+            typer.echo(line)
+    if out is not None:
+        try:
+            for path in campaign.write_outputs(out, spec, results, rows, label):
+                typer.echo(f"wrote {path}", err=as_json)
+        except OSError as err:
+            raise _fail(f"cannot write {err.filename or out}: {err.strerror or err}") from None
+
+
+def _run_with_progress(setup: Setup, todo: list[Job], workers: int,
+                       record: bool) -> list[EpisodeResult]:
+    """The campaign's episodes behind a progress bar on stderr."""
+    from rich.console import Console
+    from rich.progress import Progress
+
+    from hprl.agents import campaign
+
+    with Progress(transient=True, console=Console(stderr=True)) as bar:
+        task = bar.add_task("episodes", total=len(todo))
+        return campaign.run(setup, todo, workers, lambda _: bar.advance(task), record=record)
