@@ -1,17 +1,14 @@
-"""The manoeuvres and learning algorithms by name, importable without highway-env or torch.
+"""The agents and learning algorithms by name, importable without highway-env or torch.
 
-One list serves the envs, the shipped models and the command line.
+One list serves the town's option envs, the shipped models and the command line.
 """
 
 #: The paper's five manoeuvres (Section 4.1), in canonical order.
 NAMES = ("drive_straight", "left_turn", "right_turn", "change_left_lane", "change_right_lane")
-#: The town's options: the five manoeuvres and crossing a junction straight on (the
-#: paper's drive-straight agent does both; the town splits them at the stop line, where
-#: the program decides whether the ego may go).
+#: The agents: the town's options, the five manoeuvres and crossing a junction straight on
+#: (the paper's drive-straight agent does both; the town splits them at the stop line,
+#: where the program decides whether the ego may go).
 TOWN_NAMES = (*NAMES, "straight_through")
-#: Where an agent trains and is evaluated: the shipped per-manoeuvre scene envs, or the
-#: town's option envs (`hprl.agents.town`).
-SCENE_NAMES = ("scenes", "town")
 #: The two learners of Table 1.
 ALGO_NAMES = ("dqn", "ddpg")
 #: Seeds are 0 .. MAX_SEED: SB3's `set_random_seed` seeds numpy's legacy 32-bit generator.
@@ -26,9 +23,14 @@ def seed_problem(first: int, count: int = 1) -> str | None:
     return None
 
 
-def agent_problem(name: str, scene: str = "scenes") -> str | None:
-    """Why `name` is not an agent of `scene` ("scenes": NAMES, "town": TOWN_NAMES), or None."""
-    names = TOWN_NAMES if scene == "town" else NAMES
-    if name in names:
+def agent_problem(name: str) -> str | None:
+    """Why `name` is not an agent (`TOWN_NAMES`), or None."""
+    if name in TOWN_NAMES:
         return None
-    return f"unknown agent {name!r}; expected one of: {', '.join(names)}"
+    return f"unknown agent {name!r}; expected one of: {', '.join(TOWN_NAMES)}"
+
+
+def check_name(name: str) -> None:
+    """A ValueError unless `name` is an agent (`agent_problem`)."""
+    if problem := agent_problem(name):
+        raise ValueError(problem)

@@ -1,4 +1,4 @@
-"""`hprl train` / `hprl eval`: train and evaluate the manoeuvre agents.
+"""`hprl train` / `hprl eval`: train and evaluate the agents on the town's option envs.
 
 Heavy imports (torch, stable-baselines3, highway-env) happen inside the commands so that
 importing this module, and `hprl --help`, stays fast.
@@ -14,9 +14,9 @@ from typing import Annotated
 
 import typer
 
-from hprl.agents.catalog import ALGO_NAMES, SCENE_NAMES, TOWN_NAMES, agent_problem, seed_problem
+from hprl.agents.catalog import ALGO_NAMES, TOWN_NAMES, agent_problem, seed_problem
 
-app = typer.Typer(help="Train and evaluate the manoeuvre agents.", no_args_is_help=True,
+app = typer.Typer(help="Train and evaluate the agents.", no_args_is_help=True,
                   pretty_exceptions_enable=False,
                   context_settings={"help_option_names": ["-h", "--help"]})
 
@@ -25,18 +25,11 @@ def _fail(message: str) -> typer.Exit:
     return typer.Exit(code=2)
 
 
-def _check(agent: str, algo: str, scene: str = "scenes") -> None:
-    if scene in SCENE_NAMES and (problem := agent_problem(agent, scene)):
+def _check(agent: str, algo: str) -> None:
+    if problem := agent_problem(agent):
         raise _fail(problem)
     if algo not in ALGO_NAMES:
         raise _fail(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
-    if scene not in SCENE_NAMES:
-        raise _fail(f"unknown scene {scene!r}; expected one of: {', '.join(SCENE_NAMES)}")
-
-
-def _stem(agent: str, algo: str, scene: str) -> str:
-    """File stem of a model: AGENT_ALGO, or town_AGENT_ALGO for the town."""
-    return f"{'town_' if scene == 'town' else ''}{agent}_{algo}"
 
 
 def _check_seeds(option: str, first: int, count: int = 1) -> None:
@@ -69,8 +62,7 @@ def _target(stem: str, out: Path | None, force: bool) -> Path:
 @app.command()
 def train(
     agent: Annotated[str, typer.Argument(
-        metavar="AGENT", help="Manoeuvre: " + ", ".join(TOWN_NAMES)
-                              + " (straight_through: town only)")],
+        metavar="AGENT", help="Agent: " + ", ".join(TOWN_NAMES))],
     algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
     steps: Annotated[int, typer.Option(min=1, help="Environment steps")] = 20_000,
     seed: Annotated[int, typer.Option(help="Learner and env seed")] = 0,
@@ -79,9 +71,6 @@ def train(
              "(default runs/models/AGENT_ALGO.zip)")] = None,
     force: Annotated[bool, typer.Option(
         "--force", metavar="", help="Overwrite an existing model")] = False,
-    scene: Annotated[str, typer.Option(
-        help="scenes (the per-manoeuvre scene envs) or town (the town's option envs; "
-             "default file names get a town_ prefix)")] = "scenes",
     select_every: Annotated[int | None, typer.Option(
         min=1, help="Every N steps score the greedy policy on validation seeds and keep the "
                     "best checkpoint (the final model competes too)")] = None,
@@ -89,36 +78,34 @@ def train(
         help="First validation seed for --select-every (100 episodes)")] = 5000,
     set_: Annotated[list[str] | None, typer.Option(
         "--set", metavar="NAME=VALUE",
-        help="Override a hyper-parameter (e.g. learning_rate=3e-4) or, with --scene town, "
-             "set the env (vehicles=N: N traffic cars); repeatable")] = None,
+        help="Override a hyper-parameter (e.g. learning_rate=3e-4) or set the env "
+             "(vehicles=N: N traffic cars); repeatable")] = None,
 ) -> None:
-    """Train one agent; TensorBoard logs and the episode monitor go under runs/STEM/
-    (STEM: the model file's name, by default AGENT_ALGO or town_AGENT_ALGO)."""
-    _check(agent, algo, scene)
+    """Train one agent on its option env; the progress bar shows the steps and the last
+    100 episodes' mean return and success rate. TensorBoard logs and the episode monitor
+    go under runs/STEM/ (STEM: the model file's name, by default AGENT_ALGO)."""
+    _check(agent, algo)
     _check_seeds("--seed", seed)
     _check_seeds("--select-seed", select_seed, 100)
-    stem = _stem(agent, algo, scene)
-    target = _target(stem, out, force)
+    target = _target(f"{agent}_{algo}", out, force)
     from hprl.agents.training import Selection
     from hprl.agents.training import train as run_training
 
     selection = None if select_every is None else Selection(select_every, select_seed)
-    overrides, env_config = _settings(algo, set_ or [], scene)
+    overrides, env_config = _settings(algo, set_ or [])
     try:
         wall = run_training(agent, algo, steps, seed, target, Path("runs") / target.stem,
-                            progress_bar=True, scene=scene, selection=selection,
+                            progress_bar=True, selection=selection,
                             overrides=overrides, env_config=env_config)
     except OSError as err:
         raise _fail(f"cannot write {err.filename or target}: {err.strerror or err}") from None
-    where = " --scene town" if scene == "town" else ""
     typer.echo(f"saved {target} ({steps} steps, seed {seed}, {wall:.0f} s); evaluate it with\n"
-               f"  hprl eval {agent} --algo {algo}{where} --model {target}")
+               f"  hprl eval {agent} --algo {algo} --model {target}")
 
 
-def _settings(algo: str | None, items: list[str], scene: str
-              ) -> tuple[dict[str, float], dict[str, int]]:
+def _settings(algo: str | None, items: list[str]) -> tuple[dict[str, float], dict[str, int]]:
     """`--set NAME=VALUE` pairs, checked before anything runs: (hyper-parameter overrides,
-    town env settings). With `algo` None (eval) only env settings are allowed."""
+    env settings). With `algo` None (eval) only env settings are allowed."""
     from hprl.agents.training import ENV_SETTINGS, env_settings, hyperparams
 
     params: dict[str, float] = {}
@@ -132,8 +119,6 @@ def _settings(algo: str | None, items: list[str], scene: str
         if not sep or not math.isfinite(value):
             raise _fail(f"--set {item}: expected NAME=NUMBER")
         (env if name.strip() in ENV_SETTINGS or algo is None else params)[name.strip()] = value
-    if env and scene != "town":
-        raise _fail(f"--set {', '.join(env)}: env settings need --scene town")
     try:
         if algo is not None:
             hyperparams(algo, params)
@@ -145,7 +130,7 @@ def _settings(algo: str | None, items: list[str], scene: str
 @app.command("eval")
 def evaluate(
     agent: Annotated[str | None, typer.Argument(
-        metavar="[AGENT]", help="Manoeuvre: " + ", ".join(TOWN_NAMES) + " (not with --chain)")
+        metavar="[AGENT]", help="Agent: " + ", ".join(TOWN_NAMES) + " (not with --chain)")
     ] = None,
     algo: Annotated[str, typer.Option(help="dqn or ddpg")] = "dqn",
     episodes: Annotated[int, typer.Option(min=1, help="Seeded episodes")] = 100,
@@ -154,45 +139,43 @@ def evaluate(
         help="Model .zip (default: the shipped one)")] = None,
     as_json: Annotated[bool, typer.Option(
         "--json", metavar="", help="Print one JSON object")] = False,
-    scene: Annotated[str, typer.Option(
-        help="scenes or town (default model: agents/models/town_AGENT_ALGO.zip)")] = "scenes",
     chain: Annotated[str | None, typer.Option(
-        metavar="A,B,...", help="A handover chain of the town (needs --scene town), e.g. "
-                                "change_left_lane,drive_straight")] = None,
+        metavar="A,B,...", help="A handover chain, e.g. change_left_lane,drive_straight")
+    ] = None,
     model_dir: Annotated[Path | None, typer.Option(
-        help="With --chain: folder of town_AGENT_ALGO.zip models (default: the shipped "
+        help="With --chain: folder of AGENT_ALGO.zip models (default: the shipped "
              "ones)")] = None,
     set_: Annotated[list[str] | None, typer.Option(
         "--set", metavar="NAME=VALUE",
-        help="With --scene town, set the env (vehicles=N: N traffic cars); "
-             "repeatable")] = None,
+        help="Set the env (vehicles=N: N traffic cars); repeatable")] = None,
 ) -> None:
-    """Evaluate a trained agent (success rate, collision rate and mean return), or with
-    --chain the agents of a handover chain run one after another in one town world."""
+    """Evaluate a trained agent on its option env (success rate, collision rate and mean
+    return; a progress bar over the episodes on stderr), or with --chain the agents of a
+    handover chain run one after another in one town world."""
     if chain is not None:
         if agent is not None or model is not None:
             raise _fail("--chain names its agents: give no AGENT and no --model")
         if set_:
             raise _fail("--set goes with one agent, not with --chain")
-        _evaluate_chain(chain, algo, episodes, first_seed, scene, model_dir, as_json)
+        _evaluate_chain(chain, algo, episodes, first_seed, model_dir, as_json)
         return
     if agent is None:
         raise _fail("missing AGENT (or --chain A,B,...)")
     if model_dir is not None:
         raise _fail("--model-dir goes with --chain; use --model for one agent")
-    _check(agent, algo, scene)
+    _check(agent, algo)
     _check_seeds("--first-seed", first_seed, episodes)
     if model is not None and model.is_dir():
         raise _fail(f"--model {model}: is a directory, not a model file")
-    _, env_config = _settings(None, set_ or [], scene)
+    _, env_config = _settings(None, set_ or [])
     from hprl.agents.models import ModelError, load_model
     from hprl.agents.training import evaluate as run_eval
 
     try:
-        loaded = load_model(agent, algo, model, scene)
+        loaded = load_model(agent, algo, model)
     except ModelError as exc:
         raise _fail(str(exc)) from exc
-    result = run_eval(loaded, agent, algo, episodes, first_seed, scene, env_config)
+    result = run_eval(loaded, agent, algo, episodes, first_seed, env_config, progress=True)
     if as_json:
         typer.echo(json.dumps(result.as_dict()))
     else:
@@ -201,13 +184,11 @@ def evaluate(
                    f"mean return {result.mean_return:.2f}")
 
 
-def _evaluate_chain(chain: str, algo: str, episodes: int, first_seed: int, scene: str,
+def _evaluate_chain(chain: str, algo: str, episodes: int, first_seed: int,
                     model_dir: Path | None, as_json: bool) -> None:
     names = [name.strip() for name in chain.split(",")]
     for name in names:
-        _check(name, algo, scene)
-    if scene != "town":
-        raise _fail("--chain runs on the town's option envs: pass --scene town")
+        _check(name, algo)
     _check_seeds("--first-seed", first_seed, episodes)
     if model_dir is not None and not model_dir.is_dir():
         raise _fail(f"--model-dir {model_dir}: not a directory")
@@ -220,10 +201,10 @@ def _evaluate_chain(chain: str, algo: str, episodes: int, first_seed: int, scene
         raise _fail(str(exc.args[0])) from None
     policies = []
     for name in names:
-        path = (model_path(name, algo, scene) if model_dir is None
-                else model_dir / f"{_stem(name, algo, scene)}.zip")
+        path = (model_path(name, algo) if model_dir is None
+                else model_dir / f"{name}_{algo}.zip")
         try:
-            policies.append(learner_policy(load_model(name, algo, path, scene), name, algo))
+            policies.append(learner_policy(load_model(name, algo, path), name, algo))
         except ModelError as exc:
             raise _fail(str(exc)) from exc
     stats = evaluate_chain(names, policies, episodes, first_seed)
@@ -232,10 +213,27 @@ def _evaluate_chain(chain: str, algo: str, episodes: int, first_seed: int, scene
                                "first_seed": first_seed, "success_rate": stats.success_rate,
                                "completed": stats.completed,
                                "with_program_stops": stats.with_stops}))
-    else:
-        typer.echo(f"{' > '.join(names)} {algo}: {episodes} episodes from seed {first_seed}: "
-                   f"success {stats.success_rate:.1%}, options completed: {stats.completed}, "
-                   f"episodes with a program stop: {stats.with_stops}")
+        return
+    for line in chain_text(names, algo, stats.success_rate, stats.completed, stats.with_stops,
+                           first_seed):
+        typer.echo(line)
+
+
+def chain_text(names: list[str], algo: str, success_rate: float, completed: dict[int, int],
+               with_stops: int, first_seed: int) -> list[str]:
+    """`hprl eval --chain`'s report: the success rate, then how far the episodes got."""
+    episodes = sum(completed.values())
+    lines = [f"{' > '.join(names)} ({algo}), {_count(episodes, 'episode')} from seed "
+             f"{first_seed}: success {success_rate:.1%}"]
+    for done in sorted(completed, reverse=True):
+        lines.append(f"  {_count(completed[done], 'episode')} completed {done} of "
+                     f"{_count(len(names), 'option')}")
+    lines.append(f"  {_count(with_stops, 'episode')} with a program stop on the way")
+    return lines
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
 def town_stats(

@@ -2,9 +2,9 @@
 
 From the paper (Table 1 and Section 5): MLP state × 64 × 32 × actions, ε-greedy from
 ε0 = 1 down to ε_min = 0.03, replay buffer of 1,000,000, discount γ = 0.99; actions are the
-Table 1 range discretised into a grid (`hprl.agents.envs.SPECS`). Ours: SB3 decays ε
+Table 1 range discretised into a grid (each option env's `DQN_BINS`). Ours: SB3 decays ε
 linearly over the first 30% of training instead of ×0.995 per step; Adam lr 1e-3 and batch
-64 follow the original HPRL code (NOTES); the target-update period and learning start are ours.
+64 follow the original HPRL code; the target-update period and learning start are ours.
 """
 
 from typing import Any

@@ -6,8 +6,7 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from hprl.agents.catalog import ALGO_NAMES, NAMES, TOWN_NAMES
-from hprl.agents.envs import check_name
+from hprl.agents.catalog import ALGO_NAMES, TOWN_NAMES, check_name
 from hprl.ltl.errors import HprlError
 
 if TYPE_CHECKING:
@@ -16,43 +15,39 @@ if TYPE_CHECKING:
     from hprl.agents.training import EvalResult
 
 MODEL_DIR = Path(__file__).parent / "models"
-#: The acceptance bar each shipped model must meet on its own env.
+#: The smoke bar `check_shipped_models` holds each shipped model to on a few episodes.
 MIN_SUCCESS = 0.90
 MAX_COLLISIONS = 0.02
 
 
 class ModelError(HprlError, ValueError):
-    """A model file is missing or does not fit its manoeuvre env."""
+    """A model file is missing or does not fit its agent's option env."""
 
 
-def model_path(agent: str, algo: str, scene: str = "scenes") -> Path:
-    """The shipped model of `agent` for `scene`: `AGENT_ALGO.zip` (scene envs) or
-    `town_AGENT_ALGO.zip` (the town's option envs, beside the scene models)."""
-    prefix = "town_" if scene == "town" else ""
-    return MODEL_DIR / f"{prefix}{agent}_{algo}.zip"
+def model_path(agent: str, algo: str) -> Path:
+    """The shipped model of `agent`: `agents/models/AGENT_ALGO.zip`."""
+    return MODEL_DIR / f"{agent}_{algo}.zip"
 
 
-def shipped_models(scene: str = "scenes") -> list[tuple[str, str]]:
-    """(agent, algo) pairs whose model file for `scene` is present, in canonical order."""
-    names = TOWN_NAMES if scene == "town" else NAMES
-    return [(a, g) for a in names for g in ALGO_NAMES if model_path(a, g, scene).is_file()]
+def shipped_models() -> list[tuple[str, str]]:
+    """(agent, algo) pairs whose model file is present, in canonical order."""
+    return [(a, g) for a in TOWN_NAMES for g in ALGO_NAMES if model_path(a, g).is_file()]
 
 
-def load_model(agent: str, algo: str, path: Path | None = None,
-               scene: str = "scenes") -> BaseAlgorithm:
-    """Load a trained model and check its spaces against the agent's env in `scene`.
+def load_model(agent: str, algo: str, path: Path | None = None) -> BaseAlgorithm:
+    """Load a trained model and check its spaces against the agent's option env.
 
     Raises `ModelError` naming the file when it is missing or its observation/action spaces
-    differ from those of the learner's env (`training.learner_env(agent, algo, scene)`).
+    differ from those of the learner's env (`training.learner_env(agent, algo)`).
     """
     from hprl.agents.training import ALGOS, check_algo, learner_env
 
-    check_name(agent, scene)
+    check_name(agent)
     check_algo(algo)
-    path = path or model_path(agent, algo, scene)
+    path = path or model_path(agent, algo)
     if not path.is_file():
         raise ModelError(f"model file not found: {path}")
-    env = learner_env(agent, algo, scene)
+    env = learner_env(agent, algo)
     try:
         with warnings.catch_warnings():
             # SB3 2.9 saves the NStepReplayBuffer it chose for an n-step DQN and then warns,
@@ -71,20 +66,20 @@ def load_model(agent: str, algo: str, path: Path | None = None,
 
 
 def check_shipped_models(episodes: int = 10, first_seed: int = 10_000) -> list[EvalResult]:
-    """Load all ten shipped models, evaluate each on its env and check the bar.
+    """Load the model of every agent and algorithm, evaluate each on its option env and
+    check the bar.
 
-    Raises `ModelError` if a model is missing, mismatched, or below the bar
-    (success ≥ 90%, collisions ≤ 2%).
+    Raises `ModelError` if a model is missing, mismatched, or below the bar (success
+    ≥ 90%, collisions ≤ 2%).
     """
     from hprl.agents.training import evaluate
 
     results = []
-    for agent in NAMES:
-        for algo in ALGO_NAMES:
-            result = evaluate(load_model(agent, algo), agent, algo, episodes, first_seed)
-            if result.success_rate < MIN_SUCCESS or result.collision_rate > MAX_COLLISIONS:
-                raise ModelError(
-                    f"{model_path(agent, algo)}: success {result.success_rate:.0%}, collisions "
-                    f"{result.collision_rate:.0%} (bar: ≥{MIN_SUCCESS:.0%}, ≤{MAX_COLLISIONS:.0%})")
-            results.append(result)
+    for agent, algo in ((a, g) for a in TOWN_NAMES for g in ALGO_NAMES):
+        result = evaluate(load_model(agent, algo), agent, algo, episodes, first_seed)
+        if result.success_rate < MIN_SUCCESS or result.collision_rate > MAX_COLLISIONS:
+            raise ModelError(
+                f"{model_path(agent, algo)}: success {result.success_rate:.0%}, collisions "
+                f"{result.collision_rate:.0%} (bar: ≥{MIN_SUCCESS:.0%}, ≤{MAX_COLLISIONS:.0%})")
+        results.append(result)
     return results

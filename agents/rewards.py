@@ -1,15 +1,18 @@
-"""The paper's reward terms (eqs 3–5) as functions of a manoeuvre's features, shared by the
-scene envs (`envs.py`) and the town's option envs (`town/manoeuvres.py`).
+"""The paper's reward terms (eqs 3–5) as functions of a manoeuvre's features (the option
+envs in `town/option_envs/` pay them).
 
-The paper names the constants without values; the values are ours. The only
-choice left to the caller is the following-gap term r_lon: the scene envs saturate it at
-D_SAFE = 20 m as shipped; the town saturates it just above the spec's SAFE_GAP_LON and makes
-it negative below, so ordinary driving is not rewarded for gaps the shield treats as unsafe.
+The paper names C1, C2, C3, β and r_sub_goal without values; the values are ours. r_c = −C1
+is paid on a collision and also on leaving the road (ours: in CARLA the kerb is a collision;
+without it the turn agents learn to end episodes by driving off). β is the paper's (−1 below
+the target speed, +1 above, i.e. −|Δv|). The paper's unit weights are kept; distances and
+speed errors are divided by a fixed scale (ours) so that no term dwarfs the others and
+per-step rewards stay within a few units. The following-gap term r_lon saturates just above
+the spec's SAFE_GAP_LON and is negative below it, so ordinary driving is not rewarded for
+gaps the shield treats as unsafe.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from functools import cache
 from importlib.resources import files
 
@@ -19,17 +22,8 @@ C1 = 100.0  # collision / leaving-the-road penalty (ours): outweighs any per-ste
 C2 = 1.0  # per-step "not yet in the desired lane" penalty (ours)
 C3 = 2.0  # weight of still steering once in the desired lane (ours)
 R_SUB_GOAL = 50.0  # sub-goal bonus (ours)
-V_TARGET = 10.0  # m/s, straight-driving target speed (ours; urban 36 km/h)
-D_SAFE = 20.0  # m, lead gap beyond which the scene envs' r_lon saturates (ours)
 D_NEAR = 20.0  # m, nearest-object distance beyond which r_n saturates (ours)
-
-
-def saturating_gap(gap: float) -> float:
-    """r_lon of the scene envs: min(gap, D_SAFE) / D_SAFE."""
-    return min(gap, D_SAFE) / D_SAFE
-
-
-#: m, above SAFE_GAP_LON where the town's r_lon saturates (ours)
+#: m, above SAFE_GAP_LON where r_lon saturates (ours)
 GAP_MARGIN = 5.0
 
 
@@ -41,15 +35,13 @@ def spec_const(name: str) -> float:
 
 
 def safe_gap(gap: float) -> float:
-    """r_lon of the town: 0 at SAFE_GAP_LON, −1 at GAP_MARGIN below it or closer, +1 from
+    """r_lon: 0 at SAFE_GAP_LON, −1 at GAP_MARGIN below it or closer, +1 from
     GAP_MARGIN above it."""
     return max(-1.0, min((gap - spec_const("SAFE_GAP_LON")) / GAP_MARGIN, 1.0))
 
 
 def straight_terms(lat: float, speed: float, gap: float, dx_t: float, start_distance: float,
-                   failed: bool, success: bool,
-                   gap_term: Callable[[float], float] = saturating_gap,
-                   v_target: float = V_TARGET) -> dict[str, float]:
+                   failed: bool, success: bool, v_target: float) -> dict[str, float]:
     """Eq 3: collision, lane keeping, speed tracking (β = −1 below `v_target`, +1 above),
     following gap, progress to the way-point, sub-goal."""
     beta = -1.0 if speed <= v_target else 1.0
@@ -57,7 +49,7 @@ def straight_terms(lat: float, speed: float, gap: float, dx_t: float, start_dist
         "r_c": -C1 if failed else 0.0,
         "r_l": -abs(lat),
         "r_v": beta * (v_target - speed) / v_target,
-        "r_lon": gap_term(gap),
+        "r_lon": safe_gap(gap),
         "r_t": -dx_t / start_distance,
         "r_sub_goal": R_SUB_GOAL if success else 0.0,
     }

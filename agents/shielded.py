@@ -1,14 +1,15 @@
 """A shipped agent driving behind the shield: episodes with the spec's monitors watching.
 
-The shield (`hprl.shield.ShieldWrapper`) sits on the raw manoeuvre env, below the
-learner's wrappers, so the agent sees exactly the env it was trained on while every
-action it takes passes the shield; the spec's own monitors step on each observation and
-the control sent, so a violation would show whatever the shield claims.
+The shield sits on the agent's option env below the learner's wrappers
+(`make_env(name, algo, shield=...)`), so the agent sees exactly the env it was trained on
+while every action it takes passes the shield; the spec's own monitors step on each
+observation and the control sent, so a violation would show whatever the shield claims.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
@@ -16,10 +17,9 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from hprl.ltl.spec import Spec
 from hprl.monitors import SpecMonitor, Verdict
 from hprl.shield import Shield
-from hprl.shield.wrappers import ShieldWrapper
 
-from .envs import SPECS, learner_view, make_env
-from .perception import Perception
+from .town.learning import make_town_env
+from .town.option_envs.base import TownOptionEnv
 
 
 @dataclass(frozen=True)
@@ -32,24 +32,26 @@ class ShieldedResult:
     steps: int
     interventions: int  # steps where the shield changed the agent's control
     violations: int  # steps where a spec monitor reported `violated` (should be 0)
+    #: episodes that ran out of time, neither reaching the sub-goal nor failing (e.g. held
+    #: at a stop by the shield for a whole red)
+    timeouts: int
 
 
 def run_shielded(model: BaseAlgorithm, name: str, algo: str, spec: Spec, shield: Shield,
                  episodes: int, first_seed: int = 0) -> ShieldedResult:
-    """`episodes` deterministic episodes of a shipped agent behind `shield`."""
+    """`episodes` deterministic episodes of agent `name` behind `shield`, seeded
+    `first_seed`, `first_seed + 1`, …"""
     torch.set_num_threads(1)
-    raw = make_env(name)
-    perceive = Perception(raw)
-    guarded = ShieldWrapper(raw, shield, observe=perceive)
-    env = learner_view(guarded, algo, SPECS[name][2])
-    successes = collisions = steps = interventions = violations = 0
+    env = make_town_env(name, algo, shield=shield)
+    town = cast(TownOptionEnv, env.unwrapped)
+    successes = collisions = steps = interventions = violations = timeouts = 0
     for i in range(episodes):
         obs, info = env.reset(seed=first_seed + i)
         monitor = SpecMonitor(spec)
         done = False
         while not done:
             action, _ = model.predict(obs, deterministic=True)
-            seen = {k: v for k, v in perceive().items() if k in spec.observations}
+            seen = {k: v for k, v in town.spec_signals().items() if k in spec.observations}
             obs, _, terminated, truncated, info = env.step(action)
             sent = info["shield"]["sent"]
             verdicts = monitor.step({**seen, "throttle": sent.throttle, "brake": sent.brake,
@@ -60,6 +62,7 @@ def run_shielded(model: BaseAlgorithm, name: str, algo: str, spec: Spec, shield:
             done = terminated or truncated
         successes += bool(info["success"])
         collisions += bool(info["crashed"])
+        timeouts += bool(truncated and not terminated)
     env.close()
     return ShieldedResult(name, algo, episodes, successes / episodes, collisions / episodes,
-                          steps, interventions, violations)
+                          steps, interventions, violations, timeouts)

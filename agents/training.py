@@ -1,12 +1,11 @@
-"""Train and evaluate manoeuvre agents with stable-baselines3, on the scene envs of
-`hprl.agents.envs` or the town's option envs (`scene="town"`)."""
+"""Train and evaluate the agents with stable-baselines3 on the town's option envs."""
 
 from __future__ import annotations
 
 import json
 import os
 import time
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -14,15 +13,16 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
+from rich.console import Console
+from rich.progress import track
 from stable_baselines3 import DDPG, DQN
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.noise import NormalActionNoise
 
 from hprl.agents import ddpg_config, dqn_config
-from hprl.agents.catalog import SCENE_NAMES, seed_problem
-from hprl.agents.envs import check_name, make_env
+from hprl.agents.catalog import check_name, seed_problem
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ddpg": DDPG}
 
@@ -32,12 +32,12 @@ def check_algo(algo: str) -> None:
         raise ValueError(f"unknown algo {algo!r}; expected 'dqn' or 'ddpg'")
 
 
-#: Town env settings `--set NAME=VALUE` may give (`TownEnv`'s config), with their type
+#: Env settings `--set NAME=VALUE` may give (`TownEnv`'s config), with their type
 ENV_SETTINGS: dict[str, type] = {"vehicles": int}
 
 
 def env_settings(items: Mapping[str, float]) -> dict[str, Any]:
-    """Checked town env settings (`ENV_SETTINGS`): whole numbers >= 0."""
+    """Checked env settings (`ENV_SETTINGS`): whole numbers >= 0."""
     out: dict[str, Any] = {}
     for key, value in items.items():
         if key not in ENV_SETTINGS:
@@ -49,19 +49,13 @@ def env_settings(items: Mapping[str, float]) -> dict[str, Any]:
     return out
 
 
-def learner_env(name: str, algo: str, scene: str = "scenes",
+def learner_env(name: str, algo: str,
                 env_config: Mapping[str, Any] | None = None) -> gym.Env[Any, Any]:
-    """The learner's view of agent `name` in `scene` ("scenes" or "town"); `env_config`:
-    town env settings (`ENV_SETTINGS`, e.g. {"vehicles": 40} for traffic)."""
-    if scene not in SCENE_NAMES:
-        raise ValueError(f"unknown scene {scene!r}; expected one of {', '.join(SCENE_NAMES)}")
-    if scene == "town":
-        from hprl.agents.town.learning import make_town_env
+    """The learner's view of agent `name`'s option env; `env_config`: env settings
+    (`ENV_SETTINGS`, e.g. {"vehicles": 40} for traffic)."""
+    from hprl.agents.town.learning import make_town_env
 
-        return make_town_env(name, algo, env_settings(env_config or {}))
-    if env_config:
-        raise ValueError("env settings (" + ", ".join(env_config) + ") need the town scene")
-    return make_env(name, algo)
+    return make_town_env(name, algo, env_settings(env_config or {}))
 
 
 TUNABLE = ("learning_rate", "exploration_fraction", "exploration_final_eps",
@@ -85,14 +79,14 @@ def hyperparams(algo: str, overrides: Mapping[str, float] | None = None) -> dict
 
 
 def build_model(name: str, algo: str, seed: int, log_dir: Path | None = None,
-                scene: str = "scenes", overrides: Mapping[str, float] | None = None,
+                overrides: Mapping[str, float] | None = None,
                 env_config: Mapping[str, Any] | None = None) -> BaseAlgorithm:
     """A fresh SB3 learner with the configured hyper-parameters (and `overrides`) on a
     monitored env (with `env_config`: `learner_env`)."""
-    check_name(name, scene)
+    check_name(name)
     params = hyperparams(algo, overrides)
     monitor_file = None if log_dir is None else str(log_dir / "monitor")
-    env = Monitor(learner_env(name, algo, scene, env_config), monitor_file,
+    env = Monitor(learner_env(name, algo, env_config), monitor_file,
                   info_keywords=("success", "crashed"))
     tensorboard = None if log_dir is None else str(log_dir / "tb")
     if algo == "dqn":
@@ -118,10 +112,10 @@ class _SelectBest(BaseCallback):
     """Keep the checkpoint with the best validation score (success, then fewer collisions,
     then return): DQN's greedy policy swings between checkpoints, so the last is not the best."""
 
-    def __init__(self, name: str, algo: str, scene: str, selection: Selection, out: Path,
+    def __init__(self, name: str, algo: str, selection: Selection, out: Path,
                  env_config: Mapping[str, Any] | None = None):
         super().__init__()
-        self.name, self.algo, self.scene, self.env_config = name, algo, scene, env_config
+        self.name, self.algo, self.env_config = name, algo, env_config
         self.selection, self.out = selection, out
         self.best: tuple[float, float, float] | None = None
         self.log: list[dict[str, Any]] = []
@@ -134,12 +128,34 @@ class _SelectBest(BaseCallback):
     def consider(self, model: BaseAlgorithm, steps: int) -> None:
         """Score `model` after `steps` steps; save it to `out` if it is the best so far."""
         result = evaluate(model, self.name, self.algo, self.selection.episodes,
-                          self.selection.first_seed, self.scene, self.env_config)
+                          self.selection.first_seed, self.env_config)
         score = (result.success_rate, -result.collision_rate, result.mean_return)
         self.log.append({"steps": steps, **result.as_dict()})
         if self.best is None or score > self.best:
             self.best = score
             _save(model, self.out)
+
+
+def episode_text(episodes: Iterable[Mapping[str, Any]]) -> str:
+    """Mean return and success rate of finished episodes (SB3's `ep_info_buffer`: the
+    Monitor's "r" and "success"), as the training progress bar shows them."""
+    done = list(episodes)
+    if not done:
+        return "no episode finished yet"
+    mean = float(np.mean([e["r"] for e in done]))
+    success = float(np.mean([bool(e["success"]) for e in done]))
+    return f"{len(done)} episodes: return {mean:.1f}, success {success:.0%}"
+
+
+class _TrainingProgress(ProgressBarCallback):
+    """SB3's progress bar over steps, with `episode_text` of the last 100 episodes beside
+    it, refreshed as episodes finish."""
+
+    def _on_step(self) -> bool:
+        super()._on_step()
+        if any("episode" in info for info in self.locals.get("infos", ())):
+            self.pbar.set_description_str(episode_text(self.model.ep_info_buffer or ()))
+        return True
 
 
 def _save(model: BaseAlgorithm, out: Path) -> None:
@@ -155,11 +171,12 @@ def _save(model: BaseAlgorithm, out: Path) -> None:
 
 def train(name: str, algo: str, steps: int, seed: int, out: Path,
           log_dir: Path | None = None, progress_bar: bool = False,
-          scene: str = "scenes", selection: Selection | None = None,
+          selection: Selection | None = None,
           overrides: Mapping[str, float] | None = None,
           env_config: Mapping[str, Any] | None = None) -> float:
     """Train for `steps` env steps, save to `out` (.zip); return wall time [s]. The env is
-    `learner_env(name, algo, scene, env_config)`, validation included.
+    `learner_env(name, algo, env_config)`, validation included. `progress_bar`: SB3's bar
+    over steps with the mean return and success rate of the last 100 episodes.
 
     With `selection`, `out` is the best checkpoint on its validation seeds (the final model
     competes too) and `<out>.selection.json` lists every checkpoint's score.
@@ -178,12 +195,14 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
             raise ValueError(problem)
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
-    model = build_model(name, algo, seed, log_dir, scene, overrides, env_config)
-    select = None if selection is None else _SelectBest(name, algo, scene, selection, out,
-                                                        env_config)
+    model = build_model(name, algo, seed, log_dir, overrides, env_config)
+    select = None if selection is None else _SelectBest(name, algo, selection, out, env_config)
+    callbacks: list[BaseCallback] = [c for c in (select,) if c is not None]
+    if progress_bar:
+        callbacks.append(_TrainingProgress())
     start = time.perf_counter()
-    model.learn(total_timesteps=steps, progress_bar=progress_bar,
-                tb_log_name=f"{name}_{algo}", callback=select)
+    model.learn(total_timesteps=steps, tb_log_name=f"{name}_{algo}",
+                callback=CallbackList(callbacks))
     wall = time.perf_counter() - start
     if select is None:
         _save(model, out)
@@ -204,27 +223,30 @@ class EvalResult:
     success_rate: float
     collision_rate: float
     mean_return: float
-    scene: str = "scenes"
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
 def evaluate(model: BaseAlgorithm, name: str, algo: str, episodes: int,
-             first_seed: int = 0, scene: str = "scenes",
-             env_config: Mapping[str, Any] | None = None) -> EvalResult:
+             first_seed: int = 0, env_config: Mapping[str, Any] | None = None,
+             progress: bool = False) -> EvalResult:
     """Run `episodes` deterministic episodes seeded `first_seed`, `first_seed + 1`, … on
-    `learner_env(name, algo, scene, env_config)`."""
+    `learner_env(name, algo, env_config)`; `progress`: a bar over the episodes on stderr."""
     if episodes <= 0:
         raise ValueError(f"episodes must be positive, got {episodes}")
     if problem := seed_problem(first_seed, episodes):
         raise ValueError(problem)
     torch.set_num_threads(1)
-    env = learner_env(name, algo, scene, env_config)
+    env = learner_env(name, algo, env_config)
     successes = collisions = 0
     returns = []
-    for i in range(episodes):
-        obs, info = env.reset(seed=first_seed + i)
+    seeds: Iterable[int] = range(first_seed, first_seed + episodes)
+    if progress:
+        seeds = track(seeds, description=f"{name} {algo}", total=episodes,
+                      console=Console(stderr=True))
+    for seed in seeds:
+        obs, info = env.reset(seed=seed)
         total, done = 0.0, False
         while not done:
             action, _ = model.predict(obs, deterministic=True)
@@ -236,4 +258,4 @@ def evaluate(model: BaseAlgorithm, name: str, algo: str, episodes: int,
         returns.append(total)
     env.close()
     return EvalResult(name, algo, episodes, first_seed, successes / episodes,
-                      collisions / episodes, float(np.mean(returns)), scene)
+                      collisions / episodes, float(np.mean(returns)))

@@ -1,16 +1,16 @@
-"""Driving-world pieces highway-env lacks: a physically limited ego car, pinned IDM traffic,
-traffic lights with a signal controller, and a red-light runner.
+"""Driving-world pieces highway-env lacks: a physically limited ego car (the bicycle model
+driven by a `Control`), pinned IDM traffic, traffic lights with a signal controller, a
+red-light runner, and the lane coordinates the envs read.
 
 A light works through highway-env's own leader search: `Road.neighbour_vehicles` treats any
 non-`Landmark` object on a lane as a stopped leader, so a non-solid `StopLine` obstacle that
 sits on the lane while the light is not green makes IDM cars stop at it, and a car that
-drives through it is not crashed (docs/agents.md, NOTES "highway-env 1.12.1").
+drives through it is not crashed.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -25,55 +25,14 @@ from hprl.agents.control import Control
 
 LightState = Literal["green", "yellow", "red"]
 
-#: IDM constants as highway-env 1.12.1 ships them. `IntersectionEnv` reset overwrites them on
-#: `IDMVehicle` itself (10→7, 3→6, −5→−3), so our traffic pins them on a subclass.
+#: IDM constants as highway-env 1.12.1 ships them. highway-env's `IntersectionEnv` reset
+#: overwrites them on `IDMVehicle` itself (10→7, 3→6, −5→−3), so our traffic pins them on a
+#: subclass: nothing else a process runs changes how the town's cars drive.
 IDM_DEFAULTS: dict[str, float] = {
     "DISTANCE_WANTED": 10.0,
     "COMFORT_ACC_MAX": 3.0,
     "COMFORT_ACC_MIN": -5.0,
 }
-
-
-@contextmanager
-def preserved_idm_constants() -> Iterator[dict[str, float]]:
-    """Snapshot `IDMVehicle`'s mutable class constants and restore them on exit.
-
-    Wrap any highway-env code known to mutate them (e.g. `IntersectionEnv.reset`) so the
-    rest of the process sees the values it had before.
-    """
-    snapshot = {name: float(getattr(IDMVehicle, name)) for name in IDM_DEFAULTS}
-    try:
-        yield snapshot
-    finally:
-        for name, value in snapshot.items():
-            setattr(IDMVehicle, name, value)
-
-
-def nearby_lane_index(vehicle: Vehicle) -> LaneIndex:
-    """Closest lane among the vehicle's current road segment and its successors.
-
-    Same rule as `RoadNetwork.get_closest_lane_index` (distance plus heading error), but over
-    a handful of lanes instead of the whole network: the whole-network search is most of a
-    step at an intersection, and it can snap a car onto a crossing lane.
-    """
-    graph = vehicle.road.network.graph
-    if vehicle.lane_index is None:
-        return vehicle.road.network.get_closest_lane_index(vehicle.position, vehicle.heading)
-    _from, _to, _ = vehicle.lane_index
-    candidates = [(_from, _to, i) for i in range(len(graph[_from][_to]))]
-    candidates += [(_to, nxt, i) for nxt, lanes in graph.get(_to, {}).items()
-                   for i in range(len(lanes))]
-    return min(candidates, key=lambda index: vehicle.road.network.get_lane(index)
-               .distance_with_heading(vehicle.position, vehicle.heading))
-
-
-class _LocalLaneTracking(Vehicle):
-    """Updates `lane_index` with `nearby_lane_index` after each integration step."""
-
-    def on_state_update(self) -> None:
-        if self.road:
-            self.lane_index = nearby_lane_index(self)
-            self.lane = self.road.network.get_lane(self.lane_index)
 
 
 class _NoReverse(Vehicle):
@@ -88,7 +47,7 @@ class _NoReverse(Vehicle):
         self.speed = max(self.speed, 0.0)
 
 
-class EgoVehicle(_NoReverse, _LocalLaneTracking):
+class EgoVehicle(_NoReverse):
     """The agent's car: a bicycle model driven by a `Control`, re-evaluated every sim frame."""
 
     def __init__(self, road: Road, position: Sequence[float], heading: float = 0.0,
@@ -102,7 +61,7 @@ class EgoVehicle(_NoReverse, _LocalLaneTracking):
                      "steering": self.control.steering_angle})
 
 
-class Traffic(_NoReverse, _LocalLaneTracking, IDMVehicle):
+class Traffic(_NoReverse, IDMVehicle):
     """IDM traffic with the library's default constants pinned, immune to global mutation,
     and no reverse gear."""
 
@@ -127,10 +86,16 @@ class StopLine(Obstacle):
         self.solid = False
 
     @classmethod
+    def s_on(cls, lane: AbstractLane) -> float:
+        """s of the line across the end of `lane` (its centre; the one place that says
+        where a stop line is)."""
+        return float(lane.length) - cls.LENGTH
+
+    @classmethod
     def at_end_of(cls, road: Road, lane_index: LaneIndex) -> StopLine:
         """The line across the end of `lane_index`, where a light's or a give-way stop is."""
         lane = road.network.get_lane(lane_index)
-        s = float(lane.length) - cls.LENGTH
+        s = cls.s_on(lane)
         return cls(road, lane.position(s, 0.0), float(lane.heading_at(s)))
 
 
@@ -184,7 +149,7 @@ class TrafficLight:
 
     def stop_s(self, road: Road) -> float:
         """Longitudinal coordinate of the stop line on its lane [m]."""
-        return float(road.network.get_lane(self.lane_index).length) - StopLine.LENGTH
+        return StopLine.s_on(road.network.get_lane(self.lane_index))
 
 
 class SignalController:
@@ -220,11 +185,11 @@ class SignalController:
         return "green" if light is None else light.state(self.time)
 
 
-def lane_gap(a: Vehicle, b: Vehicle | Obstacle, lane: AbstractLane) -> float:
-    """Bumper-to-bumper longitudinal gap from `a` to `b` along `lane` [m] (negative: overlap)."""
-    s_a = lane.local_coordinates(a.position)[0]
-    s_b = lane.local_coordinates(b.position)[0]
-    return float(abs(s_b - s_a) - (a.LENGTH + b.LENGTH) / 2)
+def lane_state(lane: AbstractLane, vehicle: Vehicle) -> tuple[float, float, float]:
+    """(s, lateral offset, heading error) of `vehicle` on `lane` (+lateral and +heading are
+    rightwards): the lane coordinates every observation and handover reads."""
+    s, lat = lane.local_coordinates(vehicle.position)
+    return float(s), float(lat), wrap_angle(vehicle.heading - float(lane.heading_at(s)))
 
 
 def wrap_angle(angle: float) -> float:

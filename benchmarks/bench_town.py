@@ -7,10 +7,37 @@ Run: .venv/bin/python benchmarks/bench_town.py [--steps N]   (bar: ratio >= 3x)
 from __future__ import annotations
 
 import argparse
+import time
+from collections.abc import Callable
+from typing import Any
 
-from bench_observation import KINEMATICS, steps_per_cpu_second
+import gymnasium as gym
+import numpy as np
 
-from hprl.agents.town.manoeuvres import TOWN_OPTIONS
+from hprl.agents.town.learning import TOWN_OPTIONS
+
+KINEMATICS: dict[str, Any] = {"observation": {"type": "Kinematics"}}
+
+
+def steps_per_cpu_second(make: Callable[[], gym.Env[Any, Any]], steps: int) -> float:
+    """Median over 3 repeats of env steps per process CPU-second (random actions)."""
+    rates = []
+    for repeat in range(3):
+        env = make()
+        rng = np.random.default_rng(repeat)
+        env.reset(seed=repeat)
+        low, high = env.action_space.low, env.action_space.high  # type: ignore[attr-defined]
+        actions = rng.uniform(low, high, size=(steps, len(low)))
+        episode = repeat
+        start = time.process_time()
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                episode += 3
+                env.reset(seed=episode)
+        rates.append(steps / (time.process_time() - start))
+        env.close()
+    return float(np.median(rates))
 
 
 def main() -> None:

@@ -3,7 +3,7 @@ constant action swept over Table 1's ranges (success rate and mean return per op
 
 The issue's bar: each scores at least 40 points (success %) below the trained agent on every
 manoeuvre. The trained columns evaluate each town model found in `--models` (default the
-shipped `agents/models/town_<option>_<algo>.zip`) on the same seeds, and print its margin
+shipped `agents/models/<option>_<algo>.zip`) on the same seeds, and print its margin
 over the better baseline.
 Run: .venv/bin/python benchmarks/bench_town_baselines.py [--episodes N] [--grid K]
 """
@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from hprl.agents.models import load_model
-from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownOptionEnv
+from hprl.agents.town.learning import TOWN_OPTIONS
+from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.training import evaluate
 
 Policy = Callable[[np.random.Generator], np.ndarray]
@@ -48,7 +49,7 @@ def main() -> None:
                         help="comma-separated option envs (default: all)")
     parser.add_argument("--models", type=Path,
                         default=Path(__file__).resolve().parent.parent / "agents" / "models",
-                        help="folder of town_<option>_<algo>.zip models")
+                        help="folder of <option>_<algo>.zip models")
     args = parser.parse_args()
     chosen = args.options.split(",")
     print(f"{'town option env':<18} {'random %':>9} {'return':>8} {'best const %':>13} "
@@ -67,10 +68,10 @@ def main() -> None:
                     best, best_action = result, (float(throttle), float(steer))
         trained = []
         for algo in ("dqn", "ddpg"):
-            path = args.models / f"town_{name}_{algo}.zip"
+            path = args.models / f"{name}_{algo}.zip"
             if path.is_file():
-                result = evaluate(load_model(name, algo, path, scene="town"), name, algo,
-                                  args.episodes, 1000, "town")
+                result = evaluate(load_model(name, algo, path), name, algo,
+                                  args.episodes, 1000)
                 rate = 100 * result.success_rate
                 margin = rate - max(random[0], best[0])
                 trained.append(f"{algo} {rate:.0f}% (margin {margin:+.0f}: "

@@ -17,7 +17,7 @@ import argparse
 from hprl.agents.catalog import ALGO_NAMES
 from hprl.agents.models import load_model, model_path
 from hprl.agents.rewards import spec_const
-from hprl.agents.town.manoeuvres import TownDriveStraight
+from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.training import learner_env
 
@@ -32,7 +32,7 @@ def main() -> None:
         if not model_path("drive_straight", algo, "town").is_file():
             print(f"drive_straight {algo}: no town model shipped")
             continue
-        model = load_model("drive_straight", algo, scene="town")
+        model = load_model("drive_straight", algo)
         env = learner_env("drive_straight", algo, "town")
         raw = env.unwrapped
         assert isinstance(raw, TownDriveStraight)

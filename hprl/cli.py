@@ -51,11 +51,10 @@ def demo(
     """The main job on shipped defaults: spec, monitors, shield, example trace, agents.
 
     Checks the shipped driving spec and compiles its monitors and shield, monitors the
-    shipped example trace, runs every shipped agent for a few seeded episodes, then again
-    behind the shield with the spec's monitors watching, then the shipped town agents.
+    shipped example trace, runs every shipped agent on its option env of the town for a
+    few seeded episodes, then again behind the shield with the spec's monitors watching.
     """
-    from hprl.agents.catalog import ALGO_NAMES, NAMES
-    from hprl.agents.models import ModelError, load_model
+    from hprl.agents.models import ModelError, load_model, shipped_models
     from hprl.agents.training import evaluate
     from hprl.monitors.trace import TraceError, check_trace, render_text
 
@@ -77,45 +76,33 @@ def demo(
     for line in render_text(spec, report):
         typer.echo(f"  {line}")
 
-    def run_model(agent: str, algo: str, scene: str) -> None:
-        """Load a shipped model of `scene` and print its seeded episodes' figures."""
+    typer.echo(f"== 4. every shipped agent on its option env of the town, {episodes} seeded "
+               "episodes each")
+    for agent, algo in shipped_models():
         try:
-            model = load_model(agent, algo, scene=scene)
+            model = load_model(agent, algo)
         except ModelError as err:
             raise _fail(f"error: {err}") from None
-        r = evaluate(model, agent, algo, episodes, 10_000, scene=scene)
+        r = evaluate(model, agent, algo, episodes, 10_000)
         typer.echo(f"  {agent:<18} {algo:<5} success {r.success_rate:6.1%}  "
                    f"collisions {r.collision_rate:6.1%}  mean return {r.mean_return:8.2f}")
-
-    typer.echo(f"== 4. loading every shipped agent, {episodes} seeded episodes each")
-    for agent in NAMES:
-        for algo in ALGO_NAMES:
-            run_model(agent, algo, "scenes")
 
     from hprl.agents.shielded import run_shielded
     from hprl.shield import Shield
 
     shield = Shield.from_spec(spec)
     typer.echo(f"== 5. every shipped agent behind the shield ({shield.sha256[:12]}, the "
-               f"module written in step 2), the spec's monitors watching")
-    for agent in NAMES:
-        for algo in ALGO_NAMES:
-            s = run_shielded(load_model(agent, algo), agent, algo, spec, shield, episodes,
-                             10_000)
-            typer.echo(
-                f"  {agent:<18} {algo:<5} success {s.success_rate:6.1%}  "
-                f"collisions {s.collision_rate:6.1%}  shield changed {s.interventions:4d} of "
-                f"{s.steps:4d} controls, violations {s.violations}"
-            )
-
-    from hprl.agents.models import shipped_models
-
-    town = shipped_models("town")
-    missing = [f"{a} {g}" for a in NAMES for g in ALGO_NAMES if (a, g) not in town]
-    typer.echo(f"== 6. the town's option agents in their town scenes ({len(town)} shipped"
-               + (f"; not yet: {', '.join(missing)}" if missing else "") + ")")
-    for agent, algo in town:
-        run_model(agent, algo, "town")
+               f"module written in step 2), the spec's monitors watching; the same episodes")
+    for agent, algo in shipped_models():
+        s = run_shielded(load_model(agent, algo), agent, algo, spec, shield, episodes, 10_000)
+        typer.echo(
+            f"  {agent:<18} {algo:<5} success {s.success_rate:6.1%}  "
+            f"collisions {s.collision_rate:6.1%}  time-outs {s.timeouts}  shield changed "
+            f"{s.interventions:4d} of {s.steps:4d} controls, violations {s.violations}"
+        )
+    typer.echo("  (a time-out is an episode held at a stop until its time ran out: the "
+               "red_light property stops the ego where its light turns red until it is "
+               "green again)")
 
 
 # `hprl train` / `hprl eval` live with the agents (hprl.agents.cli imports nothing heavy)

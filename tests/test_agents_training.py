@@ -1,5 +1,4 @@
-"""Training and evaluation end to end (real SB3, real highway-env), the CLI, and the
-shipped models against their bar."""
+"""Training and evaluation end to end (real SB3, real highway-env) and the CLI's errors."""
 
 from __future__ import annotations
 
@@ -14,16 +13,8 @@ from typer.testing import CliRunner
 
 from hprl import agents
 from hprl.agents import models
-from hprl.agents.catalog import ALGO_NAMES, NAMES
 from hprl.agents.cli import app
-from hprl.agents.models import (
-    MAX_COLLISIONS,
-    MIN_SUCCESS,
-    ModelError,
-    check_shipped_models,
-    load_model,
-    model_path,
-)
+from hprl.agents.models import ModelError, check_shipped_models, load_model
 from hprl.agents.training import evaluate, train
 
 runner = CliRunner()
@@ -77,8 +68,6 @@ def test_cli_train_then_eval_json(tmp_path: Path) -> None:
     (["train", "left_turn", "--out", "/proc/version"], "cannot write /proc/version.zip: "),
     (["train", "left_turn", "--out", "/proc/x/y.zip"], "cannot write /proc/x/y.zip"),
     (["train", "left_turn", "--out", "/dev/null/m.zip"], "cannot write /dev/null/m.zip"),
-    (["train", "left_turn", "--scene", "city"], "unknown scene 'city'; expected one of: "
-                                                "scenes, town"),
     (["train", "left_turn", "--set", "foo=1"], "hyper-parameter 'foo' cannot be set for dqn"),
     (["train", "left_turn", "--set", "learning_rate"], "--set learning_rate: expected NAME="),
     (["train", "left_turn", "--set", "batch_size=6.5"], "'batch_size' is a whole number"),
@@ -90,16 +79,15 @@ def test_cli_train_then_eval_json(tmp_path: Path) -> None:
      "--select-seed: seed 4294967246 (with the 99 after it) is out of range"),
     (["eval"], "missing AGENT (or --chain A,B,...)"),
     (["eval", "left_turn", "--model-dir", "/tmp"], "--model-dir goes with --chain"),
-    (["eval", "--chain", "left_turn,drive_straight"], "pass --scene town"),
-    (["eval", "left_turn", "--chain", "left_turn,drive_straight", "--scene", "town"],
+    (["eval", "left_turn", "--chain", "left_turn,drive_straight"],
      "--chain names its agents: give no AGENT and no --model"),
-    (["eval", "--chain", "left_turn,fly", "--scene", "town"], "unknown agent 'fly'"),
-    (["eval", "--chain", "left_turn,right_turn", "--scene", "town"],
+    (["eval", "--chain", "left_turn,fly"], "unknown agent 'fly'"),
+    (["eval", "--chain", "left_turn,right_turn"],
      "no town chain left_turn,right_turn; known: change_left_lane,drive_straight; "),
-    (["eval", "--chain", "left_turn,drive_straight", "--scene", "town", "--model-dir",
-      "/nonexistent"], "--model-dir /nonexistent: not a directory"),
-    (["eval", "--chain", "left_turn,drive_straight", "--scene", "town", "--model-dir",
-      "/tmp"], "model file not found: /tmp/town_left_turn_dqn.zip"),
+    (["eval", "--chain", "left_turn,drive_straight", "--model-dir", "/nonexistent"],
+     "--model-dir /nonexistent: not a directory"),
+    (["eval", "--chain", "left_turn,drive_straight", "--model-dir", "/proc"],
+     "model file not found: /proc/left_turn_dqn.zip"),
 ])
 def test_cli_bad_input_is_one_line_error(args: list[str], message: str) -> None:
     res = runner.invoke(app, args)
@@ -114,7 +102,7 @@ def test_checkpoint_selection_keeps_the_best_on_validation_seeds(tmp_path: Path)
     out = tmp_path / "m.zip"
     res = runner.invoke(app, ["train", "change_right_lane", "--steps", "900", "--select-every",
                               "300", "--out", str(out), "--set", "learning_rate=0.0005",
-                              "--set", "n_steps=3", "--scene", "town"])
+                              "--set", "n_steps=3"])
     assert res.exit_code == 0, res.output
     log = json.loads((tmp_path / "m.selection.json").read_text())
     assert [r["steps"] for r in log] == [300, 600, 900]
@@ -122,9 +110,9 @@ def test_checkpoint_selection_keeps_the_best_on_validation_seeds(tmp_path: Path)
     best = max(log, key=lambda r: (r["success_rate"], -r["collision_rate"], r["mean_return"]))
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an n-step model loads without SB3's false alarm
-        model = load_model("change_right_lane", "dqn", out, scene="town")
+        model = load_model("change_right_lane", "dqn", out)
     assert model.learning_rate == 0.0005 and model.n_steps == 3
-    again = evaluate(model, "change_right_lane", "dqn", 100, 5000, "town")
+    again = evaluate(model, "change_right_lane", "dqn", 100, 5000)
     assert again.as_dict() | {"steps": best["steps"]} == best
 
 
@@ -162,16 +150,6 @@ def test_cli_module_imports_no_heavy_dependency() -> None:
 def test_every_advertised_name_resolves() -> None:
     for name in agents.__all__:  # every advertised name resolves lazily
         getattr(agents, name)
-
-
-@pytest.mark.parametrize("algo", ALGO_NAMES)
-@pytest.mark.parametrize("agent", NAMES)
-def test_shipped_model_meets_bar(agent: str, algo: str) -> None:
-    if not model_path(agent, algo).is_file():
-        pytest.skip(f"{model_path(agent, algo).name} has not been trained and shipped yet")
-    result = evaluate(load_model(agent, algo), agent, algo, episodes=10, first_seed=10_000)
-    assert result.success_rate >= MIN_SUCCESS, result
-    assert result.collision_rate <= MAX_COLLISIONS, result
 
 
 def test_check_shipped_models_names_a_missing_file(tmp_path: Path,

@@ -1,4 +1,5 @@
-"""Driving world: Control mapping, traffic lights, red-light runner, IDM constant isolation."""
+"""Driving world: Control mapping, the bicycle-model ego, traffic lights and the red-light
+count, the red-light runner, IDM constant isolation; on the town."""
 
 from __future__ import annotations
 
@@ -14,15 +15,10 @@ from hprl.agents.control import (
     braking_closure,
     coast_distance,
 )
-from hprl.agents.envs import ManoeuvreEnv, make_env
-from hprl.agents.world import (
-    IDM_DEFAULTS,
-    Phase,
-    RedLightRunner,
-    StopLine,
-    Traffic,
-    preserved_idm_constants,
-)
+from hprl.agents.town.env import TownEnv
+from hprl.agents.town.traffic import TownRedLightRunner
+from hprl.agents.town.world import TownTraffic, short_of_line
+from hprl.agents.world import IDM_DEFAULTS, Phase, StopLine, Traffic
 
 
 def test_control_validates_ranges() -> None:
@@ -37,11 +33,10 @@ def test_control_is_frozen() -> None:
         Control().throttle = 0.5  # type: ignore[misc]
 
 
-def _scene(name: str = "drive_straight", seed: int = 0) -> ManoeuvreEnv:
-    env = make_env(name).unwrapped
-    assert isinstance(env, ManoeuvreEnv)
+def _scene(seed: int = 0) -> TownEnv:
+    """The ego alone on the link's long straight (S's east exit towards U)."""
+    env = TownEnv(config={"route": ("S.w", "U.e"), "start_s": 5.0})
     env.reset(seed=seed)
-    env.road.vehicles = [env.ego]  # hand-built scenes start from the ego alone
     return env
 
 
@@ -101,55 +96,77 @@ def test_phase_cycle() -> None:
         Phase(green=-1.0)
 
 
-def _light_scene() -> ManoeuvreEnv:
-    env = make_env("right_turn").unwrapped
-    assert isinstance(env, ManoeuvreEnv)
-    env.reset(seed=0, options={"ego_light": "red"})
-    env.road.vehicles = [env.ego]
+
+def _at_red_line(red: bool) -> TownEnv:
+    """The ego 0.5 m short of S.s's stop line (front bumper), its light just turned red
+    or green."""
+    probe = TownEnv(config={"route": ("S.s", "S.n")})
+    probe.reset(seed=0)
+    approach = probe.ego.route_plan[1]
+    light = probe.signals.light_for(approach)
+    assert light is not None
+    wanted = "red" if red else "green"
+    start = next(float(t) for t in np.arange(0.0, light.phase.cycle, 0.5)
+                 if light.state(float(t)) == wanted != light.state(float(t) - 0.5))
+    env = TownEnv(config={"route": ("S.s", "S.n"), "signal_start": float(start)})
+    env.reset(seed=0)
+    lane = env.road.network.get_lane(approach)
+    env.place(env.ego, approach, short_of_line(lane, 0.5), speed=3.0)
+    env.ego.follow(env.ego.route_plan, 1)
     return env
 
 
-def test_idm_car_stops_at_red_and_runner_does_not() -> None:
-    env = _light_scene()
-    env.ego.speed = 0.0
-    assert env.signals.state_for(("o1", "ir1", 0)) == "red"
-    stopper = env._add_traffic(("o1", "ir1", 0), 60.0, 8.0, destination="o3")
-    runner = env._add_traffic(("o3", "ir3", 0), 60.0, 8.0, cls=RedLightRunner,
-                              destination="o1")
-    for _ in range(40):  # 8 s of red
-        env.step(EMERGENCY_STOP)
-    lane = env.road.network.get_lane(("o1", "ir1", 0))
-    s_stop = lane.length - StopLine.LENGTH
-    assert stopper.speed < 0.1
-    assert lane.local_coordinates(stopper.position)[0] + stopper.LENGTH / 2 < s_stop
-    assert runner.lane_index[0] != "o3"  # drove through its red light
-    assert env.red_light_crossings == 0  # the ego held still
-
-
 def test_ego_red_light_crossing_is_recorded() -> None:
-    env = _light_scene()
+    env = _at_red_line(red=True)
     info = env._info(None)
     assert info["light"] == "red"
     assert 0.0 <= info["dist_stop_line"] < 1.0
     for _ in range(3):
-        _, _, _, _, info = env.step(Control(throttle=0.5, steer=0.3))
+        _, _, _, _, info = env.step(Control(throttle=0.5))
     assert info["red_light_crossings"] == 1
 
 
 def test_no_crossing_recorded_on_green() -> None:
-    env = make_env("right_turn").unwrapped
-    assert isinstance(env, ManoeuvreEnv)
-    env.reset(seed=0)
+    env = _at_red_line(red=False)
+    assert env._info(None)["light"] == "green"
     for _ in range(3):
-        _, _, _, _, info = env.step(Control(throttle=0.5, steer=0.3))
+        _, _, _, _, info = env.step(Control(throttle=0.5))
     assert info["red_light_crossings"] == 0
+
+
+def test_idm_car_stops_at_red_and_runner_does_not() -> None:
+    """Two cars 40 m before the same red stop line: IDM traffic stops short of it, the
+    red-light runner drives through."""
+    env = _at_red_line(red=True)
+    route, approach = env.ego.route_plan, env.ego.route_plan[1]
+    lane = env.road.network.get_lane(approach)
+    env.ego.speed = 0.0
+    env.place(env.ego, route[0], 5.0, speed=0.0)  # out of the way, far back
+    env.ego.follow(route, 0)
+    stopper = env.road.add(TownTraffic, route, short_of_line(lane, 40.0), 8.0, leg=1,
+                           target_speed=8.0)
+    for _ in range(50):  # 10 s: the stopper stands at the line
+        env.step(EMERGENCY_STOP)
+    assert stopper.speed < 0.1
+    s_stop = StopLine.s_on(lane)
+    assert lane.local_coordinates(stopper.position)[0] + stopper.LENGTH / 2 < s_stop
+    env.road.vehicles.remove(stopper)
+    runner = env.road.add(TownRedLightRunner, route, short_of_line(lane, 40.0), 8.0, leg=1,
+                          target_speed=8.0)
+    for _ in range(30):  # 6 s more
+        env.step(EMERGENCY_STOP)
+    assert env.signals.state_for(approach) == "red"  # 16 s into a 20 s or longer red
+    assert runner.lane_index != approach  # drove through its red light
+    assert env.red_light_crossings == 0  # the ego held still
 
 
 def _follower_trajectory(cls: type[IDMVehicle]) -> np.ndarray:
     """A car following the braking ego: its motion depends on the IDM constants."""
     env = _scene(seed=3)
     env.ego.speed = 10.0
-    follower = cls(env.road, env.ego.position - np.array([18.0, 0.0]), 0.0, 10.0,
+    lane = env.road.network.get_lane(env.ego.lane_index)
+    s = lane.local_coordinates(env.ego.position)[0]
+    follower = cls(env.road, lane.position(s - 18.0, 0.0), float(lane.heading_at(s)), 10.0,
                    target_speed=10.0, enable_lane_change=False)
     env.road.vehicles.append(follower)
     positions = []
@@ -159,25 +176,19 @@ def _follower_trajectory(cls: type[IDMVehicle]) -> np.ndarray:
     return np.array(positions)
 
 
-def _mutate_globals_like_intersection_env() -> None:
-    IntersectionEnv().reset(seed=0)
-
-
-def test_intersection_env_mutation_does_not_leak_into_scenarios() -> None:
-    with preserved_idm_constants():
+def test_intersection_env_mutation_does_not_leak_into_the_town() -> None:
+    """highway-env's IntersectionEnv reset overwrites IDMVehicle's constants: plain IDM
+    cars drive differently afterwards, the town's pinned traffic does not."""
+    saved = {name: getattr(IDMVehicle, name) for name in IDM_DEFAULTS}
+    try:
         before = _follower_trajectory(Traffic)
         plain_before = _follower_trajectory(IDMVehicle)
-        _mutate_globals_like_intersection_env()
-        mutated = IDMVehicle.DISTANCE_WANTED
-        assert mutated != IDM_DEFAULTS["DISTANCE_WANTED"]  # it does mutate
+        IntersectionEnv().reset(seed=0)
+        assert IDM_DEFAULTS["DISTANCE_WANTED"] != IDMVehicle.DISTANCE_WANTED  # it does mutate
         after = _follower_trajectory(Traffic)
         plain_after = _follower_trajectory(IDMVehicle)
+    finally:
+        for name, value in saved.items():
+            setattr(IDMVehicle, name, value)
     np.testing.assert_array_equal(before, after)
     assert not np.allclose(plain_before, plain_after)  # unpinned IDM cars would have changed
-
-
-def test_preserved_idm_constants_restores_globals() -> None:
-    saved = {name: getattr(IDMVehicle, name) for name in IDM_DEFAULTS}
-    with preserved_idm_constants():
-        _mutate_globals_like_intersection_env()
-    assert {name: getattr(IDMVehicle, name) for name in IDM_DEFAULTS} == saved

@@ -233,43 +233,6 @@ def test_safe_controls_are_checked_against_the_obligations(line: str, message: s
         Shield.from_spec(parse_spec(text, file="d.ltl"))
 
 
-def test_wrapper_keeps_a_reckless_driver_within_the_spec() -> None:
-    """A real drive_straight scene with a stopped car 30 m ahead and a policy that floors
-    it: through the shield no property is ever violated, the car stops short of the
-    obstacle, and the interventions are reported."""
-    from hprl.agents import Perception, make_env
-    from hprl.agents.envs import ManoeuvreEnv
-    from hprl.agents.world import Traffic
-    from hprl.shield import ShieldWrapper
-
-    env = make_env("drive_straight", config={"duration": 30})
-    perceive = Perception(env)
-    wrapped = ShieldWrapper(env, fresh(), observe=perceive)
-    wrapped.reset(seed=3)
-    base = env.unwrapped
-    assert isinstance(base, ManoeuvreEnv)
-    ego = base.ego
-    base.road.vehicles = [ego]
-    ahead = Traffic(base.road, [0.0, 0.0], speed=0.0)
-    base.place(ahead, ego.lane_index, ego.lane.local_coordinates(ego.position)[0] + 30.0)
-    ahead.target_speed = 0.0
-    base.road.vehicles.append(ahead)
-    monitor = SpecMonitor(SPEC)
-    reasons: set[str] = set()
-    for _ in range(60):
-        row = {k: v for k, v in perceive().items() if k in SPEC.observations}
-        _, _, terminated, truncated, info = wrapped.step([1.0, 0.0])
-        reasons.update(info["shield"]["interventions"])
-        sent = info["shield"]["sent"]
-        verdicts = monitor.step({**row, "throttle": sent.throttle, "brake": sent.brake,
-                                 "steer": sent.steer})
-        assert Verdict.VIOLATED not in verdicts.values(), (row, sent)
-        assert not info.get("crashed"), row
-        if terminated or truncated:
-            break
-    assert wrapped.interventions > 0 and "lon_distance" in reasons
-
-
 def test_what_runs_is_what_was_proved() -> None:
     """The shield runs the text of proofs/generated/driving_shield.py, byte for byte, and
     regenerating proofs/generated (`--shield --contracts`) changes nothing."""
@@ -334,15 +297,6 @@ def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() ->
         verdicts = monitor.step({**o, **controls})
         # the trace ends at the first violation
         assert (verdicts[cex.property] is Verdict.VIOLATED) == (i == len(cex.steps)), i
-
-
-def test_a_shipped_agent_drives_behind_the_shield() -> None:
-    from hprl.agents.models import load_model
-    from hprl.agents.shielded import run_shielded
-
-    r = run_shielded(load_model("drive_straight", "ddpg"), "drive_straight", "ddpg", SPEC,
-                     fresh(), episodes=1, first_seed=10_000)
-    assert r.steps > 50 and r.violations == 0 and r.collision_rate == 0.0
 
 
 def test_numpy_inputs_are_compared_as_the_values_they_hold() -> None:

@@ -9,7 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from hprl.agents.town.manoeuvres import TOWN_OPTIONS
+from hprl.agents.town.learning import TOWN_OPTIONS
 
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_town_baselines.py"
 #: success points a trained model must score over the better baseline here. The bar is 40

@@ -10,12 +10,9 @@ import pytest
 
 from hprl.agents.perception import target_gap
 from hprl.agents.rewards import C1, spec_const
-from hprl.agents.town.manoeuvres import (
-    TownChangeLeftLane,
-    TownChangeRightLane,
-    TownDriveStraight,
-    TownOptionEnv,
-)
+from hprl.agents.town.option_envs.base import TownOptionEnv
+from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
+from hprl.agents.town.option_envs.lane_change import TownChangeLeftLane, TownChangeRightLane
 from hprl.agents.town.options import OPTIONS, handover_gaps
 from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.town.priority import own_light

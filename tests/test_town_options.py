@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from hprl.agents.catalog import NAMES, TOWN_NAMES
+from hprl.agents.catalog import TOWN_NAMES
 from hprl.agents.control import (
     DRAG,
     EMERGENCY_STOP,
@@ -18,20 +18,13 @@ from hprl.agents.control import (
     MAX_THROTTLE_ACCEL,
     coast_distance,
 )
-from hprl.agents.envs import LeftTurnEnv, make_env
 from hprl.agents.rewards import C1, R_SUB_GOAL, safe_gap
 from hprl.agents.town.chains import CHAINS, program_stop, run_chain, run_option
-from hprl.agents.town.learning import make_town_env
-from hprl.agents.town.manoeuvres import (
-    LANE_CHANGE_AT,
-    TOWN_OPTIONS,
-    TownChangeLeftLane,
-    TownChangeRightLane,
-    TownDriveStraight,
-    TownLeftTurn,
-    TownOptionEnv,
-    TownRightTurn,
-)
+from hprl.agents.town.learning import TOWN_OPTIONS, make_town_env
+from hprl.agents.town.option_envs.base import TownOptionEnv
+from hprl.agents.town.option_envs.crossing import TownLeftTurn, TownRightTurn
+from hprl.agents.town.option_envs.drive_straight import LANE_CHANGE_AT, TownDriveStraight
+from hprl.agents.town.option_envs.lane_change import TownChangeLeftLane, TownChangeRightLane
 from hprl.agents.town.options import FOLLOWERS, OPTIONS, handover_gaps
 from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.town.priority import junction_signals
@@ -48,16 +41,31 @@ def test_every_termination_set_lies_in_each_followers_initiation_set() -> None:
         assert name == "drive_straight" or FOLLOWERS[name] == ("drive_straight",)
 
 
+#: The paper's observation tuples (Section 4.1) and Table 1's (throttle, steer) ranges
+_TURN = ("dx_centre", "dx_target", "dx_nearest", "v_ego", "d_angle")
+_CHANGE = ("yaw_ego", "d_yaw", "dx_target", "v_ego")
+PAPER: dict[str, tuple[tuple[str, ...], tuple[float, float, float, float]]] = {
+    "drive_straight": (("dx_target", "dx_centre", "v_ego", "dx_lead"), (0.2, 1.0, -0.1, 0.1)),
+    "left_turn": (_TURN, (0.3, 0.6, -0.5, -0.2)),
+    "right_turn": (_TURN, (0.3, 0.6, 0.2, 0.5)),
+    "change_left_lane": (_CHANGE, (0.4, 0.5, -0.3, -0.1)),
+    "change_right_lane": (_CHANGE, (0.4, 0.5, 0.1, 0.3)),
+    "straight_through": (_TURN, (0.2, 1.0, -0.1, 0.1)),
+}
+
+
 @pytest.mark.parametrize("name", TOWN_NAMES)
 def test_starts_are_in_the_initiation_set_at_the_trigger_place(name: str) -> None:
     env = TOWN_OPTIONS[name]()
     # the paper's tuple; drive_straight also sees its heading error (its termination set
     # asks for alignment); straight_through sees what a turn sees, with straight's ranges
     extra = ("d_angle",) if name == "drive_straight" else ()
-    paper = LeftTurnEnv if name == "straight_through" else env.PAPER_ENV
-    assert (*paper.OBS_NAMES, *extra) == env.OBS_NAMES
+    names, (t_lo, t_hi, s_lo, s_hi) = PAPER[name]
+    assert (*names, *extra) == env.OBS_NAMES
     assert env.observation_space.shape == (len(env.OBS_NAMES),)
-    assert (env.action_space.low == env.PAPER_ENV().action_space.low).all()
+    space = env.action_space
+    assert list(space.low) == pytest.approx([t_lo, s_lo])
+    assert list(space.high) == pytest.approx([t_hi, s_hi])
     leads = 0
     for seed in range(12):
         env.reset(seed=seed)
@@ -258,7 +266,12 @@ def test_handover_places_lie_in_the_followers_start_ranges() -> None:
     for turn in (TownLeftTurn, TownRightTurn):
         assert turn.START_BEFORE[0] <= straight <= turn.START_BEFORE[1]
     for change in (TownChangeLeftLane, TownChangeRightLane):
-        assert change.START_S[0] <= LANE_CHANGE_AT <= change.START_S[1]
+        env = change()
+        starts = []
+        for seed in range(20):  # drawn s along the two-lane section
+            env.reset(seed=seed)
+            starts.append(float(env.ego.lane.local_coordinates(env.ego.position)[0]))
+        assert min(starts) < LANE_CHANGE_AT < max(starts)
 
 
 @pytest.mark.parametrize(("turn", "speed"), list(itertools.product(
@@ -310,9 +323,6 @@ def test_town_dqn_grid_includes_table_1_range_ends(name: str) -> None:
     env.reset(seed=0)
     env.step(0)  # the corner (low throttle, low steer) drives the ego
     assert raw.ego.control.throttle == pytest.approx(float(low[0]))
-    if name in NAMES:  # the scene envs keep bin centres: their DQN models were trained on them
-        shipped = make_env(name, "dqn")
-        assert shipped.action(0)[0] > shipped.unwrapped.action_space.low[0]
 
 
 @pytest.mark.parametrize("name", ["left_turn", "right_turn"])

@@ -6,15 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hprl.agents.envs import CAP
-from hprl.agents.perception import SIGNAL_TYPES
+from hprl.agents.perception import CAP, SIGNAL_TYPES
 from hprl.agents.town.env import TownEnv
 from hprl.agents.town.perception import TownPerception
 from hprl.agents.town.priority import runs_red
 from hprl.agents.town.routes import Route
 from hprl.agents.town.traffic import GiveWayTraffic, TownRedLightRunner
 from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
-from hprl.agents.world import StopLine, nearby_lane_index
+from hprl.agents.world import StopLine
 
 PLAN = town_model().plans["S"]
 S_S_GREEN = 1.0  # signal start [s]: S.s green, every other approach red
@@ -54,8 +53,10 @@ def test_tracking_follows_the_route_into_a_left_turn() -> None:
     ego = on_approach(road, TownEgo, "S.s", "S.w", to_stop=0.0)
     left = route(road, "S.s", "S.w")[2]
     ego.position = ego.position + np.array([0.0, -4.0])  # 4 m on, still heading north
-    # the old successor search puts it on the straight connector it is best aligned with
-    assert nearby_lane_index(ego)[:2] == ("S.s.stop", "S.n.exit")
+    # highway-env's whole-network search puts it on the straight connector it is best
+    # aligned with
+    closest = road.network.get_closest_lane_index(ego.position, ego.heading)
+    assert closest[:2] == ("S.s.stop", "S.n.exit")
     ego.on_state_update()
     assert ego.lane_index == left  # route tracking keeps it on its turn (0.6 m off centre)
 

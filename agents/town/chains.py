@@ -20,8 +20,9 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from gymnasium import ActionWrapper, ObservationWrapper
 
-from hprl.agents.town.learning import make_town_env
-from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownDriveStraight, TownOptionEnv
+from hprl.agents.town.learning import TOWN_OPTIONS, make_town_env
+from hprl.agents.town.option_envs.base import TownOptionEnv
+from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.agents.town.options import FOLLOWERS, OPTIONS, RESUMES
 from hprl.agents.town.world import town_model
 

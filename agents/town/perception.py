@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from highway_env.road.road import LaneIndex
 
-from hprl.agents.envs import CAP
-from hprl.agents.perception import Signals, moving_away, side_neighbour, target_gap
+from hprl.agents.perception import CAP, Signals, moving_away, side_neighbour, target_gap
 from hprl.agents.town.priority import junction_signals, own_light
 from hprl.agents.town.tracking import next_on_route
 from hprl.agents.town.world import TownEgo, TownRoad

@@ -11,11 +11,23 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hprl.agents.town.manoeuvres import TownOptionEnv
+from hprl.agents.control import DRAG, MAX_THROTTLE_ACCEL
+from hprl.agents.town.option_envs.base import TownOptionEnv
 
 Controller = Callable[[TownOptionEnv], np.ndarray]
 
 CRUISE = 8.0  # m/s (ours)
+#: Gains (ours, tuned by simulation): throttle per m/s of speed error; steer per rad of
+#: heading error and per m of lateral offset, on a straight lane and in a turn
+SPEED_GAIN = 0.1
+STRAIGHT_GAINS = (1.0, 0.15)
+TURN_GAINS = (2.0, 0.4)
+#: constant throttle of a turn and of a lane change (ours)
+TURN_THROTTLE = 0.35
+LANE_CHANGE_THROTTLE = 0.5
+#: steer that follows the connector's curvature (ours): left and right turn
+LEFT_FEED_FORWARD = -0.30
+RIGHT_FEED_FORWARD = 0.40
 
 
 def _clip(env: TownOptionEnv, throttle: float, steer: float) -> np.ndarray:
@@ -29,17 +41,18 @@ def _lane_feedback(env: TownOptionEnv, k_heading: float, k_offset: float) -> flo
 
 
 def drive_straight(env: TownOptionEnv) -> np.ndarray:
-    """Heading and offset feedback; throttle towards CRUISE."""
-    throttle = 0.2 * CRUISE / 4.0 + 0.1 * (CRUISE - env.ego.speed)
-    return _clip(env, throttle, _lane_feedback(env, 1.0, 0.15))
+    """Heading and offset feedback; the throttle that holds CRUISE against the drag, plus
+    speed feedback."""
+    throttle = DRAG * CRUISE / MAX_THROTTLE_ACCEL + SPEED_GAIN * (CRUISE - env.ego.speed)
+    return _clip(env, throttle, _lane_feedback(env, *STRAIGHT_GAINS))
 
 
 def turn(feed_forward: float) -> Controller:
     """The connector's curvature as feed-forward steer, plus lane feedback."""
     def control(env: TownOptionEnv) -> np.ndarray:
         on_exit = env.ego.lane_index == env.goal_lane
-        steer = (0.0 if on_exit else feed_forward) + _lane_feedback(env, 2.0, 0.4)
-        return _clip(env, 0.35, steer)
+        steer = (0.0 if on_exit else feed_forward) + _lane_feedback(env, *TURN_GAINS)
+        return _clip(env, TURN_THROTTLE, steer)
     return control
 
 
@@ -55,13 +68,13 @@ def lane_change(env: TownOptionEnv) -> np.ndarray:
     side = 1.0 if high[1] > 0 else -1.0  # right steer and heading are positive
     gentle, sharp = sorted((float(low[1]), float(high[1])), key=abs)
     _, heading_error, _ = env.handover_state(env.ego.lane_index)
-    return _clip(env, 0.5, sharp if side * heading_error < SHARP_UNTIL else gentle)
+    return _clip(env, LANE_CHANGE_THROTTLE, sharp if side * heading_error < SHARP_UNTIL else gentle)
 
 
 REFERENCE: dict[str, Controller] = {
     "drive_straight": drive_straight,
-    "left_turn": turn(-0.30),
-    "right_turn": turn(0.40),
+    "left_turn": turn(LEFT_FEED_FORWARD),
+    "right_turn": turn(RIGHT_FEED_FORWARD),
     "change_left_lane": lane_change,
     "change_right_lane": lane_change,
     "straight_through": drive_straight,
