@@ -192,6 +192,14 @@ def lane_state(lane: AbstractLane, vehicle: Vehicle) -> tuple[float, float, floa
     return float(s), float(lat), wrap_angle(vehicle.heading - float(lane.heading_at(s)))
 
 
+def lane_pose(lane: AbstractLane, s: float, lat: float = 0.0,
+              heading_error: float = 0.0) -> tuple[np.ndarray, float]:
+    """(position, heading) at lane coordinates (s, lat) with a heading error: `lane_state`
+    the other way round, where a vehicle is placed."""
+    return (np.array(lane.position(s, lat), dtype=float),
+            float(lane.heading_at(s)) + heading_error)
+
+
 def wrap_angle(angle: float) -> float:
     """Angle wrapped to [-π, π)."""
     return float((angle + np.pi) % (2 * np.pi) - np.pi)

@@ -1,6 +1,7 @@
 """Handover chains: options run one after another in one world, each taking over where the
-previous one terminated, as the program triggers them (issue 10's chains: lane change →
-straight, turn → straight, straight → turn, straight → lane change → straight).
+previous one terminated, as the program triggers them (`CHAINS`: lane change → straight,
+turn → straight, straight → turn, straight → straight through → straight, straight →
+lane change → straight).
 
 A chain succeeds when every option reaches its termination set; the first failure
 (collision, off the road, time limit, or goal reached outside the termination set) ends it.
@@ -196,7 +197,7 @@ def chain_start(names: Sequence[str]) -> dict[str, Any]:
                    + "; ".join(",".join(c) for c, _ in CHAINS.values()))
 
 
-#: The issue's chains and where each starts (reset options of its first option).
+#: The chains and where each starts (reset options of its first option).
 CHAINS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
     "change_left_lane>drive_straight": (("change_left_lane", "drive_straight"),
                                         {"route": ("S.w", "U.e")}),

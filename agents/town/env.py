@@ -31,7 +31,7 @@ from hprl.agents.town.events import Schedule, parse_events
 from hprl.agents.town.map import WIDTH
 from hprl.agents.town.perception import TownPerception, route_lead_gap
 from hprl.agents.town.world import TownEgo, TownRoad
-from hprl.agents.world import SignalController, StopLine, lane_state
+from hprl.agents.world import SignalController, StopLine, lane_pose, lane_state
 
 #: m past a stop line within which the ego still counts as on the light's lane (for the
 #: red-light count)
@@ -74,7 +74,7 @@ class TownEnv(AbstractEnv):
         self.action_space = self.action_type.space()
 
     def _reset(self) -> None:
-        """The scene (`_build`), then `config["vehicles"]` traffic cars, none close to the
+        """The start (`_build`), then `config["vehicles"]` traffic cars, none close to the
         ego, and the scenario's `config["events"]` (`events.parse_events`) scheduled."""
         self.red_light_crossings = 0
         self._build()
@@ -96,8 +96,7 @@ class TownEnv(AbstractEnv):
               heading_error: float = 0.0, speed: float | None = None) -> None:
         """Put `vehicle` at lane coordinates (s, lat) with a heading error: hand-built states."""
         lane = self.road.network.get_lane(lane_index)
-        vehicle.position = np.array(lane.position(s, lat), dtype=float)
-        vehicle.heading = float(lane.heading_at(s)) + heading_error
+        vehicle.position, vehicle.heading = lane_pose(lane, s, lat, heading_error)
         vehicle.lane_index, vehicle.lane = lane_index, lane
         if speed is not None:
             vehicle.speed = speed

@@ -79,8 +79,7 @@ class OptionSets:
 _STRAIGHT_IN = StateBox(offset=(0.0, 2.0), closing=(-0.2, 0.35), speed=(0.0, 15.0))
 #: Where drive_straight hands over to a turn or lane change: centred, aligned, slow enough.
 _TRIGGER = StateBox(offset=(0.0, 0.4), closing=(-0.05, 0.05), speed=(0.0, 10.0))
-#: A turn may end anywhere drive_straight may start (it was 1.5 m: drive_straight now
-#: takes over from the whole of its initiation set, 100% on its own scene).
+#: A turn may end anywhere drive_straight may start.
 _TURNED = _STRAIGHT_IN
 #: Where the program may trigger straight_through: its stop at the line (drive_straight's
 #: hand-back set) or drive_straight's handover, at most the trigger speed.

@@ -20,7 +20,7 @@ from hprl.agents.town.routes import Planner, Route
 from hprl.agents.town.signals import SignalPlan, plan_signals
 from hprl.agents.town.spatial import Grid, cell_of, collision_reach
 from hprl.agents.town.tracking import track
-from hprl.agents.world import EgoVehicle, SignalController, StopLine, Traffic
+from hprl.agents.world import EgoVehicle, SignalController, StopLine, Traffic, lane_pose
 
 if TYPE_CHECKING:
     from hprl.agents.town.density import Spawner
@@ -182,9 +182,8 @@ class TownRoad(Road):
     def add(self, cls: type[_V], route: Route, s: float, speed: float, lat: float = 0.0,
             heading_error: float = 0.0, leg: int = 0, **kwargs: Any) -> _V:
         """Put a route-following vehicle on `route[leg]` at lane coordinates (s, lat)."""
-        lane = self.network.get_lane(route[leg])
-        vehicle = cls(self, lane.position(s, lat), float(lane.heading_at(s)) + heading_error,
-                      speed, **kwargs)
+        position, heading = lane_pose(self.network.get_lane(route[leg]), s, lat, heading_error)
+        vehicle = cls(self, position, heading, speed, **kwargs)
         vehicle.follow(route, leg)
         self.vehicles.append(vehicle)
         self.moved()
