@@ -29,11 +29,11 @@ def main() -> None:
     args = parser.parse_args()
     safe = spec_const("SAFE_GAP_LON")
     for algo in ALGO_NAMES:
-        if not model_path("drive_straight", algo, "town").is_file():
+        if not model_path("drive_straight", algo).is_file():
             print(f"drive_straight {algo}: no town model shipped")
             continue
         model = load_model("drive_straight", algo)
-        env = learner_env("drive_straight", algo, "town")
+        env = learner_env("drive_straight", algo)
         raw = env.unwrapped
         assert isinstance(raw, TownDriveStraight)
         steps = close = handed_back = 0
