@@ -39,6 +39,8 @@ class TownOptionEnv(TownEnv):
     ROUTES: ClassVar[tuple[tuple[str, str], ...]]
     #: feature index of δx_t (the progress term's distance)
     DX_TARGET: ClassVar[int]
+    #: m, the least progress scale (a start at its way-point must not divide by 0)
+    MIN_PROGRESS_SCALE: ClassVar[float] = 1.0
 
     goal_lane: LaneIndex
     goal_s: float
@@ -98,7 +100,8 @@ class TownOptionEnv(TownEnv):
     def _aim(self) -> None:
         """Set the goal from the ego's position on its route, and the progress scale."""
         self.goal_lane, self.goal_s = self._goal(self.ego.route_plan, self.ego.leg)
-        self.start_distance = max(float(self.features()[self.DX_TARGET]), 1.0)
+        self.start_distance = max(float(self.features()[self.DX_TARGET]),
+                                  self.MIN_PROGRESS_SCALE)
 
     def goal(self) -> tuple[LaneIndex, float]:
         """(lane, s) of the option's sub-goal."""
