@@ -29,7 +29,7 @@ from hprl.agents.program.core import load_core, load_shield
 from hprl.agents.program.driver import Outcome, Program
 from hprl.agents.program.mission import plan
 from hprl.agents.scenarios import Scenario, scenario
-from hprl.agents.town.manoeuvres import TownDriveStraight
+from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.ltl.spec import Spec, load_spec
 
 #: s a "stop" scenario runs: long enough to stop and stay stopped (ours)
@@ -78,7 +78,7 @@ def _program(setup: Setup, algo: str) -> tuple[Spec, Callable[[bool], Program]]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the unproved shield's warning: reported
             shield = load_shield(setup.proofs, spec, setup.require_proof)
-        policies = {name: learner_policy(load_model(name, algo, scene="town"), name, algo)
+        policies = {name: learner_policy(load_model(name, algo), name, algo)
                     for name in TOWN_NAMES}
 
         def make(shielded: bool) -> Program:

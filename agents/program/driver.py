@@ -27,7 +27,9 @@ import numpy as np
 
 from hprl.agents.control import EMERGENCY_STOP, Control
 from hprl.agents.program.mission import JUNCTION_OPTIONS, LANE_CHANGES, Mission
-from hprl.agents.town.manoeuvres import TOWN_OPTIONS, TownDriveStraight, TownOptionEnv
+from hprl.agents.town.learning import TOWN_OPTIONS
+from hprl.agents.town.option_envs.base import TownOptionEnv
+from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.agents.town.perception import TownPerception
 from hprl.ltl.spec import Spec
 from hprl.monitors import SpecMonitor, Verdict
@@ -140,7 +142,7 @@ class Program:
                 out.collision, out.off_road = bool(env.ego.crashed), env.is_off_road()
                 out.end = "collision" if out.collision else "off road"
                 break
-            if not env._goal_reached():
+            if not env.goal_reached():
                 continue
             k += 1
             out.tasks_done = k
