@@ -27,7 +27,7 @@ import numpy as np
 from hprl.agents.catalog import ALGO_NAMES, TOWN_NAMES
 from hprl.agents.program.core import load_core, load_shield
 from hprl.agents.program.driver import Outcome, Program
-from hprl.agents.program.mission import plan
+from hprl.agents.program.mission import Mission, plan
 from hprl.agents.scenarios import Scenario, scenario
 from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.ltl.spec import Spec, load_spec
@@ -66,8 +66,10 @@ class EpisodeResult:
 _CACHE: dict[tuple[Setup, str], tuple[Spec, Callable[[bool], Program]]] = {}
 
 
-def _program(setup: Setup, algo: str) -> tuple[Spec, Callable[[bool], Program]]:
-    """The spec and a factory of programs for `algo` (loaded once per process)."""
+def prepare(setup: Setup, algo: str) -> tuple[Spec, Callable[[bool], Program]]:
+    """The spec and a factory of programs for `algo`: the core, the shield and the six
+    shipped models loaded once per process (`ProgramError`, `ShieldError`, `ModelError`
+    when one is missing or unproved)."""
     key = (setup, algo)
     if key not in _CACHE:
         from hprl.agents.models import load_model
@@ -88,23 +90,29 @@ def _program(setup: Setup, algo: str) -> tuple[Spec, Callable[[bool], Program]]:
     return _CACHE[key]
 
 
+def start(scn: Scenario, seed: int) -> tuple[TownDriveStraight, np.ndarray, Mission]:
+    """The episode's world, reset at the mission's start, and the mission (a bad event or
+    route is an `EventError` / `RouteError` here)."""
+    (entry, goal), events = scn.draw(np.random.default_rng(seed))
+    env = TownDriveStraight(config={"vehicles": scn.vehicles, "events": events})
+    options: dict[str, Any] = {"route": (entry, goal), "leg": scn.leg}
+    if scn.via is not None:
+        options["via"] = scn.via
+    obs, _ = env.reset(seed=seed, options=options)
+    return env, obs, plan(env.road.planner, entry, goal, scn.via)
+
+
 def run_episode(setup: Setup, job: Job, record: bool = False) -> EpisodeResult:
     """One seeded mission of `job.scenario` (the same world for both shield settings)."""
     import torch
 
     torch.set_num_threads(1)
     scn = scenario(job.scenario)
-    _, make = _program(setup, job.algo)
+    _, make = prepare(setup, job.algo)
     program = make(job.shielded)
     program.record = record
     started = time.process_time()
-    (start, goal), events = scn.draw(np.random.default_rng(job.seed))
-    env = TownDriveStraight(config={"vehicles": scn.vehicles, "events": events})
-    options: dict[str, Any] = {"route": (start, goal), "leg": scn.leg}
-    if scn.via is not None:
-        options["via"] = scn.via
-    obs, _ = env.reset(seed=job.seed, options=options)
-    mission = plan(env.road.planner, start, goal, scn.via)
+    env, obs, mission = start(scn, job.seed)
     max_time = STOP_TIME if scn.success == "stop" else None
     out = program.run(env, obs, mission, job.seed, **({"max_time": max_time}
                                                          if max_time else {}))

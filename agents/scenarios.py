@@ -92,22 +92,23 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
     Scenario("red_light_runner", "a crossing vehicle runs its red at S while the ego "
              "goes straight through on green", ("S.s", "S.n"),
              ("junction_priority", "red_light"), leg=1,
-             events=({"kind": "vehicle", "route": ["S.w", "S.s"], "to_line": [25.0, 40.0],
-                      "speed": [9.0, 12.0], "runs_red": True, "ego_within": 20.0},)),
+             events=({"kind": "vehicle", "route": ["S.w", "U.e"], "junction": "S",
+                      "to_line": [25.0, 40.0], "speed": [9.0, 12.0], "runs_red": True,
+                      "ego_within": 20.0},)),
     Scenario("unprotected_left", "unprotected left turn at U yielding to oncoming "
              "traffic that arrives first", ("U.s", "S.s"), ("junction_priority",), leg=1,
              events=({"kind": "vehicle", "route": ["U.n", "U.s"], "to_line": [6.0, 12.0],
                       "speed": [5.0, 7.0], "ego_within": 25.0},)),
     Scenario("right_turn_yield", "right turn at U yielding to crossing traffic that "
              "arrives first", ("U.s", "U.e"), ("junction_priority",), leg=1,
-             events=({"kind": "vehicle", "route": ["U.w", "U.e"], "to_line": [6.0, 12.0],
-                      "speed": [5.0, 7.0], "ego_within": 25.0},)),
+             events=({"kind": "vehicle", "route": ["S.w", "U.e"], "junction": "U",
+                      "to_line": [6.0, 12.0], "speed": [5.0, 7.0], "ego_within": 25.0},)),
     Scenario("first_to_enter", "unsignalised junction U: three cars arrive around the "
              "ego; the first to enter goes first", ("U.s", "U.n"), ("junction_priority",),
              leg=1,
-             events=tuple({"kind": "vehicle", "route": route, "to_line": [4.0, 30.0],
-                           "speed": [4.0, 8.0], "ego_within": 30.0}
-                          for route in (["U.w", "U.e"], ["U.e", "U.s"], ["U.n", "U.s"]))),
+             events=tuple({"kind": "vehicle", "route": route, "junction": "U",
+                           "to_line": [4.0, 30.0], "speed": [4.0, 8.0], "ego_within": 30.0}
+                          for route in (["S.w", "U.e"], ["U.e", "U.s"], ["U.n", "U.s"]))),
     Scenario("route", "route task: random (start, goal) pairs through the town among "
              "rule-abiding traffic", None,
              ("red_light", "lon_distance", "lat_distance", "junction_priority",

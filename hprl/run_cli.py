@@ -73,16 +73,25 @@ def run(
     spec_path = default_spec_path()
     spec = load_spec_or_exit(spec_path)
     from hprl.agents import campaign
-    from hprl.agents.program.core import ProgramError, load_core, load_shield
+    from hprl.agents.models import ModelError
+    from hprl.agents.program.core import ProgramError
+    from hprl.agents.town.events import EventError
+    from hprl.agents.town.routes import RouteError
     from hprl.shield import ShieldError
 
-    try:  # refuse unproved parts before any episode runs
-        load_core(proofs, spec, not allow_unproved)
-        if not allow_unproved:
-            load_shield(proofs, spec, True)
-    except (ProgramError, ShieldError) as err:
-        raise _fail(f"{err} (or pass --allow-unproved)") from None
     setup = campaign.Setup(spec_path, proofs, not allow_unproved)
+    try:  # refuse bad scenarios, unproved parts and missing models before any episode
+        for name in names:
+            campaign.start(catalogue.scenario(name), first_seed)[0].close()
+        for name in algos:
+            campaign.prepare(setup, name)
+    except (EventError, RouteError) as err:
+        raise _fail(f"scenario {name}: {err}") from None
+    except (ProgramError, ShieldError) as err:
+        hint = " (or pass --allow-unproved)" if "no passing proof" in str(err) else ""
+        raise _fail(f"{err}{hint}") from None
+    except ModelError as err:
+        raise _fail(str(err)) from None
     todo = campaign.jobs(names, seeds, first_seed, algos)
     results = _run_with_progress(setup, todo, workers, record=out is not None)
     rows = campaign.summarise(results)

@@ -10,8 +10,8 @@ breaks the proof rather than the claim.
 
 Proved for every observation, monitor state and proposed control:
 - a junction manoeuvre is triggered only at the stop line, with the ego's light not red,
-  no rival at the junction going first, and the agent's control admissible under every
-  property (no obligation of the spec constrains it);
+  no rival at the junction going first, and the agent's control admissible (no
+  obligation of a property the run can still keep constrains it);
 - held at the line, the ego stays held while its light is red or a rival goes first (it
   stays stopped at red until green);
 - once triggered, the manoeuvre is not taken back;
@@ -34,6 +34,11 @@ from generated.driving_contracts import (
     obliged_lat_distance,
     obliged_lon_distance,
     obliged_red_light,
+    winning_junction_priority,
+    winning_lane_clearance,
+    winning_lat_distance,
+    winning_lon_distance,
+    winning_red_light,
 )
 
 #: The ego's mode at a junction (the four-way intersection of Section 4.1, Fig. 1b).
@@ -58,14 +63,21 @@ def in_range(st: State) -> bool:
 
 @Pure
 def admissible(st: State, o: Observation, c: Control) -> bool:
-    """Sending `c` now keeps every property's monitor in its winning region: no
-    obligation of the spec constrains `c`, so the shield would pass it unchanged."""
+    """Sending `c` now keeps every property whose monitor is still in its winning region
+    there: no obligation of the spec constrains `c`, so the shield would pass it
+    unchanged. A property already lost (an unshielded run that violated it) constrains
+    nothing: no control can win it back, and the program must still drive."""
     Requires(in_range(st))
-    return (obliged_red_light(st.red_light, o, c)
-            and obliged_lon_distance(st.lon_distance, o, c)
-            and obliged_lat_distance(st.lat_distance, o, c)
-            and obliged_junction_priority(st.junction_priority, o, c)
-            and obliged_lane_clearance(st.lane_clearance, o, c))
+    return ((not winning_red_light(st.red_light)
+             or obliged_red_light(st.red_light, o, c))
+            and (not winning_lon_distance(st.lon_distance)
+                 or obliged_lon_distance(st.lon_distance, o, c))
+            and (not winning_lat_distance(st.lat_distance)
+                 or obliged_lat_distance(st.lat_distance, o, c))
+            and (not winning_junction_priority(st.junction_priority)
+                 or obliged_junction_priority(st.junction_priority, o, c))
+            and (not winning_lane_clearance(st.lane_clearance)
+                 or obliged_lane_clearance(st.lane_clearance, o, c)))
 
 
 @Pure

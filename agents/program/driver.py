@@ -63,6 +63,8 @@ class Outcome:
     interventions: Counter[str] = field(default_factory=Counter)
     #: property -> policy steps its monitor reported `violated` on what was sent
     violations: Counter[str] = field(default_factory=Counter)
+    #: property -> its monitor's verdict at the end (LTL3: violated, satisfied, pending)
+    verdicts: dict[str, str] = field(default_factory=dict)
     trace: list[dict[str, Any]] = field(default_factory=list)
 
     @property
@@ -152,6 +154,7 @@ class Program:
             crossings += int(info["red_light_crossings"])
             env, obs = self._trigger(tasks[k], env, seed)
             mode, blocked, triggered = core.APPROACH, 0, False
+        out.verdicts = {p: v.value for p, v in monitor.verdicts.items()}
         out.red_light_crossings = crossings + int(env.red_light_crossings)
         out.speed = float(env.ego.speed)
         out.time = out.steps / policy_hz

@@ -10,7 +10,8 @@ do to the ego beyond traffic.
 - `VehicleAt` (the junction scenarios): a car on route (entry, exit), `to_line` m short of
   its approach's stop line at `speed`, that gives way by the town's rules or, with
   `runs_red`, runs its red; placed at `at` s, or once the ego is within `ego_within` m of
-  its own stop line (so it meets the ego at the junction wherever the ego started).
+  its own stop line and its light is not red (so it meets the ego at the junction as the
+  ego goes, wherever the ego started).
 - `LeadBrakes` (lead vehicle sudden braking): a car `gap` m ahead of the ego on its route
   at the ego's speed that brakes to `brake_to` × its speed at `at` s, for `hold` s.
 
@@ -30,6 +31,8 @@ from highway_env.road.road import LaneIndex
 from highway_env.vehicle.objects import Obstacle
 
 from hprl.agents.control import Control
+from hprl.agents.town.priority import own_light
+from hprl.agents.town.routes import Route
 from hprl.agents.town.traffic import BrakingTraffic, GiveWayTraffic, TownRedLightRunner
 from hprl.agents.town.world import TownEgo, TownRoad, short_of_line
 
@@ -57,6 +60,7 @@ class VehicleAt:
     runs_red: bool = False
     at: float = 0.0  # s, world time it appears (unless `ego_within` is given)
     ego_within: float | None = None  # m: appears once the ego is this close to its line
+    junction: str | None = None  # on its approach to this junction (default: its first)
 
 
 @dataclass(frozen=True)
@@ -121,15 +125,18 @@ class Schedule:
             if isinstance(event, ObstacleAt):
                 road.network.get_lane(event.lane)
             elif isinstance(event, VehicleAt):
-                road.planner.between(*event.route)
+                self._approach(event)
         for event in [e for e in self.pending if isinstance(e, LeadBrakes)]:
             self.pending.remove(event)
             self._add_braking_lead(event)
         self.apply()
 
     def _due(self, event: Event, now: float) -> bool:
+        """Its time has come; a vehicle that meets the ego waits until the ego is near
+        its line and may go (its light not red), so it meets it at the junction."""
         if isinstance(event, VehicleAt) and event.ego_within is not None:
-            return self.ego.to_stop_line() <= event.ego_within
+            return (self.ego.to_stop_line() <= event.ego_within
+                    and own_light(self.road, self.ego) != "red")
         return event.at <= now
 
     def apply(self) -> None:
@@ -147,10 +154,20 @@ class Schedule:
                 self._lose_control(event)
         self.road.moved()
 
+    def _approach(self, event: VehicleAt) -> tuple[Route, int]:
+        """The vehicle's route and the leg of its approach to `event.junction`
+        (`RouteError` / `EventError` when there is none)."""
+        route, town = self.road.planner.between(*event.route), self.road.town
+        for leg, lane in enumerate(route):
+            junction = town.by_approach.get(lane)
+            if junction is not None and event.junction in (None, junction.name):
+                return route, leg
+        raise EventError(f"vehicle event: route {' -> '.join(event.route)} has no approach "
+                         f"to junction {event.junction}")
+
     def _add_vehicle(self, event: VehicleAt) -> None:
         """On its route's approach lane, `to_line` m short of the stop line."""
-        route = self.road.planner.between(*event.route)
-        leg = next(i for i, lane in enumerate(route) if lane in self.road.town.by_approach)
+        route, leg = self._approach(event)
         lane = self.road.network.get_lane(route[leg])
         cls = TownRedLightRunner if event.runs_red else GiveWayTraffic
         self.road.add(cls, route, short_of_line(lane, event.to_line), event.speed, leg=leg,

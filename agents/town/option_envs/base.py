@@ -134,6 +134,8 @@ class TownOptionEnv(TownEnv):
         return lat, heading_error, float(self.ego.speed)
 
     def goal_reached(self) -> bool:
+        """The ego at or past the sub-goal on the goal lane, in the termination set or
+        not (the program triggers what follows from here)."""
         lane = self.road.network.get_lane(self.goal_lane)
         return bool(self.ego.lane_index == self.goal_lane
                     and lane.local_coordinates(self.ego.position)[0] >= self.goal_s)

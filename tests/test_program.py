@@ -1,0 +1,162 @@
+"""The program P on the town: missions follow the options' handover graph, the decision
+core decides as proved and runs only with its certificate, and the campaign's shielded
+runs never violate the spec, with traces that `hprl-ltl monitor` re-checks alike."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import shutil
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import pytest
+
+from hprl.agents import campaign
+from hprl.agents.program.core import ProgramError, load_core
+from hprl.agents.program.mission import JUNCTION_OPTIONS, plan
+from hprl.agents.scenarios import BOUNDARY, SCENARIOS
+from hprl.agents.town.options import FOLLOWERS
+from hprl.agents.town.routes import RouteError
+from hprl.agents.town.world import TownRoad
+from hprl.ltl import load_spec
+from hprl.monitors.trace import check_trace
+from hprl.shield import Shield
+
+ROOT = Path(__file__).resolve().parent.parent
+PROOFS = ROOT / "proofs"
+SPEC_PATH = ROOT / "specs" / "driving.ltl"
+SPEC = load_spec(SPEC_PATH)
+HPRL = str(Path(sys.executable).parent / "hprl")
+CALM = {"light": "green", "speed": 8.0, "dist_lead": 200.0, "lat_gap": 200.0,
+        "lane_change": False, "lane_change_away": False, "in_junction": False,
+        "priority_ego": 0, "priority_other": 0, "target_gap": 200.0}
+
+
+def test_missions_follow_the_options_handover_graph() -> None:
+    road = TownRoad()
+    missions = 0
+    for start, goal in itertools.permutations(BOUNDARY, 2):
+        try:
+            mission = plan(road.planner, start, goal)
+        except RouteError:
+            continue  # no U-turns on the map
+        missions += 1
+        assert mission.tasks[0] == mission.tasks[-1] == "drive_straight"
+        assert all(b in FOLLOWERS[a] for a, b in itertools.pairwise(mission.tasks))
+        junctions = sum(lane in road.town.by_connector for lane in mission.route)
+        assert sum(t in JUNCTION_OPTIONS for t in mission.tasks) == junctions
+    assert missions == len(BOUNDARY) * (len(BOUNDARY) - 1)
+    via = plan(road.planner, "S.w", "U.e", via=("L.a", "L.b", 1))
+    assert "change_right_lane" in via.tasks and ("L.a", "L.b", 1) in via.route
+
+
+@pytest.fixture(scope="module")
+def core_and_shield() -> tuple[ModuleType, Shield]:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return load_core(PROOFS, SPEC, require_proof=False), Shield.from_spec(SPEC)
+
+
+def test_the_core_waits_at_the_line_for_its_turn(
+        core_and_shield: tuple[ModuleType, Shield]) -> None:
+    core, shield = core_and_shield
+    st, go = shield.state, shield.module.Control(0.5, 0.0, 0.0)
+    junction = core.junction_step
+    o = shield.observation
+    approach, wait, cross = core.APPROACH, core.WAIT, core.CROSS
+    assert junction(approach, False, st, o(CALM), go) == approach  # not at the line yet
+    assert junction(approach, True, st, o(CALM), go) == cross
+    assert junction(approach, True, st, o({**CALM, "light": "red"}), go) == wait
+    rival = {**CALM, "in_junction": True, "priority_other": 1}
+    assert junction(wait, True, st, o(rival), go) == wait  # a rival goes first
+    assert junction(wait, True, st, o({**CALM, "light": "yellow"}), go) == cross
+    assert junction(cross, True, st, o({**CALM, "light": "red"}), go) == cross  # committed
+    change = core.may_change_lane
+    tight = o({**CALM, "lane_change": True, "target_gap": 5.0})
+    assert not change(True, 0, st, tight, go)
+    assert change(True, 0, st, o({**CALM, "lane_change": True}), go)
+    assert not change(False, 3, st, o({**CALM, "lane_change": True}), go)  # blocked < t_eps
+
+
+def test_the_core_runs_only_with_its_certificate_and_this_specs_contracts(
+        tmp_path: Path) -> None:
+    tree = tmp_path / "proofs"
+    shutil.copytree(PROOFS, tree, ignore=shutil.ignore_patterns("__proofs__"))
+    with pytest.raises(ProgramError, match="no passing proof"):
+        load_core(tree, SPEC)
+    contracts = tree / "generated" / "driving_contracts.py"
+    contracts.write_text(contracts.read_text().replace(">= 9.0", ">= 8.0"))
+    with pytest.raises(ProgramError, match="not the contracts"):
+        load_core(tree, SPEC, require_proof=False)
+
+
+SETUP = campaign.Setup(SPEC_PATH, PROOFS, require_proof=False)
+
+
+def test_shielded_runs_never_violate_the_spec_and_traces_recheck_alike(
+        tmp_path: Path) -> None:
+    """The junction scenarios where the shield acts: shielded, no monitor says violated;
+    unshielded, the spec's own monitors catch what the program alone let through. The
+    Parquet traces give `check_trace` the online verdicts."""
+    todo = campaign.jobs(["red_light_runner", "right_turn_yield"], 2, 40_000, ["dqn"])
+    results = campaign.run(SETUP, todo, workers=2, record=True)
+    shielded = [r for r in results if r.job.shielded]
+    assert all(not r.outcome.violations for r in shielded), [
+        (r.job, r.outcome.violations) for r in shielded]
+    assert sum(sum(r.outcome.interventions.values()) for r in shielded) > 0
+    assert any(r.outcome.violations for r in results if not r.job.shielded)
+    rows = campaign.summarise(results)
+    written = campaign.write_outputs(tmp_path, SPEC, results, rows, "unproved")
+    for result, trace in zip(results, [p for p in written if p.suffix == ".parquet"],
+                             strict=True):
+        report = check_trace(SPEC, trace)
+        assert report.steps == result.outcome.steps
+        assert {r.property: r.verdict.value for r in report.results} == (
+            result.outcome.verdicts)
+    assert json.loads((tmp_path / "results.json").read_text())[0]["scenario"] == (
+        "red_light_runner")
+    # the same seeds in one process: the same episodes
+    again = campaign.run(SETUP, todo[:2], workers=1)
+    assert [r.outcome.steps for r in again] == [r.outcome.steps for r in results[:2]]
+
+
+def test_every_scenario_starts_and_states_what_it_exercises() -> None:
+    for scn in SCENARIOS.values():
+        env, _, mission = campaign.start(scn, 40_000)
+        env.close()
+        assert scn.properties and set(scn.properties) <= set(SPEC.properties), scn.name
+        assert mission.tasks, scn.name
+        assert scn.success in ("goal", "stop")
+
+
+def test_hprl_run_refuses_what_it_cannot_run(tmp_path: Path) -> None:
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([HPRL, "run", *args], capture_output=True, text=True,
+                              timeout=300, check=False, cwd=ROOT)
+
+    unproved = tmp_path / "proofs"
+    shutil.copytree(PROOFS, unproved, ignore=shutil.ignore_patterns("__proofs__"))
+    for args, message in ((["no_such"], "unknown scenario 'no_such'"),
+                          (["--algo", "ppo"], "unknown algo 'ppo'"),
+                          (["--proofs", str(unproved)], "no passing proof"),
+                          (["--proofs", str(tmp_path / "none")], "cannot read"),
+                          (["--first-seed", "-1"], "out of range")):
+        out = run(*args)
+        assert out.returncode == 2, (args, out.stderr)
+        assert message in out.stderr and "Traceback" not in out.stderr, out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+    out = run("lead_braking", "--seeds", "1", "--algo", "ddpg", "--allow-unproved", "--json",
+              "--workers", "1")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads(out.stdout)
+    assert [(r["scenario"], r["algo"], r["shielded"]) for r in rows] == [
+        ("lead_braking", "ddpg", True), ("lead_braking", "ddpg", False)]
+    for key in ("episodes", "success_rate", "collisions", "red_light_crossings",
+                "interventions"):
+        assert key in rows[0]
+    assert rows[0]["shield"] == "unproved" and np.isfinite(rows[0]["ms_per_step"])
