@@ -24,10 +24,11 @@ from hprl.agents.training import evaluate
 Policy = Callable[[np.random.Generator], np.ndarray]
 
 
-def score(env: TownOptionEnv, policy: Policy, episodes: int, limit: int) -> tuple[float, float]:
-    """(success %, mean return) over episodes seeded 1000, 1001, ..."""
+def score(env: TownOptionEnv, policy: Policy, episodes: int, limit: int,
+          first_seed: int) -> tuple[float, float]:
+    """(success %, mean return) over episodes seeded first_seed, first_seed + 1, ..."""
     successes, returns = 0, []
-    for seed in range(1000, 1000 + episodes):
+    for seed in range(first_seed, first_seed + episodes):
         env.reset(seed=seed)
         rng = np.random.default_rng(seed)
         total, info = 0.0, {}
@@ -45,6 +46,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--grid", type=int, default=5, help="constants per action axis")
+    parser.add_argument("--first-seed", type=int, default=1000,
+                        help="seed of the first episode (the same for every policy)")
     parser.add_argument("--options", default=",".join(TOWN_OPTIONS),
                         help="comma-separated option envs (default: all)")
     parser.add_argument("--models", type=Path,
@@ -58,12 +61,13 @@ def main() -> None:
         env, limit = cls(), cls.TIME_LIMIT
         low, high = env.action_space.low, env.action_space.high  # type: ignore[attr-defined]
         random = score(env, lambda rng, lo=low, hi=high: rng.uniform(lo, hi), args.episodes,
-                       limit)
+                       limit, args.first_seed)
         best, best_action = (-1.0, 0.0), (0.0, 0.0)
         for throttle in np.linspace(low[0], high[0], args.grid):
             for steer in np.linspace(low[1], high[1], args.grid):
                 action = np.array([throttle, steer], dtype=np.float32)
-                result = score(env, lambda _, a=action: a, args.episodes, limit)
+                result = score(env, lambda _, a=action: a, args.episodes, limit,
+                               args.first_seed)
                 if result > best:
                     best, best_action = result, (float(throttle), float(steer))
         trained = []
@@ -71,7 +75,7 @@ def main() -> None:
             path = args.models / f"{name}_{algo}.zip"
             if path.is_file():
                 result = evaluate(load_model(name, algo, path), name, algo,
-                                  args.episodes, 1000)
+                                  args.episodes, args.first_seed)
                 rate = 100 * result.success_rate
                 margin = rate - max(random[0], best[0])
                 trained.append(f"{algo} {rate:.0f}% (margin {margin:+.0f}: "

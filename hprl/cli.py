@@ -47,16 +47,15 @@ def demo(
     out: Annotated[Path, typer.Option("-o", "--out", help="Where generated files go.")] = Path(
         "out/demo"
     ),
-    episodes: Annotated[int, typer.Option(min=1, help="Episodes per shipped agent.")] = 3,
+    episodes: Annotated[int, typer.Option(
+        min=1, help="Seeds per scenario, algo and shield setting.")] = 2,
 ) -> None:
-    """The main job on shipped defaults: spec, monitors, shield, example trace, agents.
+    """The main job on shipped defaults: spec, monitors, shield, example trace, campaign.
 
     Checks the shipped driving spec and compiles its monitors and shield, monitors the
-    shipped example trace, runs every shipped agent on its option env of the town for a
-    few seeded episodes, then again behind the shield with the spec's monitors watching.
+    shipped example trace, then runs a short campaign of the program P with the shipped
+    agents behind the proved shield (`hprl-verify proofs/` first: `make demo` does).
     """
-    from hprl.agents.models import ModelError, load_model, shipped_models
-    from hprl.agents.training import evaluate
     from hprl.monitors.trace import TraceError, check_trace, render_text
 
     spec_path = default_spec_path()
@@ -77,33 +76,26 @@ def demo(
     for line in render_text(spec, report):
         typer.echo(f"  {line}")
 
-    typer.echo(f"== 4. every shipped agent on its option env of the town, {episodes} seeded "
-               "episodes each")
-    for agent, algo in shipped_models():
-        try:
-            model = load_model(agent, algo)
-        except ModelError as err:
-            raise _fail(f"error: {err}") from None
-        r = evaluate(model, agent, algo, episodes, 10_000)
-        typer.echo(f"  {agent:<18} {algo:<5} success {r.success_rate:6.1%}  "
-                   f"collisions {r.collision_rate:6.1%}  mean return {r.mean_return:8.2f}")
+    typer.echo(f"== 4. a short campaign ({', '.join(DEMO_SCENARIOS)}, {episodes} seeds): "
+               "the program P drives each mission with the shipped agents, behind the "
+               "proved shield of proofs/ and without it, the spec's monitors watching")
+    rows = run_cli.campaign_rows(list(DEMO_SCENARIOS), episodes, run_cli.DEFAULT_FIRST_SEED,
+                                 workers=2, algos=None, proofs=Path("proofs"),
+                                 allow_unproved=False, out=None, as_json=False)
+    shielded = [r for r in rows if r.shielded]
+    bad = sum(sum(r.violations.values()) for r in shielded)
+    acted = sum(sum(r.interventions.values()) for r in shielded)
+    caught = sum(sum(r.violations.values()) for r in rows if not r.shielded)
+    typer.echo(f"== summary: the spec checked, its monitors and shield generated, the example "
+               f"trace's red-light violation found (it is there on purpose); shielded runs: "
+               f"{bad} monitor violations ({'as proved' if bad == 0 else 'NOT as proved'}), "
+               f"the shield changed {acted} controls; unshielded runs: {caught} violations "
+               "caught by the monitors. `hprl run` runs the whole campaign.")
 
-    from hprl.agents.shielded import run_shielded
-    from hprl.shield import Shield
 
-    shield = Shield.from_spec(spec)
-    typer.echo(f"== 5. every shipped agent behind the shield ({shield.sha256[:12]}, the "
-               f"module written in step 2), the spec's monitors watching; the same episodes")
-    for agent, algo in shipped_models():
-        s = run_shielded(load_model(agent, algo), agent, algo, spec, shield, episodes, 10_000)
-        typer.echo(
-            f"  {agent:<18} {algo:<5} success {s.success_rate:6.1%}  "
-            f"collisions {s.collision_rate:6.1%}  time-outs {s.timeouts}  shield changed "
-            f"{s.interventions:4d} of {s.steps:4d} controls, violations {s.violations}"
-        )
-    typer.echo("  (a time-out is an episode held at a stop until its time ran out: the "
-               "red_light property stops the ego where its light turns red until it is "
-               "green again)")
+#: What the demo's campaign shows: the shield preventing a red-light runner's crash, a
+#: lead's sudden braking, and a route through traffic
+DEMO_SCENARIOS = ("red_light_runner", "lead_braking", "route")
 
 
 # `hprl train` / `hprl eval` live with the agents (hprl.agents.cli imports nothing heavy)

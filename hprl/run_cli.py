@@ -16,7 +16,7 @@ from .ltl_cli import fail as _fail
 from .ltl_cli import load_spec_or_exit
 
 if TYPE_CHECKING:
-    from hprl.agents.campaign import EpisodeResult, Job, Setup
+    from hprl.agents.campaign import EpisodeResult, Job, Row, Setup
 
 #: Episodes per scenario × algo × shield setting by default: the whole campaign in a few
 #: minutes on 2 cores
@@ -70,23 +70,35 @@ def run(
         raise _fail(f"unknown algo {unknown[0]!r}; expected 'dqn' or 'ddpg'")
     if problem := seed_problem(first_seed, seeds):
         raise _fail(f"--first-seed: {problem}")
+    campaign_rows(list(names), seeds, first_seed, workers, algos, proofs, allow_unproved, out,
+                  as_json)
+
+
+def campaign_rows(names: list[str], seeds: int, first_seed: int, workers: int,
+                  algos: list[str] | None, proofs: Path, allow_unproved: bool,
+                  out: Path | None, as_json: bool) -> list[Row]:
+    """Check what the campaign needs (one-line errors, exit 2), run it, print its table
+    (or JSON) and write `out`; the rows."""
+    algos = algos or list(ALGO_NAMES)
     spec_path = default_spec_path()
     spec = load_spec_or_exit(spec_path)
     from hprl.agents import campaign
     from hprl.agents.models import ModelError
     from hprl.agents.program.core import ProgramError
+    from hprl.agents.scenarios import scenario
     from hprl.agents.town.events import EventError
     from hprl.agents.town.routes import RouteError
     from hprl.shield import ShieldError
 
     setup = campaign.Setup(spec_path, proofs, not allow_unproved)
-    try:  # refuse bad scenarios, unproved parts and missing models before any episode
-        for name in names:
-            campaign.start(catalogue.scenario(name), first_seed)[0].close()
+    for name in names:  # refuse bad scenarios, unproved parts, missing models up front
+        try:
+            campaign.start(scenario(name), first_seed)[0].close()
+        except (EventError, RouteError) as err:
+            raise _fail(f"scenario {name}: {err}") from None
+    try:
         for name in algos:
             campaign.prepare(setup, name)
-    except (EventError, RouteError) as err:
-        raise _fail(f"scenario {name}: {err}") from None
     except (ProgramError, ShieldError) as err:
         hint = " (or pass --allow-unproved)" if "no passing proof" in str(err) else ""
         raise _fail(f"{err}{hint}") from None
@@ -103,10 +115,14 @@ def run(
             typer.echo(line)
     if out is not None:
         try:
-            for path in campaign.write_outputs(out, spec, results, rows, label):
-                typer.echo(f"wrote {path}", err=as_json)
+            written = campaign.write_outputs(out, spec, results, rows, label)
         except OSError as err:
             raise _fail(f"cannot write {err.filename or out}: {err.strerror or err}") from None
+        traces = sum(p.suffix == ".parquet" for p in written)
+        typer.echo(f"wrote {out}/results.json, {traces} traces under {out}/traces/ (check one "
+                   f"with `hprl-ltl monitor {spec_path} TRACE`) and {out}/campaign.png",
+                   err=as_json)
+    return rows
 
 
 def _run_with_progress(setup: Setup, todo: list[Job], workers: int,

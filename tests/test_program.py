@@ -160,3 +160,17 @@ def test_hprl_run_refuses_what_it_cannot_run(tmp_path: Path) -> None:
                 "interventions"):
         assert key in rows[0]
     assert rows[0]["shield"] == "unproved" and np.isfinite(rows[0]["ms_per_step"])
+
+
+def test_the_docs_example_runs() -> None:
+    """docs/program.md's Python example, with the unproved text (the test tree has no
+    certificates; `hprl run`'s refusal of that is tested above)."""
+    text = (ROOT / "docs" / "program.md").read_text(encoding="utf-8")
+    example = text.split("```python\n", 1)[1].split("```", 1)[0]
+    assert "require_proof=True" in example
+    example = example.replace("require_proof=True", "require_proof=False").replace(
+        "seeds=3", "seeds=1")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        subprocess.run([sys.executable, "-c", example], cwd=ROOT, check=True, timeout=600,
+                       capture_output=True)
