@@ -13,7 +13,9 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	touch $(STAMP)
 
-demo: $(STAMP)
+# The demo's campaign runs the proved program core and shield: prove them first (cached).
+demo: $(STAMP) nagini
+	$(BIN)/hprl-verify proofs/
 	$(BIN)/hprl demo
 
 lint: $(STAMP)

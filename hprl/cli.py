@@ -49,6 +49,9 @@ def demo(
     ),
     episodes: Annotated[int, typer.Option(
         min=1, help="Seeds per scenario, algo and shield setting.")] = 2,
+    proofs: Annotated[Path, typer.Option(
+        help="Folder of the proved program core and shield (hprl-verify it first)")] = Path(
+        "proofs"),
 ) -> None:
     """The main job on shipped defaults: spec, monitors, shield, example trace, campaign.
 
@@ -80,7 +83,7 @@ def demo(
                "the program P drives each mission with the shipped agents, behind the "
                "proved shield of proofs/ and without it, the spec's monitors watching")
     rows = run_cli.campaign_rows(list(DEMO_SCENARIOS), episodes, run_cli.DEFAULT_FIRST_SEED,
-                                 workers=2, algos=None, proofs=Path("proofs"),
+                                 workers=2, algos=None, proofs=proofs,
                                  allow_unproved=False, out=None, as_json=False)
     shielded = [r for r in rows if r.shielded]
     bad = sum(sum(r.violations.values()) for r in shielded)
