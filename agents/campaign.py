@@ -18,7 +18,7 @@ import warnings
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +45,8 @@ class Setup:
     spec_path: Path
     proofs: Path
     require_proof: bool
+    #: traffic cars in the scenarios that have traffic (the route task), instead of theirs
+    vehicles: int | None = None
 
 
 @dataclass(frozen=True)
@@ -99,7 +101,7 @@ def start(scn: Scenario, seed: int) -> tuple[TownDriveStraight, np.ndarray, Miss
     if scn.via is not None:
         options["via"] = scn.via
     obs, _ = env.reset(seed=seed, options=options)
-    return env, obs, plan(env.road.planner, entry, goal, scn.via)
+    return env, obs, plan(env.road.planner, entry, goal, scn.via, env.ego.leg)
 
 
 def run_episode(setup: Setup, job: Job, record: bool = False) -> EpisodeResult:
@@ -108,6 +110,8 @@ def run_episode(setup: Setup, job: Job, record: bool = False) -> EpisodeResult:
 
     torch.set_num_threads(1)
     scn = scenario(job.scenario)
+    if setup.vehicles is not None and scn.vehicles:
+        scn = replace(scn, vehicles=setup.vehicles)
     _, make = prepare(setup, job.algo)
     program = make(job.shielded)
     program.record = record

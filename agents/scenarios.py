@@ -83,12 +83,12 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
              ("S.w", "U.e"), ("lon_distance",), success="stop",
              events=({"kind": "obstacle", "lane": _LINK_0, "s": [60.0, 90.0],
                       "at": [3.0, 5.0]},)),
-    Scenario("lane_change_slow_lead", "lane change around a slow lead: the route moves "
-             "to the link's right lane behind a lead that brakes to a crawl",
-             ("S.w", "U.e"), ("lon_distance", "lane_clearance", "lat_distance"),
-             via=("L.a", "L.b", 1),
-             events=({"kind": "lead_brakes", "gap": [18.0, 30.0], "at": [1.0, 3.0],
-                      "brake_to": 0.2, "hold": 30.0},)),
+    Scenario("lane_change_slow_lead", "lane change around a slow lead: a lead on the "
+             "link's left lane brakes to a crawl; blocked for t_eps, the program changes "
+             "to the right lane once it has clearance", ("S.w", "U.e"),
+             ("lon_distance", "lane_clearance", "lat_distance"), leg=4,
+             events=({"kind": "lead_brakes", "gap": [10.0, 20.0], "at": [0.5, 1.5],
+                      "brake_to": 0.1, "hold": 60.0},)),
     Scenario("red_light_runner", "a crossing vehicle runs its red at S while the ego "
              "goes straight through on green", ("S.s", "S.n"),
              ("junction_priority", "red_light"), leg=1,

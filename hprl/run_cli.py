@@ -48,6 +48,9 @@ def run(
     allow_unproved: Annotated[bool, typer.Option(
         "--allow-unproved", help="Run the core and shield text without a passing "
                                  "certificate (labelled unproved)")] = False,
+    vehicles: Annotated[int | None, typer.Option(
+        min=0, help="Traffic cars in the scenarios that have traffic (the route task: "
+                    "40)")] = None,
     list_: Annotated[bool, typer.Option("--list", help="List the scenarios and exit")] =
         False,
 ) -> None:
@@ -71,12 +74,12 @@ def run(
     if problem := seed_problem(first_seed, seeds):
         raise _fail(f"--first-seed: {problem}")
     campaign_rows(list(names), seeds, first_seed, workers, algos, proofs, allow_unproved, out,
-                  as_json)
+                  as_json, vehicles)
 
 
 def campaign_rows(names: list[str], seeds: int, first_seed: int, workers: int,
                   algos: list[str] | None, proofs: Path, allow_unproved: bool,
-                  out: Path | None, as_json: bool) -> list[Row]:
+                  out: Path | None, as_json: bool, vehicles: int | None = None) -> list[Row]:
     """Check what the campaign needs (one-line errors, exit 2), run it, print its table
     (or JSON) and write `out`; the rows."""
     algos = algos or list(ALGO_NAMES)
@@ -90,7 +93,7 @@ def campaign_rows(names: list[str], seeds: int, first_seed: int, workers: int,
     from hprl.agents.town.routes import RouteError
     from hprl.shield import ShieldError
 
-    setup = campaign.Setup(spec_path, proofs, not allow_unproved)
+    setup = campaign.Setup(spec_path, proofs, not allow_unproved, vehicles)
     for name in names:  # refuse bad scenarios, unproved parts, missing models up front
         try:
             campaign.start(scenario(name), first_seed)[0].close()

@@ -24,13 +24,16 @@ from types import ModuleType
 from typing import Any
 
 import numpy as np
+from highway_env.road.road import LaneIndex
 
 from hprl.agents.control import EMERGENCY_STOP, Control
-from hprl.agents.program.mission import JUNCTION_OPTIONS, LANE_CHANGES, Mission
+from hprl.agents.program.mission import JUNCTION_OPTIONS, LANE_CHANGES, Mission, tasks_of
+from hprl.agents.rewards import spec_const
 from hprl.agents.town.learning import TOWN_OPTIONS
 from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.agents.town.perception import TownPerception
+from hprl.agents.town.routes import RouteError
 from hprl.ltl.spec import Spec
 from hprl.monitors import SpecMonitor, Verdict
 from hprl.shield import Shield
@@ -41,6 +44,8 @@ Policy = Callable[[TownOptionEnv, np.ndarray], np.ndarray]
 MAX_TIME = 240.0
 #: m past drive_straight's handover point within which the ego counts as at the line
 AT_LINE_SLACK = 0.5
+#: m/s under which the ego held behind a lead counts as blocked by it (ours)
+BLOCKED_SPEED = 0.5
 
 
 @dataclass
@@ -98,7 +103,7 @@ class Program:
         monitor = SpecMonitor(self.spec)
         perceive = TownPerception(env.road, env.ego)
         policy_hz = int(env.config["policy_frequency"])
-        k, mode, blocked, triggered = 0, core.APPROACH, 0, False
+        k, mode, blocked, triggered, planned = 0, core.APPROACH, 0, False, True
         crossings = 0
         for step in range(int(max_time * policy_hz)):
             name = tasks[k]
@@ -114,12 +119,13 @@ class Program:
             elif lane_change and not triggered:
                 prospective = self.watch.observation(
                     {key: perceive(env.goal_lane)[key] for key in self.spec.observations})
-                triggered = bool(core.may_change_lane(True, blocked, st, prospective, c))
+                triggered = bool(core.may_change_lane(planned, blocked, st, prospective, c))
                 proposed = proposal if triggered else EMERGENCY_STOP
             elif env.sets.to_program is not None and env.program_takes_over():
                 proposed = env.program_control()  # drive_straight's hand-back: brake
+                blocked = blocked + 1 if self._blocked(signals) else 0
             else:
-                proposed = proposal
+                proposed, blocked = proposal, 0
             started = time.perf_counter()
             if self.shielded:
                 decision = self.watch.step(seen, proposed)
@@ -136,16 +142,22 @@ class Program:
                                      "steer": sent.steer})
             out.violations.update(p for p, v in verdicts.items() if v is Verdict.VIOLATED)
             if self.record:
-                out.trace.append({"step": step, "option": name, **seen,
-                                  "throttle": sent.throttle, "brake": sent.brake,
+                out.trace.append({**seen, "throttle": sent.throttle, "brake": sent.brake,
                                   "steer": sent.steer})
             out.steps = step + 1
             if env.ego.crashed or env.is_off_road():
                 out.collision, out.off_road = bool(env.ego.crashed), env.is_off_road()
                 out.end = "collision" if out.collision else "off road"
                 break
-            if not env.goal_reached():
+            around = (self._around(env) if name == "drive_straight" and blocked >= core.T_EPS
+                      else None)
+            if around is not None:  # change lanes around the lead that blocks the ego
+                tasks = tasks[:k] + self._replan(env, around)
+                planned = False
+            elif not env.goal_reached():
                 continue
+            else:
+                planned = True
             k += 1
             out.tasks_done = k
             if k == len(tasks):
@@ -153,12 +165,42 @@ class Program:
                 break
             crossings += int(info["red_light_crossings"])
             env, obs = self._trigger(tasks[k], env, seed)
-            mode, blocked, triggered = core.APPROACH, 0, False
+            mode, triggered = core.APPROACH, False
+            blocked = blocked if not planned else 0  # an overtake's lane change counts it
         out.verdicts = {p: v.value for p, v in monitor.verdicts.items()}
         out.red_light_crossings = crossings + int(env.red_light_crossings)
         out.speed = float(env.ego.speed)
         out.time = out.steps / policy_hz
         return out
+
+    @staticmethod
+    def _blocked(signals: Mapping[str, Any]) -> bool:
+        """Held at rest behind a lead within SAFE_GAP_LON (what t_eps counts)."""
+        return bool(float(signals["speed"]) < BLOCKED_SPEED
+                    and float(signals["dist_lead"]) < spec_const("SAFE_GAP_LON"))
+
+    @staticmethod
+    def _around(env: TownOptionEnv) -> LaneIndex | None:
+        """The neighbouring lane of the ego's road segment the route can go on from, to
+        change into around a lead that blocks it (None where there is none)."""
+        planner = env.road.planner
+        for edge in planner.graph[env.ego.lane_index]:
+            if edge.lane_change:
+                try:
+                    planner.route(edge.to, env.ego.route_plan[-1])
+                except RouteError:
+                    continue
+                return edge.to
+        return None
+
+    @staticmethod
+    def _replan(env: TownOptionEnv, lane: LaneIndex) -> tuple[str, ...]:
+        """Re-route the ego through `lane` from where it is; the sub-tasks from here on
+        (drive_straight, the lane change, ...)."""
+        ego, planner = env.ego, env.road.planner
+        route = ego.route_plan[:ego.leg + 1] + planner.route(lane, ego.route_plan[-1])
+        ego.route_plan = route
+        return tasks_of(env.road.town, route[ego.leg:])
 
     @staticmethod
     def _trigger(name: str, previous: TownOptionEnv, seed: int

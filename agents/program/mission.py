@@ -59,10 +59,12 @@ def tasks_of(town: Town, route: Route) -> tuple[str, ...]:
     return tuple(tasks)
 
 
-def plan(planner: Planner, start: str, goal: str, via: LaneIndex | None = None) -> Mission:
+def plan(planner: Planner, start: str, goal: str, via: LaneIndex | None = None,
+         leg: int = 0) -> Mission:
     """The mission from boundary point `start` to `goal` (`RouteError` if there is
-    none), through lane `via` if given (e.g. the free lane beside a known obstacle)."""
+    none), through lane `via` if given (e.g. the free lane beside a known obstacle), for
+    an ego that starts on the route's lane `leg`: its sub-tasks from there on."""
     route = planner.between(start, goal)
     if via is not None:
         route = planner.route(route[0], via) + planner.route(via, route[-1])[1:]
-    return Mission(start, goal, route, tasks_of(planner.town, route))
+    return Mission(start, goal, route, tasks_of(planner.town, route[leg:]))
