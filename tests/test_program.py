@@ -174,3 +174,14 @@ def test_the_docs_example_runs() -> None:
         warnings.simplefilter("ignore")
         subprocess.run([sys.executable, "-c", example], cwd=ROOT, check=True, timeout=600,
                        capture_output=True)
+
+
+def test_the_program_changes_lanes_around_a_lead_that_blocks_it() -> None:
+    """Held behind a crawling lead for t_eps, the program re-plans through the free lane
+    and the lane change takes it past (the mission had no lane change)."""
+    scn = SCENARIOS["lane_change_slow_lead"]
+    env, _, mission = campaign.start(scn, 40_000)
+    env.close()
+    assert not set(mission.tasks) & {"change_left_lane", "change_right_lane"}
+    result = campaign.run_episode(SETUP, campaign.Job(scn.name, "dqn", True, 40_000))
+    assert result.succeeded and result.outcome.tasks_done == len(mission.tasks) + 2
