@@ -20,9 +20,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from hprl.codegen.shield_module import generate_contracts, generate_shield
 from hprl.ltl import load_spec
 from hprl.shield.game import solve
+from hprl.shield.module import generate_contracts, generate_shield
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent

@@ -401,17 +401,22 @@ def _svg(name: str, dot: str) -> str:
 def write_module(spec: Spec, out: Path, max_states: int, shield: bool = False,
                  contracts: bool = False, shielded: list[str] | None = None,
                  svg: bool = False) -> list[Path]:
-    """`hprl.codegen.write` (with `svg`, each DOT drawing rendered too, before anything is
-    written), with output errors naming the output, and the drawings an earlier run wrote
-    for properties the spec no longer has removed."""
-    from hprl.codegen import CodegenError, generate_all
+    """`hprl.codegen.write` (with `shield`/`contracts`, the shield's modules too; with
+    `svg`, each DOT drawing rendered, before anything is written), with output errors
+    naming the output, and the drawings an earlier run wrote for properties the spec no
+    longer has removed."""
+    from hprl.codegen import CodegenError, generate
     from hprl.codegen.emit import write_files
     from hprl.codegen.monitor_module import module_name
 
     if out.exists() and not out.is_dir():
         raise fail(f"{out}: error: output directory is an existing file")
     try:
-        files = generate_all(spec, max_states, shield, contracts, shielded)
+        files = generate(spec, max_states)
+        if shield or contracts:
+            from hprl.shield.module import shield_files
+
+            files |= shield_files(spec, shield, contracts, shielded, max_states)
         if svg:
             files |= {name.removesuffix(".dot") + ".svg": _svg(name, text)
                       for name, text in list(files.items()) if name.endswith(".dot")}

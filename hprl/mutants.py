@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from hprl.codegen.shield_module import SHIELD_COMMAND, generated_by
+from hprl.codegen.emit import SHIELD_COMMAND, generated_by
 from hprl.nagini_env import NaginiInstall
 from hprl.verify import ModuleResult, Status, default_cache_dir, run
 

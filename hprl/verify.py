@@ -42,7 +42,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import IO, Any
 
-from hprl.codegen.shield_module import CONTRACTS_COMMAND, SHIELD_COMMAND, generated_by
+from hprl.codegen.emit import CONTRACTS_COMMAND, SHIELD_COMMAND, generated_by
 from hprl.nagini_env import (
     NAGINI_VERSION,
     SERVER,

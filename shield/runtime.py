@@ -1,7 +1,7 @@
 """The runtime shield: the generated, Nagini-proved module itself, run each control step.
 
 `Shield.from_spec(spec)` synthesises the game, generates the shield module's source
-(`hprl.codegen.shield_module`, the text `hprl-ltl compile --shield` writes and
+(`hprl.shield.module`, the text `hprl-ltl compile --shield` writes and
 `hprl-verify` proves) and runs exactly that text, which no certificate covers (it warns
 once per text: `UnprovedShieldWarning`); `Shield.load(path, spec)` runs a shield file only
 when its proof certificate passes, the entry point that deploys a proved shield.
@@ -27,13 +27,13 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from hprl.codegen.shield_module import generate_shield
 from hprl.ltl.spec import Spec
 from hprl.monitors.signals import SignalError, check_value
 
 from . import contracts
 from .atoms import ShieldError
 from .game import Game, solve
+from .module import generate_shield
 
 C = TypeVar("C")
 

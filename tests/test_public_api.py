@@ -71,15 +71,16 @@ def test_spec_repr_is_short() -> None:
 
 
 def test_layers_point_one_way() -> None:
-    """ltl <- monitors <- shield/codegen <- agents <- CLI: no module imports a layer above
-    its own (read from the sources, so a lazy import inside a function counts too); the
-    one exception is the shield's use of `agents.control` (no dependencies of its own)."""
+    """ltl <- monitors <- codegen <- shield <- agents <- CLI: no module imports a layer
+    above its own (read from the sources, so a lazy import inside a function counts too);
+    the one exception is the shield's use of `agents.control` (no dependencies of its
+    own)."""
     import ast
 
     root = Path(__file__).resolve().parent.parent
     above = {"ltl": {"monitors", "shield", "codegen", "agents"},
              "monitors": {"shield", "codegen", "agents"},
-             "codegen": {"agents"}, "shield": {"agents"}}
+             "codegen": {"shield", "agents"}, "shield": {"agents"}}
     for layer, banned in above.items():
         for path in (root / layer).glob("*.py"):
             for node in ast.walk(ast.parse(path.read_text())):

@@ -273,11 +273,12 @@ def test_wrapper_keeps_a_reckless_driver_within_the_spec() -> None:
 def test_what_runs_is_what_was_proved() -> None:
     """The shield runs the text of proofs/generated/driving_shield.py, byte for byte, and
     regenerating proofs/generated (`--shield --contracts`) changes nothing."""
-    from hprl.codegen import generate_all
+    from hprl.codegen import generate
+    from hprl.shield.module import shield_files
 
     proved = DRIVING.parent.parent / "proofs" / "generated"
     assert SHIELD.source == (proved / "driving_shield.py").read_text(encoding="utf-8")
-    files = generate_all(SPEC, shield=True, contracts=True)
+    files = generate(SPEC) | shield_files(SPEC, contracts=True)
     assert sorted(files) == sorted(p.name for p in proved.iterdir() if p.is_file())
     for name, text in files.items():
         assert (proved / name).read_text(encoding="utf-8") == text, name
