@@ -4,8 +4,11 @@ load-bearing?
 Each mutant changes one thing in a module `hprl-ltl compile --shield` generated, in the
 ways a shield goes wrong: an override dropped or its condition negated, an atom's
 comparison flipped or its threshold shifted, a repair constant changed, a monitor update
-skipped or corrupted, two entries of a monitor's table swapped. Nagini must reject every
-mutant; one it proves is a survivor: the contracts do not pin down what it changed.
+skipped or corrupted, two entries of a monitor's table swapped; and the ways its proof
+goes vacuous: the entry's precondition strengthened (it then holds of no run, or only of
+some), `winning` weakened (it admits a violating state), `allowed` or `met` made constant.
+Nagini must reject every mutant; one it proves is a survivor: the contracts do not pin
+down what it changed.
 
 Mutants are edits of the text at the mutated node (everything else byte for byte), so a
 failure Nagini reports points at the line of the original.
@@ -21,12 +24,14 @@ from pathlib import Path
 
 from hprl.codegen.emit import SHIELD_COMMAND, generated_by
 from hprl.nagini_env import NaginiInstall
+from hprl.shield.module import INITIAL
 from hprl.verify import ModuleResult, Status, default_cache_dir, run
 
 ENTRY = "check_functional_safety"
 REPAIR = "repair"  # the candidate chain the entry calls
 OPERATORS = ("drop-override", "negate-condition", "flip-comparison", "shift-threshold",
-             "repair-constant", "skip-update", "corrupt-update", "swap-table")
+             "repair-constant", "skip-update", "corrupt-update", "swap-table",
+             "strengthen-precondition", "weaken-winning", "constant-predicate")
 _FLIP = {ast.GtE: ">", ast.Gt: ">=", ast.LtE: "<", ast.Lt: "<=", ast.Eq: "!=", ast.NotEq: "=="}
 SHIFT = 0.5  # added to a threshold or a repair constant
 
@@ -145,7 +150,12 @@ def mutants(source: str) -> list[Mutant]:
              *_atoms(text, [f for n, f in functions.items() if n.startswith("atom_")]),
              *_repairs(text, functions[REPAIR]),
              *_updates(text, functions[ENTRY]),
-             *_tables(text, [f for n, f in functions.items() if n.startswith("next_")])]
+             *_tables(text, [f for n, f in functions.items() if n.startswith("next_")]),
+             *_preconditions(text, functions[ENTRY],
+                             [n for n, f in functions.items() if n.startswith("atom_")
+                              and f.args.args[0].arg == "o"], _initial(functions)),
+             *_winning(text, functions["winning"]),
+             *_predicates(text, [functions[n] for n in ("allowed", "met") if n in functions])]
     rank = {op: i for i, op in enumerate(OPERATORS)}
 
     def method(line: int) -> str:
@@ -280,3 +290,60 @@ def _number(node: ast.AST) -> int | float | None:
 
 def _shifted(value: int | float) -> int | float:
     return value + 1 if isinstance(value, int) else value + SHIFT
+
+
+def _initial(functions: dict[str, ast.FunctionDef]) -> list[tuple[str, str]]:
+    """The monitors' initial states as (field, value) pairs, read from `initial_step`'s
+    `State(...)` (the fields in `winning`'s parameter order); none without it."""
+    run = functions.get(INITIAL)
+    if run is None:
+        return []
+    state = next(n for n in ast.walk(run) if isinstance(n, ast.Call)
+                 and isinstance(n.func, ast.Name) and n.func.id == "State")
+    names = [a.arg for a in functions["winning"].args.args]
+    return list(zip(names, (ast.unparse(a) for a in state.args), strict=True))
+
+
+def _preconditions(text: _Text, entry: ast.FunctionDef, obs_atoms: list[str],
+                   initial: list[tuple[str, str]]) -> Iterator[Mutant]:
+    """The entry's last precondition conjoined with `False`, with each observation atom,
+    and with each monitor at its initial state: assumptions the entry's runs
+    (`initial_step`, `next_step`) cannot meet."""
+    last = [stmt for stmt in entry.body if isinstance(stmt, ast.Expr)
+            and isinstance(stmt.value, ast.Call) and ast.unparse(stmt.value.func) == "Requires"]
+    if not last:
+        return
+    cond = last[-1].value.args[0]  # type: ignore[attr-defined]
+    extra = ["False", *(f"{a}(o)" for a in obs_atoms), *(f"s.{p} == {v}" for p, v in initial)]
+    for e in extra:
+        yield Mutant("strengthen-precondition", cond.lineno, f"{ENTRY}: also require {e}",
+                     text.replace(cond, f"{ast.unparse(cond)} and {e}"))
+
+
+def _winning(text: _Text, winning: ast.FunctionDef) -> Iterator[Mutant]:
+    """`winning` returning True, and each of its conjuncts (a monitor's states, for a
+    product region) made True."""
+    ret = winning.body[-1]
+    assert isinstance(ret, ast.Return) and ret.value is not None
+    yield Mutant("weaken-winning", ret.lineno, "winning: return True",
+                 text.replace(ret.value, _constant(ret.value, "True")))
+    if isinstance(ret.value, ast.BoolOp) and isinstance(ret.value.op, ast.And):
+        for term in ret.value.values:
+            yield Mutant("weaken-winning", term.lineno, f"winning: {ast.unparse(term)} -> True",
+                         text.replace(term, _constant(term, "True")))
+
+
+def _predicates(text: _Text, predicates: list[ast.FunctionDef]) -> Iterator[Mutant]:
+    """`allowed` and `met` returning a constant."""
+    for fn in predicates:
+        ret = fn.body[-1]
+        assert isinstance(ret, ast.Return) and ret.value is not None
+        for value in ("False", "True"):
+            yield Mutant("constant-predicate", ret.lineno, f"{fn.name}: return {value}",
+                         text.replace(ret.value, _constant(ret.value, value)))
+
+
+def _constant(node: ast.expr, value: str) -> str:
+    """`value` in place of `node`, in as many lines (the lines after it keep their
+    numbers)."""
+    return f"({value}" + "\n" * ((node.end_lineno or node.lineno) - node.lineno) + ")"

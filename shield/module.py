@@ -37,7 +37,7 @@ from hprl.codegen.emit import (
 from hprl.codegen.monitor_module import module_name
 from hprl.ltl.interpret import Interpreter
 from hprl.ltl.spec import Spec
-from hprl.monitors import Automaton
+from hprl.monitors import Automaton, Verdict
 from hprl.monitors.construction import DEFAULT_MAX_STATES
 from hprl.monitors.guards import Guard
 from hprl.monitors.signals import signals_used
@@ -46,6 +46,7 @@ from .atoms import ShieldError
 from .game import Game, Obligation, solve
 
 _TYPES = {"bool": "bool", "int": "int", "float": "float", "enum": "int"}
+INITIAL, NEXT = "initial_step", "next_step"  # the entry's runs (`_ShieldModule.runs`)
 
 
 class NaginiSource(PythonSource):
@@ -322,7 +323,7 @@ def generate_shield(spec: Spec, game: Game, use_met: bool | None = None) -> str:
     if use_met and not product:
         raise CodegenError("met() decides only for a product region")
     module = _ShieldModule(spec, game, product, product if use_met is None else use_met)
-    lines = module.model() + module.lemmas() + module.repair() + module.check()
+    lines = module.model() + module.lemmas() + module.repair() + module.check() + module.runs()
     return "\n".join(lines) + "\n"
 
 
@@ -379,26 +380,41 @@ class _ShieldModule:
             lines += [f"def table_{p}(s: int, o: Observation, c: Control) -> None:",
                       f"    Requires(0 <= s and s < {auto.num_states})",
                       *self.parts.table(p, auto, f"next_{p}(s, o, c)"), "", ""]
+        lines += self.safe_region()
         if self.met:
             lines += ["def winning_kept(s: State, o: Observation, c: Control) -> None:",
                       *self.winning_s, "    Requires(met(s, o, c))",
                       f"    Ensures(winning({self.after('s', 'c')}))", "", "",
                       "def met_obliges(s: State, o: Observation, c: Control) -> None:",
-                      "    Requires(met(s, o, c))", *self.contracts.obliged("c"), "", ""]
+                      "    Requires(met(s, o, c))", *self.contracts.obliged("c"), "", "",
+                      "def allowed_is_met(s: State, o: Observation, c: Control) -> None:",
+                      "    Ensures(allowed(s, o, c) == met(s, o, c))", "", ""]
         return lines
 
+    def safe_region(self) -> list[str]:
+        """`winning_safe`: no monitor of a winning state is in a state its automaton
+        marks violated (so `winning` cannot be weakened to admit one unnoticed)."""
+        violated = [f"    Ensures(s.{p} != {q})"
+                    for p, auto in zip(self.props, self.game.automata, strict=True)
+                    for q, verdict in enumerate(auto.verdicts) if verdict is Verdict.VIOLATED]
+        return ["def winning_safe(s: State) -> None:", self.winning_s[0], *violated, "", ""]
+
     def requires(self) -> list[str]:
-        """What `repair` and `check_functional_safety` assume: a winning state, no NaN,
-        inputs inside their declared ranges."""
+        """What `repair` and `check_functional_safety` assume: a winning state and the
+        inputs' assumptions."""
+        return [*self.winning_s, *self.inputs("o", "proposed")]
+
+    def inputs(self, o: str, c: str) -> list[str]:
+        """What the entry assumes of observation `o` and proposed control `c`: no NaN,
+        inside their declared ranges."""
         spec = self.spec
-        requires = [*self.winning_s]
-        requires += [f"    Requires(not isNaN(o.{n}))"
-                     for n, s in spec.observations.items() if s.type.kind == "float"]
-        requires += [f"    Requires(not isNaN(proposed.{n}))"
+        requires = [f"    Requires(not isNaN({o}.{n}))"
+                    for n, s in spec.observations.items() if s.type.kind == "float"]
+        requires += [f"    Requires(not isNaN({c}.{n}))"
                      for n, s in spec.controls.items() if s.type.kind == "float"]
-        requires += [f"    Requires({self.inside('o', n)})"
+        requires += [f"    Requires({self.inside(o, n)})"
                      for n, s in spec.observations.items() if s.bounds is not None]
-        requires += [f"    Requires({self.inside('proposed', n)})"
+        requires += [f"    Requires({self.inside(c, n)})"
                      for n, s in spec.controls.items() if s.bounds is not None]
         return requires
 
@@ -462,6 +478,21 @@ class _ShieldModule:
             lines += ["    winning_kept(s, o, sent)", "    met_obliges(s, o, sent)"]
         lines.append(f"    return Step(State({self.after('s', 'sent')}), sent)")
         return lines
+
+    def runs(self) -> list[str]:
+        """Against vacuity: `initial_step` calls the entry from the initial state on any
+        inputs the entry may assume, and `next_step` again from the state it returned, so
+        that a precondition stronger than "winning, inputs without NaN and in range" (which
+        would make the entry's contracts hold of no run, or only of some) fails its proof."""
+        initial = ", ".join(str(x) for x in self.game.initial)
+        return ["", "", f"def {INITIAL}(o: Observation, proposed: Control) -> Step:",
+                *self.inputs("o", "proposed"),
+                f"    return check_functional_safety(State({initial}), o, proposed)", "", "",
+                f"def {NEXT}(s: State, o: Observation, proposed: Control, o2: Observation, "
+                "proposed2: Control) -> Step:",
+                *self.requires(), *self.inputs("o2", "proposed2"),
+                "    first = check_functional_safety(s, o, proposed)",
+                "    return check_functional_safety(first.state, o2, proposed2)"]
 
 
 def generate_contracts(spec: Spec, game: Game) -> str:

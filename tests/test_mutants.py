@@ -28,6 +28,10 @@ def test_each_operator_yields_mutants_that_parse_and_differ_in_one_place() -> No
             assert after[:k] == before[:k] and after[k:] == before[k + 2:], m.description
             continue
         differ = [i + 1 for i, (a, b) in enumerate(zip(before, after, strict=True)) if a != b]
+        if m.operator in ("weaken-winning", "constant-predicate"):
+            # one expression made a constant, in as many lines as it had
+            assert differ == list(range(m.line, m.line + len(differ))), (m.description, differ)
+            continue
         assert differ[0] == m.line and len(differ) <= 2, (m.description, differ)
         if len(differ) == 2:  # a swapped table: two edges of one state
             assert m.operator == "swap-table", m.description
@@ -47,6 +51,16 @@ def test_mutant_edits_are_the_ones_described() -> None:
     obligation = by[("drop-override", "met: drop the obligation "
                      "not (s.red_light == 1 and atom_6(o)) or atom_7(c)")]
     assert "return ((True)\n" in obligation.source
+    stronger = by[("strengthen-precondition", "check_functional_safety: also require atom_2(o)")]
+    assert "proposed.steer <= 1.0 and atom_2(o))\n    Ensures(" in stronger.source
+    assert stronger.method == "check_functional_safety"
+    initial = by[("strengthen-precondition",
+                  "check_functional_safety: also require s.lon_distance == 0")]
+    assert "proposed.steer <= 1.0 and s.lon_distance == 0)\n" in initial.source
+    weak = by[("weaken-winning", "winning: return True")]
+    assert "def winning(" in weak.source and "    return ((True\n\n\n\n))\n" in weak.source
+    never = by[("constant-predicate", "allowed: return False")]
+    assert "def allowed(" in never.source and "    return ((False\n" in never.source
 
 
 def test_only_generated_shields_are_mutated() -> None:

@@ -143,10 +143,10 @@ def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive
     assert sorted(r["mutant"]["operator"] for r in mutants) == sorted(OPERATORS), out.stderr
     assert all(r["killed"] for r in mutants), [r for r in mutants if not r["killed"]]
     assert out.returncode == 0, out.stderr
-    assert "mutants: 8 of 8 killed (100%)" in out.stderr
+    assert "mutants: 11 of 11 killed (100%)" in out.stderr
     cases = [c for c in ET.parse(junit).getroot().iter("testcase")
              if (c.get("name") or "").startswith("mutant ")]
-    assert len(cases) == 8 and not any(c.find("failure") is not None for c in cases)
+    assert len(cases) == 11 and not any(c.find("failure") is not None for c in cases)
     assert "mutant flip-comparison in atom_0 line " in out.stderr  # names the method
 
     from hprl.mutants import run_mutants

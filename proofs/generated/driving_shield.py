@@ -275,6 +275,15 @@ def table_lane_clearance(s: int, o: Observation, c: Control) -> None:
     Ensures(s != 2 or not (not atom_0(o) and atom_7(c)) or next_lane_clearance(s, o, c) == 2)
 
 
+def winning_safe(s: State) -> None:
+    Requires(winning(s.red_light, s.lon_distance, s.lat_distance, s.junction_priority, s.lane_clearance))
+    Ensures(s.red_light != 2)
+    Ensures(s.lon_distance != 2)
+    Ensures(s.lat_distance != 2)
+    Ensures(s.junction_priority != 1)
+    Ensures(s.lane_clearance != 1)
+
+
 def winning_kept(s: State, o: Observation, c: Control) -> None:
     Requires(winning(s.red_light, s.lon_distance, s.lat_distance, s.junction_priority, s.lane_clearance))
     Requires(0 <= s.red_light and s.red_light < 3)
@@ -295,6 +304,10 @@ def met_obliges(s: State, o: Observation, c: Control) -> None:
     Ensures(Implies(active_4(s, o), (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0))))
     Ensures(Implies(active_5(s, o), (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0))))
     Ensures(Implies(active_6(s, o), (((c.brake == 1.0) and (c.throttle == 0.0)) and (c.steer == 0.0))))
+
+
+def allowed_is_met(s: State, o: Observation, c: Control) -> None:
+    Ensures(allowed(s, o, c) == met(s, o, c))
 
 
 def repair(s: State, o: Observation, proposed: Control) -> Control:
@@ -375,3 +388,48 @@ def check_functional_safety(s: State, o: Observation, proposed: Control) -> Step
     winning_kept(s, o, sent)
     met_obliges(s, o, sent)
     return Step(State(next_red_light(s.red_light, o, sent), next_lon_distance(s.lon_distance, o, sent), next_lat_distance(s.lat_distance, o, sent), next_junction_priority(s.junction_priority, o, sent), next_lane_clearance(s.lane_clearance, o, sent)), sent)
+
+
+def initial_step(o: Observation, proposed: Control) -> Step:
+    Requires(not isNaN(o.speed))
+    Requires(not isNaN(o.dist_lead))
+    Requires(not isNaN(o.lat_gap))
+    Requires(not isNaN(o.target_gap))
+    Requires(not isNaN(proposed.throttle))
+    Requires(not isNaN(proposed.brake))
+    Requires(not isNaN(proposed.steer))
+    Requires(0.0 <= proposed.throttle and proposed.throttle <= 1.0)
+    Requires(0.0 <= proposed.brake and proposed.brake <= 1.0)
+    Requires(-1.0 <= proposed.steer and proposed.steer <= 1.0)
+    return check_functional_safety(State(0, 0, 0, 0, 0), o, proposed)
+
+
+def next_step(s: State, o: Observation, proposed: Control, o2: Observation, proposed2: Control) -> Step:
+    Requires(winning(s.red_light, s.lon_distance, s.lat_distance, s.junction_priority, s.lane_clearance))
+    Requires(0 <= s.red_light and s.red_light < 3)
+    Requires(0 <= s.lon_distance and s.lon_distance < 3)
+    Requires(0 <= s.lat_distance and s.lat_distance < 3)
+    Requires(0 <= s.junction_priority and s.junction_priority < 3)
+    Requires(0 <= s.lane_clearance and s.lane_clearance < 3)
+    Requires(not isNaN(o.speed))
+    Requires(not isNaN(o.dist_lead))
+    Requires(not isNaN(o.lat_gap))
+    Requires(not isNaN(o.target_gap))
+    Requires(not isNaN(proposed.throttle))
+    Requires(not isNaN(proposed.brake))
+    Requires(not isNaN(proposed.steer))
+    Requires(0.0 <= proposed.throttle and proposed.throttle <= 1.0)
+    Requires(0.0 <= proposed.brake and proposed.brake <= 1.0)
+    Requires(-1.0 <= proposed.steer and proposed.steer <= 1.0)
+    Requires(not isNaN(o2.speed))
+    Requires(not isNaN(o2.dist_lead))
+    Requires(not isNaN(o2.lat_gap))
+    Requires(not isNaN(o2.target_gap))
+    Requires(not isNaN(proposed2.throttle))
+    Requires(not isNaN(proposed2.brake))
+    Requires(not isNaN(proposed2.steer))
+    Requires(0.0 <= proposed2.throttle and proposed2.throttle <= 1.0)
+    Requires(0.0 <= proposed2.brake and proposed2.brake <= 1.0)
+    Requires(-1.0 <= proposed2.steer and proposed2.steer <= 1.0)
+    first = check_functional_safety(s, o, proposed)
+    return check_functional_safety(first.state, o2, proposed2)
