@@ -16,8 +16,9 @@ paper's Algorithm 1. Its contracts, proved by `hprl-verify`, say:
 - the state returned is every monitor's transition on the control returned, and the
   control sent lies in the declared ranges.
 
-The repair tries candidates in a fixed order (`_repairs`) and returns the first that keeps
-every monitor winning; the proof shows the last one always does. `hprl-verify --mutants`
+The repair tries candidates in a fixed order, fewest controls changed first
+(`shield.repairs`), and returns the first that keeps every monitor winning; the proof
+shows the last one always does. `hprl-verify --mutants`
 checks that each of these contracts is load-bearing.
 """
 
@@ -44,6 +45,7 @@ from hprl.monitors.signals import signals_used
 
 from .atoms import ShieldError
 from .game import Game, Obligation, solve
+from .repairs import repairs as candidates
 
 _TYPES = {"bool": "bool", "int": "int", "float": "float", "enum": "int"}
 INITIAL, NEXT = "initial_step", "next_step"  # the entry's runs (`_ShieldModule.runs`)
@@ -276,37 +278,6 @@ def _region(props: list[str], region: frozenset[tuple[int, ...]]) -> list[str]:
         for i, state in enumerate(sorted(region))]
 
 
-def _repairs(parts: _Parts) -> list[dict[str, object]]:
-    """The repair candidates in the order they are tried: the proposed control with only
-    some variables set — to a spec's `safe` control, or to the z3 witness of one feasible
-    control letter's true atoms — fewest variables first (a `safe` control before a
-    witness of as many), then each letter's whole witness; cut after the first fixed
-    control that keeps every winning state winning under every observation (what follows
-    it would be dead code, and a mutant deleting it would survive)."""
-    spec, game, formulas = parts.spec, parts.game, parts.formulas
-    partial: list[tuple[int, int, dict[str, object], int | None]] = [
-        (len(spec.safe[p].values), 0, dict(spec.safe[p].values), None)
-        for p in game.properties if p in spec.safe]
-    for letter in game.ctrl.letters:
-        witness = game.ctrl.witness[letter]
-        true_atoms = [k for i, k in enumerate(game.ctrl.atoms) if letter >> i & 1]
-        read = set(signals_used(spec, [formulas[k] for k in true_atoms]))
-        if read:
-            values = {n: witness[n] for n in read if n in witness}
-            partial.append((len(read), 1, values,
-                            letter if values == dict(witness) else None))
-    partial.sort(key=lambda c: (c[0], c[1], sorted(c[2].items())))
-    order: list[tuple[dict[str, object], int | None]] = [(v, x) for _, _, v, x in partial]
-    order += [(dict(game.ctrl.witness[x]), x) for x in game.ctrl.letters]
-    repairs: list[dict[str, object]] = []
-    for values, fixed in order:
-        if values not in repairs:
-            repairs.append(values)
-        if fixed is not None and game.stays(fixed):
-            break
-    return repairs
-
-
 def generate_shield(spec: Spec, game: Game, use_met: bool | None = None) -> str:
     """The module's source; deterministic in the spec and the game. Candidates are tested
     with `met` when the region is a product (`use_met=False` forces the test through each
@@ -425,6 +396,9 @@ class _ShieldModule:
         if not self.product:  # else transparency is stated over the spec (_SpecContracts)
             out.append(f"    Ensures(not winning({self.after('s', 'proposed')}) "
                        f"or {control} is proposed)")
+            read = signals_used(self.spec, [self.parts.formulas[k] for k in self.game.ctrl.atoms])
+            out += [f"    Ensures({control}.{identifier(n)} == proposed.{identifier(n)})"
+                    for n in self.spec.controls if n not in read]  # what may change: `read`
         return out + self.contracts.interference(control)
 
     def control(self, values: dict[str, object]) -> str:
@@ -458,7 +432,7 @@ class _ShieldModule:
         lines = ["def repair(s: State, o: Observation, proposed: Control) -> Control:",
                  *self.requires(), *self.sends("Result()"), f"    Ensures({keeps})"]
         lines += self.attempt("proposed", "p", False)
-        repairs = [self.control(v) for v in _repairs(self.parts)]
+        repairs = [self.control(v) for v in candidates(self.spec, self.game)]
         for k, ctrl in enumerate(repairs):
             lines.append(f"    r{k} = {ctrl}")
             lines += self.attempt(f"r{k}", f"n{k}", k == len(repairs) - 1)
@@ -522,14 +496,14 @@ def shield_files(spec: Spec, shield: bool = True, contracts: bool = False,
     `contracts` the contract stubs `<spec stem>_contracts.py`, both over the properties
     `shielded` (default all); a spec that cannot be shielded is a `CodegenError` with the
     reason (the game is solved first)."""
-    try:
-        game = solve(spec, shielded, max_states=max_states)
-    except ShieldError as err:
-        raise CodegenError(f"no shield: {err}") from None
     stem = module_name(spec).removesuffix("_monitor")
     files = {}
-    if shield:
-        files[f"{stem}_shield.py"] = generate_shield(spec, game)
+    try:
+        game = solve(spec, shielded, max_states=max_states)
+        if shield:
+            files[f"{stem}_shield.py"] = generate_shield(spec, game)
+    except ShieldError as err:
+        raise CodegenError(f"no shield: {err}") from None
     if contracts:
         files[f"{stem}_contracts.py"] = generate_contracts(spec, game)
     return files
