@@ -178,8 +178,8 @@ def verify(
         "--mutant-limit", metavar="N", min=1, help="At most N mutants per operator.")] = None,
     bmc: Annotated[int | None, typer.Option(
         "--bmc", metavar="K", min=1, help="Then check each generated shield "
-        "with z3 for K steps against its formulas' own bounded semantics (20 is the "
-        "issue's depth).")] = None,
+        "with z3 for K steps (1 to 200) against its formulas' own bounded semantics.")]
+    = None,
     spec: Annotated[list[Path] | None, typer.Option(
         "--spec", metavar="SPEC", help="Spec files for --bmc, matched to a shield by the "
         "sha256 in its header (default: specs/*.ltl).")] = None,
@@ -310,8 +310,9 @@ def _bmc_shields(shields: list[Path], given: list[tuple[Path, Spec]], explicit: 
     for file, loaded in given if explicit else []:
         refusal = game_of(loaded)
         if isinstance(refusal, ShieldError):  # no shield can enforce it: the forcing play
-            cases.append(Case(str(file), "bmc: enforceable", f"COUNTEREXAMPLE: {refusal}"))
-            typer.echo(f"{file}: bmc: COUNTEREXAMPLE: {refusal}", err=as_json)
+            why = str(refusal).removeprefix(f"{loaded.file}: ")  # the path is said once
+            cases.append(Case(str(file), "bmc: enforceable", f"COUNTEREXAMPLE: {why}"))
+            typer.echo(f"{file}: bmc: COUNTEREXAMPLE: {why}", err=as_json)
     for path in shields:
         source = path.read_text(encoding="utf-8")
         match = next((s for sha, s in specs.items() if f"sha256 {sha}" in source), None)

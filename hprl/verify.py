@@ -730,9 +730,11 @@ def _verify(todo: dict[int, _Job], nagini: NaginiInstall, prover: dict[str, str]
             reported: int, keep_warm: float, echo: Callable[[str], None]) -> None:
     """Verifies the jobs of `todo` on a private copy of their bytes; caches each verdict."""
     warm = keep_warm > 0 and answers(warm_socket(nagini, jobs, reported, prover))
+    started = cache.parent / "verifier-start.json"  # the last start this cache measured
+    last = None if warm else _last_start(started)
     echo(f"hprl-verify: {'using the warm' if warm else 'starting'} Nagini "
          f"{nagini.version} for {len(todo)} module(s) ({final.cached} cached"
-         f"{'' if warm else '; the JVM takes ~25 s to start'})...")
+         f"{'' if last is None else f'; its last start took {last:.1f} s'})...")
     cache.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix="stage-", dir=cache.parent))  # 0700
     try:
@@ -741,6 +743,8 @@ def _verify(todo: dict[int, _Job], nagini: NaginiInstall, prover: dict[str, str]
         verifier = _Verifier(nagini, jobs, cache.parent / "nagini-server.log", timeout,
                              reported, prover, keep_warm)
         report.startup_seconds, report.verifier_warm = verifier.startup_seconds, verifier.warm
+        if not verifier.warm:
+            _write_atomic(started, {"seconds": verifier.startup_seconds})
         try:
             verifier.send(requests)
             answered: set[int] = set()
@@ -859,6 +863,16 @@ def _import_line(tree: ast.Module, dep: Path) -> int:
     return 1
 
 
+def _last_start(path: Path) -> float | None:
+    """The verifier start that `path` recorded (seconds), or None: none recorded yet, or
+    unreadable (then the line names no figure rather than a wrong one)."""
+    try:
+        seconds = json.loads(path.read_text())["seconds"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return float(seconds) if isinstance(seconds, int | float) else None
+
+
 def _write_atomic(path: Path, data: dict[str, Any]) -> None:
     """Write JSON so a reader never sees half a file (a killed run leaves none)."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -906,6 +920,10 @@ def certificate_problem(module: str | os.PathLike[str], allow_trusted: bool = Fa
         cert = json.loads(path.read_text())
         source = module.read_bytes()
     except FileNotFoundError as err:
+        if Path(err.filename) == path and module.is_file() and not _annotated(
+                module.read_bytes()):  # hprl-verify would refuse it: say why instead
+            return (f"{module}: not a Nagini-annotated module (it does not import "
+                    "nagini_contracts), so there is no proof to certify")
         return f"{err.filename}: no such file (run `hprl-verify {module}`)"
     except (OSError, ValueError) as err:
         return f"{path}: unreadable certificate: {err}"

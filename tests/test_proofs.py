@@ -112,7 +112,7 @@ def test_bmc_passes_the_shipped_shield_and_finds_the_weakened_one(tmp_path: Path
     assert bmc_cases == {(str(tree / "driving_shield.py"), "bmc 12 steps"): False,
                          (str(bad / "driving_shield.py"), "bmc 12 steps"): True,
                          (str(unenforceable), "bmc: enforceable"): True}
-    assert (f"{unenforceable}: bmc: COUNTEREXAMPLE: {unenforceable}: no shield can enforce "
+    assert (f"{unenforceable}: bmc: COUNTEREXAMPLE: no shield can enforce "
             "never_red: the environment forces a violation whatever the controls: observe "
             "light == red") in out.stdout
     # a shield in an earlier generator's shape (no `repair`): one line, exit 2, no traceback

@@ -234,8 +234,12 @@ def test_changed_module_is_verified_again(first: FirstRun, tmp_path: Path) -> No
         shutil.copy(first.tree / name, tmp_path / name)
     control = tmp_path / "control.py"
     control.write_text(control.read_text() + "# changed\n")
+    # the start line names the verifier start this cache measured last, none before one
+    assert "its last start took" not in first.out.stderr
+    last = json.loads((first.cache / "verifier-start.json").read_text())["seconds"]
     out = hprl_verify(str(tmp_path), "--json", "--cache-dir", str(first.cache))
     assert out.returncode == 0, out.stderr
+    assert f"(1 cached; its last start took {last:.1f} s)..." in out.stderr
     records = {Path(r["path"]).name: r for r in map(json.loads, out.stdout.splitlines())
                if "path" in r}
     assert (records["control.py"]["cached"], records["limits.py"]["cached"]) == (False, True)
@@ -369,3 +373,19 @@ def test_keep_warm_serves_the_next_run_and_stops_on_request(
         stopped = hprl_verify("--stop-warm", env=env)
     assert "stopped the warm verifier (1)" in stopped.stderr
     assert not path.exists()
+
+
+def test_certificate_problem_of_a_module_without_contracts(tmp_path: Path) -> None:
+    """A plain module (the monitor module `hprl-ltl compile` writes) has nothing to prove:
+    `certificate_problem` says so instead of suggesting `hprl-verify`, which refuses it;
+    an annotated module without a certificate still gets the command."""
+    plain = tmp_path / "driving_monitor.py"
+    shutil.copy(Path(__file__).resolve().parents[1] / "proofs" / "generated" / plain.name,
+                plain)
+    assert certificate_problem(plain) == (
+        f"{plain}: not a Nagini-annotated module (it does not import nagini_contracts), so "
+        "there is no proof to certify")
+    shutil.copy(DATA / "control.py", tmp_path / "control.py")
+    assert certificate_problem(tmp_path / "control.py") == (
+        f"{tmp_path / '__proofs__' / 'control.json'}: no such file (run `hprl-verify "
+        f"{tmp_path / 'control.py'}`)")
