@@ -177,81 +177,103 @@ def solve(spec: Spec, properties: list[str] | None = None,
         raise ShieldError(f"{err}: a shield needs every property's whole automaton") from None
     obs = feasible_letters(spec, split.observation, split.formulas)
     ctrl = feasible_letters(spec, split.control, split.formulas)
-    atoms = tuple(sorted(split.formulas))
-    g = Guards(len(atoms))
-    index = {a: i for i, a in enumerate(atoms)}
+    product = _Product(automata, tuple(sorted(split.formulas)), obs, ctrl)
+    initial = tuple(a.initial for a in automata)
+    graph = product.explore(initial, max_states)
+    win = product.winning(graph)
+    own = tuple(_own_winning(a, product.local(a), obs, ctrl, product.obs_bits,
+                             product.ctrl_bits) for a in automata)
+    if initial not in win:
+        alone = [n for n, a, region in zip(names, automata, own, strict=True)
+                 if a.initial in region]
+        raise ShieldError(_unenforceable(spec, names, product, graph, win, initial, alone))
+    game = Game(tuple(names), automata, product.atoms, obs, ctrl, initial, frozenset(win), own)
+    _check_safe(spec, game, split.formulas)
+    return game
 
-    def bdd_of(letters: tuple[int, ...], keys: tuple[str, ...]) -> int:
-        u = g.false
-        for letter in letters:
-            pos = sum(1 << index[k] for i, k in enumerate(keys) if letter >> i & 1)
-            neg = sum(1 << index[k] for i, k in enumerate(keys) if not letter >> i & 1)
-            u = g.disj(u, g.cube(pos, neg))
+
+class _Product:
+    """The product of the monitors on guards (BDDs over the joint atoms), restricted to
+    the players' feasible letters (`fo`, `fc`): its reachable graph and winning region."""
+
+    def __init__(self, automata: tuple[Automaton, ...], atoms: tuple[str, ...],
+                 obs: Feasible, ctrl: Feasible) -> None:
+        self.automata, self.atoms = automata, atoms
+        self.g = g = Guards(len(atoms))
+        self.index = {a: i for i, a in enumerate(atoms)}
+        self.obs_bits = tuple(self.index[k] for k in obs.atoms)
+        self.ctrl_bits = tuple(self.index[k] for k in ctrl.atoms)
+        self.fo, self.fc = self._bdd(obs), self._bdd(ctrl)
+        self.feasible = g.conj(self.fo, self.fc)
+        self.ctrl_vars = [f"a{b}" for b in self.ctrl_bits]
+        self.edges = []  # per monitor, per state: (guard BDD, successor)
+        for a in automata:
+            local = self.local(a)
+            self.edges.append([[(g.disj_all(g.cube(_spread(p, local), _spread(n, local))
+                                            for p, n in guard), t) for guard, t in out]
+                               for out in a.edges])
+
+    def local(self, a: Automaton) -> tuple[int, ...]:
+        """Monitor `a`'s atoms as bits of the joint letter."""
+        return tuple(self.index[y] for y in a.atoms)
+
+    def _bdd(self, feasible: Feasible) -> int:
+        u = self.g.false
+        for letter in feasible.letters:
+            pos = sum(1 << self.index[k] for i, k in enumerate(feasible.atoms) if letter >> i & 1)
+            neg = sum(1 << self.index[k] for i, k in enumerate(feasible.atoms)
+                      if not letter >> i & 1)
+            u = self.g.disj(u, self.g.cube(pos, neg))
         return u
 
-    fo, fc = bdd_of(obs.letters, obs.atoms), bdd_of(ctrl.letters, ctrl.atoms)
-    feasible = g.conj(fo, fc)
-    # each monitor's edges as BDDs over the joint atoms
-    edges = []
-    for a in automata:
-        local = [index[x] for x in a.atoms]
-        edges.append([[(g.disj_all(g.cube(_spread(p, tuple(local)), _spread(n, tuple(local)))
-                                   for p, n in guard), t) for guard, t in out]
-                      for out in a.edges])
-
-    def joint_edges(state: Joint) -> list[tuple[int, Joint]]:
-        partial: list[tuple[int, Joint]] = [(feasible, ())]
+    def joint_edges(self, state: Joint) -> list[tuple[int, Joint]]:
+        g = self.g
+        partial: list[tuple[int, Joint]] = [(self.feasible, ())]
         for i, s in enumerate(state):
             nxt = []
             for u, tup in partial:
-                for guard, t in edges[i][s]:
+                for guard, t in self.edges[i][s]:
                     w = g.conj(u, guard)
                     if w != g.false:
                         nxt.append((w, (*tup, t)))
             partial = nxt
         return partial
 
-    initial = tuple(a.initial for a in automata)
-    graph: dict[Joint, list[tuple[int, Joint]]] = {}
-    queue = deque([initial])
-    while queue:
-        s = queue.popleft()
-        if s in graph:
-            continue
-        if len(graph) >= max_states:
-            raise ShieldError(f"the product of the monitors has more than {max_states} "
-                              "reachable states")
-        graph[s] = joint_edges(s)
-        queue.extend(t for _, t in graph[s] if t not in graph)
+    def explore(self, initial: Joint, max_states: int) -> dict[Joint, list[tuple[int, Joint]]]:
+        """The product's states reachable from `initial`, each with its edges."""
+        graph: dict[Joint, list[tuple[int, Joint]]] = {}
+        queue = deque([initial])
+        while queue:
+            s = queue.popleft()
+            if s in graph:
+                continue
+            if len(graph) >= max_states:
+                raise ShieldError(f"the product of the monitors has more than {max_states} "
+                                  "reachable states")
+            graph[s] = self.joint_edges(s)
+            queue.extend(t for _, t in graph[s] if t not in graph)
+        return graph
 
-    def violated(s: Joint) -> bool:
-        return any(a.verdicts[x] is Verdict.VIOLATED for a, x in zip(automata, s, strict=True))
+    def violated(self, s: Joint) -> bool:
+        return any(a.verdicts[x] is Verdict.VIOLATED
+                   for a, x in zip(self.automata, s, strict=True))
 
-    ctrl_vars = [f"a{index[k]}" for k in ctrl.atoms]
-    win = {s for s in graph if not violated(s)}
-    while True:
-        lost = set()
-        for s in win:
-            into = g.disj_all(u for u, t in graph[s] if t in win)
-            possible = g.exist(ctrl_vars, g.conj(fc, into))
-            if g.conj(fo, g.neg(possible)) != g.false:
-                lost.add(s)
-        if not lost:
-            break
-        win -= lost
-    bits = tuple(index[k] for k in obs.atoms)
-    cbits = tuple(index[k] for k in ctrl.atoms)
-    if initial not in win:
-        alone = [n for n, a in zip(names, automata, strict=True)
-                 if a.initial in _own_winning(a, tuple(index[y] for y in a.atoms), obs, ctrl,
-                                              bits, cbits)]
-        raise ShieldError(_unenforceable(spec, names, automata, graph, win, g, atoms, fo, fc,
-                                         ctrl_vars, initial, alone))
-    own = tuple(_own_winning(a, tuple(index[y] for y in a.atoms), obs, ctrl, bits, cbits)
-                for a in automata)
-    game = Game(tuple(names), automata, atoms, obs, ctrl, initial, frozenset(win), own)
-    _check_safe(spec, game, split.formulas)
-    return game
+    def forcing(self, graph: dict[Joint, list[tuple[int, Joint]]], s: Joint,
+                safe: set[Joint]) -> int:
+        """The observations after which every feasible control leaves `safe`."""
+        g = self.g
+        into = g.disj_all(u for u, t in graph[s] if t in safe)
+        return g.conj(self.fo, g.neg(g.exist(self.ctrl_vars, g.conj(self.fc, into))))
+
+    def winning(self, graph: dict[Joint, list[tuple[int, Joint]]]) -> set[Joint]:
+        """The greatest fixed point: states from which no feasible observation forces the
+        product out of the region."""
+        win = {s for s in graph if not self.violated(s)}
+        while True:
+            lost = {s for s in win if self.forcing(graph, s, win) != self.g.false}
+            if not lost:
+                return win
+            win -= lost
 
 
 def _check_safe(spec: Spec, game: Game, formulas: Mapping[str, Formula]) -> None:
@@ -292,31 +314,24 @@ def _own_winning(a: Automaton, local: tuple[int, ...], obs: Feasible, ctrl: Feas
         win -= lost
 
 
-def _unenforceable(spec: Spec, names: list[str], automata: tuple[Automaton, ...],
-                   graph: dict[Joint, list[tuple[int, Joint]]], win: set[Joint], g: Guards,
-                   atoms: tuple[str, ...], fo: int, fc: int, ctrl_vars: list[str],
+def _unenforceable(spec: Spec, names: list[str], product: _Product,
+                   graph: dict[Joint, list[tuple[int, Joint]]], win: set[Joint],
                    initial: Joint, alone: list[str]) -> str:
     """Why the initial state loses: a play where the environment forces a violation."""
-
-    def forcing(s: Joint, safe: set[Joint]) -> int:
-        """The observations after which every feasible control leaves `safe`."""
-        into = g.disj_all(u for u, t in graph[s] if t in safe)
-        return g.conj(fo, g.neg(g.exist(ctrl_vars, g.conj(fc, into))))
-
+    g = product.g
     # attractor layers of the violated states: rank k = forced into rank < k in one step
-    rank = {s: 0 for s in graph if any(
-        a.verdicts[x] is Verdict.VIOLATED for a, x in zip(automata, s, strict=True))}
+    rank = {s: 0 for s in graph if product.violated(s)}
     layer = 0
     while initial not in rank:
         layer += 1
         safe = set(graph) - set(rank)
-        new = [s for s in safe if forcing(s, safe) != g.false]
+        new = [s for s in safe if product.forcing(graph, s, safe) != g.false]
         rank.update((s, layer) for s in new)
     play, s = [], initial
     while rank[s]:
         safe = {t for t in graph if rank.get(t, layer + 1) >= rank[s]}
-        cube = g.cover(forcing(s, safe))[0]
-        play.append(guard_text((cube,), atoms))
+        cube = g.cover(product.forcing(graph, s, safe))[0]
+        play.append(guard_text((cube,), product.atoms))
         s = min((t for u, t in graph[s] if g.conj(u, g.cube(*cube)) != g.false),
                 key=lambda t: rank.get(t, layer + 1))
     lost = [n for n in names if n not in alone]
