@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -28,6 +29,7 @@ from .ltl_cli import state_limit as _state_limit
 from .ltl_cli import write_module as _write_module
 
 if TYPE_CHECKING:
+    from hprl.verify import Report
     from hprl.verify_report import Case
 
 # ---------------------------------------------------------------------------------------
@@ -192,18 +194,9 @@ def verify(
     translate, a mutant survives or z3 finds a counterexample, 2 on a set-up error or bad
     arguments.
     """
-    from hprl.mutants import Outcome, is_generated_shield, outdated, run_mutants
     from hprl.nagini_env import VerifySetupError, default_venv, existing, provisioned
     from hprl.verify import ModuleResult, run
-    from hprl.verify import stop_warm as stop_warm_verifier
-    from hprl.verify_report import (
-        json_lines,
-        mutant_case,
-        mutant_line,
-        progress_lines,
-        summary_line,
-        write_junit,
-    )
+    from hprl.verify_report import json_lines, progress_lines, summary_line, write_junit
 
     def say(line: str) -> None:
         typer.echo(line, err=True)
@@ -216,13 +209,6 @@ def verify(
     def progress(result: ModuleResult, done: int, total: int) -> None:
         for line in progress_lines(result, done, total):
             typer.echo(line, err=as_json)
-
-    def mutant_progress(outcome: Outcome, done: int, total: int) -> None:
-        typer.echo(mutant_line(outcome, done, total), err=as_json)
-        if as_json:
-            typer.echo(json.dumps({"mutant": dataclasses.asdict(outcome.mutant) | {
-                "source": None}, "original": outcome.original, "status": outcome.status.value,
-                "killed": outcome.killed, "killed_by": outcome.killed_by}))
 
     if bmc is not None:
         from hprl.shield.bmc import MAX_DEPTH
@@ -237,12 +223,8 @@ def verify(
         if provision:
             install()
             return
-        if stop_warm:  # nothing to provision: without the venv no verifier is left running
-            venv = existing(nagini) if nagini is not None else (
-                existing(default_venv()) if default_venv().is_dir() else None)
-            stopped = stop_warm_verifier(venv) if venv is not None else 0
-            say("hprl-verify: " + (f"stopped the warm verifier ({stopped})" if stopped
-                                   else "no warm verifier was running"))
+        if stop_warm:
+            _stop_warm(nagini)
             return
         report = run(paths or [Path("proofs")], install, cache_dir=cache_dir, jobs=jobs,
                      timeout=timeout, progress=progress, echo=say, keep_warm=keep_warm,
@@ -255,34 +237,77 @@ def verify(
     typer.echo(summary_line(report), err=as_json)
     extra: list[Case] = []
     ok = report.ok
-    sources = {Path(r.path): Path(r.path).read_text(encoding="utf-8") for r in report.results}
-    shields = [path for path, text in sources.items() if is_generated_shield(text)]
-    for path in shields if bmc is not None or mutants else []:
-        problem = outdated(sources[path])
-        if problem is not None:
-            raise _fail(f"{path}: error: a shield of an earlier hprl-ltl ({problem}): "
-                        "regenerate it with `hprl-ltl compile --shield`")
+    shields = _shields(report, checked=bmc is not None or mutants)
     if bmc is not None:  # an independent check: proved or not
         extra += _bmc_shields(shields, specs, spec is not None, bmc, as_json)
     if mutants:
         if not report.ok:
             say("hprl-verify: mutants skipped: the modules themselves are not all proved")
         else:
-            try:
-                outcomes = run_mutants(shields, install, cache_dir=cache_dir, jobs=jobs,
-                                       timeout=timeout, limit=mutant_limit,
-                                       progress=mutant_progress, echo=say)
-            except VerifySetupError as err:
-                raise _fail(str(err)) from None
-            killed = sum(o.killed for o in outcomes)
-            rate = f"{100 * killed / len(outcomes):.0f}%" if outcomes else "no mutants"
-            typer.echo(f"hprl-verify: mutants: {killed} of {len(outcomes)} killed ({rate})",
-                       err=as_json)
-            ok = ok and bool(outcomes)
-            extra += map(mutant_case, outcomes)
+            cases = _mutant_shields(shields, install, cache_dir=cache_dir, jobs=jobs,
+                                    timeout=timeout, limit=mutant_limit, as_json=as_json)
+            ok = ok and bool(cases)
+            extra += cases
     if junit is not None:
         write_junit(report, junit, extra)
     raise typer.Exit(0 if ok and all(c.failure is None for c in extra) else 1)
+
+
+def _stop_warm(nagini: Path | None) -> None:
+    """`--stop-warm`: stop this install's warm verifiers (nothing to provision: without
+    the venv no verifier is left running)."""
+    from hprl.nagini_env import default_venv, existing
+    from hprl.verify import stop_warm
+
+    venv = existing(nagini) if nagini is not None else (
+        existing(default_venv()) if default_venv().is_dir() else None)
+    stopped = stop_warm(venv) if venv is not None else 0
+    typer.echo("hprl-verify: " + (f"stopped the warm verifier ({stopped})" if stopped
+                                  else "no warm verifier was running"), err=True)
+
+
+def _shields(report: Report, checked: bool) -> list[Path]:
+    """The generated shields among the report's modules; with `checked` (for --bmc and
+    --mutants, which read their methods) one of an earlier generator's shape is exit 2."""
+    from hprl.mutants import is_generated_shield, outdated
+
+    sources = {Path(r.path): Path(r.path).read_text(encoding="utf-8") for r in report.results}
+    shields = [path for path, text in sources.items() if is_generated_shield(text)]
+    for path in shields if checked else []:
+        problem = outdated(sources[path])
+        if problem is not None:
+            raise _fail(f"{path}: error: a shield of an earlier hprl-ltl ({problem}): "
+                        "regenerate it with `hprl-ltl compile --shield`")
+    return shields
+
+
+def _mutant_shields(shields: list[Path], install: Callable[[], NaginiInstall], *,
+                    cache_dir: Path | None, jobs: int, timeout: float, limit: int | None,
+                    as_json: bool) -> list[Case]:
+    """`--mutants` on each shield: a line (and with `as_json` a JSON line) per mutant as
+    it finishes, then the kill rate; a case per mutant (none: no mutant was made)."""
+    from hprl.mutants import Outcome, run_mutants
+    from hprl.nagini_env import VerifySetupError
+    from hprl.verify_report import mutant_case, mutant_line
+
+    def progress(outcome: Outcome, done: int, total: int) -> None:
+        typer.echo(mutant_line(outcome, done, total), err=as_json)
+        if as_json:
+            typer.echo(json.dumps({"mutant": dataclasses.asdict(outcome.mutant) | {
+                "source": None}, "original": outcome.original, "status": outcome.status.value,
+                "killed": outcome.killed, "killed_by": outcome.killed_by}))
+
+    try:
+        outcomes = run_mutants(shields, install, cache_dir=cache_dir, jobs=jobs,
+                               timeout=timeout, limit=limit, progress=progress,
+                               echo=lambda line: typer.echo(line, err=True))
+    except VerifySetupError as err:
+        raise _fail(str(err)) from None
+    killed = sum(o.killed for o in outcomes)
+    rate = f"{100 * killed / len(outcomes):.0f}%" if outcomes else "no mutants"
+    typer.echo(f"hprl-verify: mutants: {killed} of {len(outcomes)} killed ({rate})",
+               err=as_json)
+    return [mutant_case(o) for o in outcomes]
 
 
 def _bmc_shields(shields: list[Path], given: list[tuple[Path, Spec]], explicit: bool, k: int,

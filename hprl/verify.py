@@ -652,16 +652,7 @@ def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
     prover = provers(nagini)
     cache = (cache_dir or default_cache_dir()) / "results"
     report = Report(nagini=nagini.version)
-    raw: dict[int, ModuleResult] = {}
-    todo: dict[int, _Job] = {}
-    for index, module in enumerate(modules):
-        if module.tree is None:
-            raw[index] = _syntax_result(module)
-            continue
-        imports = imported_sources(module)
-        options = {**module_options(module.source), "number_of_errors_to_report": reported}
-        key = cache_key(module, dependencies(module, imports), nagini.version, options, prover)
-        todo[index] = _Job(module, imports, key, options)
+    raw, todo = _jobs(modules, nagini.version, prover, reported)
     final = _Finals(modules, todo, raw, allow_trusted, progress)
     made = dict(todo)
     _from_cache(todo, cache, final.add)
@@ -678,6 +669,23 @@ def run(paths: Sequence[Path], install: Callable[[], NaginiInstall], *,
             _record_certificate(made.get(index), result, nagini.version, prover)
     report.seconds = time.monotonic() - start
     return report
+
+
+def _jobs(modules: list[Module], nagini: str, prover: dict[str, str], reported: int,
+          ) -> tuple[dict[int, ModuleResult], dict[int, _Job]]:
+    """By module index: the results a module's syntax error decides, and the others' jobs
+    (their imports, options and cache key)."""
+    raw: dict[int, ModuleResult] = {}
+    todo: dict[int, _Job] = {}
+    for index, module in enumerate(modules):
+        if module.tree is None:
+            raw[index] = _syntax_result(module)
+            continue
+        imports = imported_sources(module)
+        options = {**module_options(module.source), "number_of_errors_to_report": reported}
+        key = cache_key(module, dependencies(module, imports), nagini, options, prover)
+        todo[index] = _Job(module, imports, key, options)
+    return raw, todo
 
 
 def _from_cache(todo: dict[int, _Job], cache: Path,
