@@ -313,7 +313,7 @@ def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() ->
     from hprl.shield.bmc import bmc
 
     assert bmc(SPEC, SHIELD.game.properties, SHIELD.source, k=8) is None
-    weak = SHIELD.source.replace("r6 = Control(0.0, 1.0, 0.0)", "r6 = Control(0.0, 0.9, 0.0)")
+    weak = SHIELD.source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
     assert weak != SHIELD.source
     cex = bmc(SPEC, SHIELD.game.properties, weak, k=8)
     # every property whose obligation the full stop serves can break; z3 names one

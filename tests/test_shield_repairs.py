@@ -93,3 +93,19 @@ def test_too_many_repair_candidates_is_one_line_error(tmp_path: Path) -> None:
                           "candidate controls (4096 control letters, each over its controls' "
                           "subsets); a shield takes at most 4096\n")
     assert not (tmp_path / "out").exists()
+
+
+def test_every_candidate_of_the_shipped_repair_changes_what_is_sent() -> None:
+    """Of the shipped spec's candidates (every subset of every witness), those left are
+    the ones without which the shield would send another control for some input:
+    `brake = 1.0` alone, say, is reached (a lead closer than 15 m, the throttle at 0) but sends
+    what the later `throttle = 0.0, brake = 1.0` sends there, so a mutant dropping it
+    would survive the proof."""
+    from hprl.ltl import load_spec
+    from hprl.shield.game import solve
+    from hprl.shield.repairs import repairs
+
+    spec = load_spec(Path(__file__).resolve().parents[1] / "specs" / "driving.ltl")
+    assert repairs(spec, solve(spec)) == [
+        {"steer": 0.0}, {"brake": 1.0, "throttle": 0.0},
+        {"brake": 1.0, "throttle": 0.0, "steer": 0.0}]

@@ -394,3 +394,41 @@ def test_the_cached_count_is_of_cached_results(tmp_path: Path, env: dict[str, st
     run.terminate()
     run.communicate(timeout=60)
     assert line.startswith("hprl-verify: starting Nagini 1.3.1 for 1 module(s) (0 cached"), line
+
+
+def test_a_warm_verifier_drops_the_requests_of_a_client_that_left(
+        tmp_path: Path, env: dict[str, str]) -> None:
+    """A client killed while a warm verifier (`--jobs 1`) has its three modules: the one
+    running is cancelled, the two queued are dropped (never started; limits.py is cached),
+    and the verifier then serves the next run."""
+    first, many, cache = tmp_path / "first", tmp_path / "many", tmp_path / "cache"
+    first.mkdir()
+    many.mkdir()
+    shutil.copy(DATA / "limits.py", first)
+    control = (DATA / "control.py").read_text()
+    for k in range(3):  # the same obligations, three modules to verify
+        (many / f"control_{k}.py").write_text(control.replace("5.0", f"{k + 1}.5"))
+    shutil.copy(DATA / "limits.py", many)
+    warm = ("--jobs", "1", "--cache-dir", str(cache), "--keep-warm", "300")
+    try:
+        out = hprl_verify(str(first), *warm, env=env)  # starts the warm verifier
+        assert out.returncode == 0, out.stderr
+        client = spawn(str(many), *warm, env=env)
+        assert client.stderr is not None
+        line = client.stderr.readline()
+        assert line.startswith("hprl-verify: using the warm Nagini 1.3.1 for 3 module(s)"), line
+        time.sleep(2.0)  # its requests are in: one running, the others queued
+        client.send_signal(signal.SIGTERM)
+        client.communicate(timeout=60)
+        log = cache / "nagini-server.log"
+        deadline = time.monotonic() + 60
+        while "a client left:" not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert "a client left: 2 queued request(s) dropped, the running ones cancelled" in \
+            log.read_text()
+        (first / "control.py").write_text(control)
+        after = hprl_verify(str(first), "--json", *warm, env=env)
+        assert after.returncode == 0, after.stderr
+        assert json.loads(after.stdout.splitlines()[-1])["summary"]["verifier_warm"]
+    finally:
+        hprl_verify("--stop-warm", env=env)

@@ -337,26 +337,14 @@ def repair(s: State, o: Observation, proposed: Control) -> Control:
     Ensures(met(s, o, Result()))
     if met(s, o, proposed):
         return proposed
-    r0 = Control(proposed.throttle, 1.0, proposed.steer)
+    r0 = Control(proposed.throttle, proposed.brake, 0.0)
     if met(s, o, r0):
         return r0
-    r1 = Control(proposed.throttle, proposed.brake, 0.0)
+    r1 = Control(0.0, 1.0, proposed.steer)
     if met(s, o, r1):
         return r1
-    r2 = Control(0.0, proposed.brake, proposed.steer)
-    if met(s, o, r2):
-        return r2
-    r3 = Control(proposed.throttle, 1.0, 0.0)
-    if met(s, o, r3):
-        return r3
-    r4 = Control(0.0, 1.0, proposed.steer)
-    if met(s, o, r4):
-        return r4
-    r5 = Control(0.0, proposed.brake, 0.0)
-    if met(s, o, r5):
-        return r5
-    r6 = Control(0.0, 1.0, 0.0)
-    return r6
+    r2 = Control(0.0, 1.0, 0.0)
+    return r2
 
 
 def check_functional_safety(s: State, o: Observation, proposed: Control) -> Step:
