@@ -158,9 +158,10 @@ def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive
     source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
     lines = source.splitlines(keepends=True)
     # the contracts that restate the spec are those over the obligations `active_<i>` and
-    # `allowed` (which is written with them)
+    # `allowed` (which is written with them), the lemma `allowed_is_met` among them
     weak = "".join(x for x in lines if not (x.startswith("    Ensures(")
-                                            and ("active_" in x or "allowed(" in x)))
+                                            and ("active_" in x or "allowed(" in x))
+                   and not x.startswith("def allowed_is_met("))
     assert weak != source
     (tree / "driving_shield.py").write_text(weak, encoding="utf-8")
     outcomes = run_mutants([tree / "driving_shield.py"],
