@@ -13,7 +13,7 @@ from xml.etree import ElementTree as ET
 
 import pytest
 
-from hprl.ltl import load_spec
+from hprl.ltl import load_spec, parse_spec
 from hprl.shield import Shield, ShieldError
 from hprl.verify import certified
 
@@ -30,8 +30,11 @@ def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) ->
     shutil.copytree(PROVED, tree)
     bad.mkdir()
     other.mkdir()
-    interacting = Shield.from_spec(load_spec(INTERACTING))
+    # with a control no atom reads, which the non-product shield must send as proposed
+    interacting = Shield.from_spec(parse_spec(INTERACTING.read_text() + "control k : bool\n",
+                                              file=str(INTERACTING)))
     assert not interacting.game.is_product() and "met(" not in interacting.source
+    assert "    Ensures(Result().control.k == proposed.k)\n" in interacting.source
     (other / "interacting_shield.py").write_text(interacting.source, encoding="utf-8")
     source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
     weak = source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
@@ -109,7 +112,7 @@ def test_bmc_passes_the_shipped_shield_and_finds_the_weakened_one(tmp_path: Path
     assert bmc_cases == {(str(tree / "driving_shield.py"), "bmc 12 steps"): False,
                          (str(bad / "driving_shield.py"), "bmc 12 steps"): True,
                          (str(unenforceable), "bmc: enforceable"): True}
-    assert (f"{unenforceable}: bmc: COUNTEREXAMPLE: {unenforceable}: no shield can enforce "
+    assert (f"{unenforceable}: bmc: COUNTEREXAMPLE: no shield can enforce "
             "never_red: the environment forces a violation whatever the controls: observe "
             "light == red") in out.stdout
     # a shield in an earlier generator's shape (no `repair`): one line, exit 2, no traceback
@@ -143,10 +146,10 @@ def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive
     assert sorted(r["mutant"]["operator"] for r in mutants) == sorted(OPERATORS), out.stderr
     assert all(r["killed"] for r in mutants), [r for r in mutants if not r["killed"]]
     assert out.returncode == 0, out.stderr
-    assert "mutants: 8 of 8 killed (100%)" in out.stderr
+    assert "mutants: 11 of 11 killed (100%)" in out.stderr
     cases = [c for c in ET.parse(junit).getroot().iter("testcase")
              if (c.get("name") or "").startswith("mutant ")]
-    assert len(cases) == 8 and not any(c.find("failure") is not None for c in cases)
+    assert len(cases) == 11 and not any(c.find("failure") is not None for c in cases)
     assert "mutant flip-comparison in atom_0 line " in out.stderr  # names the method
 
     from hprl.mutants import run_mutants
@@ -155,9 +158,10 @@ def test_every_mutant_operator_is_killed_and_a_missing_contract_lets_one_survive
     source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
     lines = source.splitlines(keepends=True)
     # the contracts that restate the spec are those over the obligations `active_<i>` and
-    # `allowed` (which is written with them)
+    # `allowed` (which is written with them), the lemma `allowed_is_met` among them
     weak = "".join(x for x in lines if not (x.startswith("    Ensures(")
-                                            and ("active_" in x or "allowed(" in x)))
+                                            and ("active_" in x or "allowed(" in x))
+                   and not x.startswith("def allowed_is_met("))
     assert weak != source
     (tree / "driving_shield.py").write_text(weak, encoding="utf-8")
     outcomes = run_mutants([tree / "driving_shield.py"],
