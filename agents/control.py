@@ -1,16 +1,16 @@
-"""The actuation command a manoeuvre agent (and later the safety shield) emits.
-
-`Control` uses CARLA's convention (the paper's simulator): throttle and brake in [0, 1],
-steer in [-1, 1], right positive. It is mapped onto highway-env's *continuous* bicycle-model
-inputs (acceleration, front-wheel angle) with physical limits instead of the
+"""What a `Control` does to the car: the actuation command (the shield's own type,
+`hprl.shield.control.Control`: CARLA's convention, throttle and brake in [0, 1], steer in
+[-1, 1], right positive) mapped onto highway-env's *continuous* bicycle-model inputs
+(acceleration, front-wheel angle) with physical limits instead of the
 DiscreteMetaAction speed controller, whose deceleration is unbounded (see docs/agents.md).
-This module is deliberately dependency-free so a shield can import it without torch.
+No dependencies beyond the shield's command type.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+
+from hprl.shield.control import Control
 
 #: Acceleration at full throttle and standstill [m/s²].
 MAX_THROTTLE_ACCEL = 4.0
@@ -23,29 +23,17 @@ DRAG = 0.2
 MAX_STEER_ANGLE = math.radians(70.0)
 
 
-@dataclass(frozen=True, slots=True)
-class Control:
-    """One actuation command; validated so an out-of-range command cannot reach the car."""
+def acceleration(control: Control, speed: float) -> float:
+    """Longitudinal acceleration [m/s²] under `control` at `speed` [m/s]; never below full
+    braking."""
+    accel = (MAX_THROTTLE_ACCEL * control.throttle - MAX_BRAKE_DECEL * control.brake
+             - DRAG * speed)
+    return max(accel, -MAX_BRAKE_DECEL)
 
-    throttle: float = 0.0
-    brake: float = 0.0
-    steer: float = 0.0
 
-    def __post_init__(self) -> None:
-        for name, low in (("throttle", 0.0), ("brake", 0.0), ("steer", -1.0)):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and low <= value <= 1.0):
-                raise ValueError(f"Control.{name} must be a number in [{low}, 1], got {value!r}")
-
-    def acceleration(self, speed: float) -> float:
-        """Longitudinal acceleration [m/s²] at `speed` [m/s]; never below full braking."""
-        accel = MAX_THROTTLE_ACCEL * self.throttle - MAX_BRAKE_DECEL * self.brake - DRAG * speed
-        return max(accel, -MAX_BRAKE_DECEL)
-
-    @property
-    def steering_angle(self) -> float:
-        """Front-wheel angle [rad] for highway-env's bicycle model."""
-        return self.steer * MAX_STEER_ANGLE
+def steering_angle(control: Control) -> float:
+    """Front-wheel angle [rad] for highway-env's bicycle model."""
+    return control.steer * MAX_STEER_ANGLE
 
 
 def coast_distance(speed: float, to_speed: float, throttle: float) -> float:

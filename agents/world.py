@@ -21,7 +21,7 @@ from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Obstacle
 
-from hprl.agents.control import Control
+from hprl.agents.control import Control, acceleration, steering_angle
 
 LightState = Literal["green", "yellow", "red"]
 
@@ -57,8 +57,8 @@ class EgoVehicle(_NoReverse):
 
     def act(self, action: dict[str, float] | str | None = None) -> None:
         """Turn the held `Control` into highway-env's (acceleration, steering) each frame."""
-        super().act({"acceleration": self.control.acceleration(self.speed),
-                     "steering": self.control.steering_angle})
+        super().act({"acceleration": acceleration(self.control, self.speed),
+                     "steering": steering_angle(self.control)})
 
 
 class Traffic(_NoReverse, IDMVehicle):

@@ -4,7 +4,7 @@
 discretisation or rescaling), so what it sees is the env's own action — `[throttle, steer]`
 in physical units, or a `Control` — and what it sends is a `Control`, which the envs take
 unrestricted (that is how the paper's emergency stop reaches the car). `observe` reads the
-spec's observations from the env each step (e.g. `hprl.agents.Perception`); the shield's
+spec's observations from the env each step (e.g. `hprl.agents.TownPerception`); the shield's
 decision goes into `info["shield"]`.
 """
 
@@ -16,8 +16,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
-from hprl.agents.control import Control
-
+from .control import Control
 from .runtime import Shield
 
 

@@ -12,6 +12,7 @@ from hprl.agents.control import (
     EMERGENCY_STOP,
     MAX_BRAKE_DECEL,
     Control,
+    acceleration,
     braking_closure,
     coast_distance,
 )
@@ -63,7 +64,7 @@ def test_coast_distance_is_the_integrated_drag() -> None:
     for speed, to_speed, throttle in ((15.0, 8.0, 0.2), (12.0, 10.0, 0.2), (9.0, 7.0, 0.3)):
         control, v, x, dt = Control(throttle=throttle), speed, 0.0, 1e-4
         while v > to_speed:
-            x, v = x + v * dt, v + control.acceleration(v) * dt
+            x, v = x + v * dt, v + acceleration(control, v) * dt
         assert coast_distance(speed, to_speed, throttle) == pytest.approx(x, abs=0.01)
     assert coast_distance(5.0, 8.0, 0.2) == 0.0
     assert coast_distance(10.0, 3.0, 0.2) == float("inf")  # throttle 0.2 settles at 4 m/s

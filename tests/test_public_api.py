@@ -72,9 +72,8 @@ def test_spec_repr_is_short() -> None:
 
 def test_layers_point_one_way() -> None:
     """ltl <- monitors <- codegen <- shield <- agents <- CLI: no module imports a layer
-    above its own (read from the sources, so a lazy import inside a function counts too);
-    the one exception is the shield's use of `agents.control` (no dependencies of its
-    own)."""
+    above its own (read from the sources, so a lazy import inside a function counts too),
+    with no exception: the control the shield returns is its own."""
     import ast
 
     root = Path(__file__).resolve().parent.parent
@@ -87,8 +86,6 @@ def test_layers_point_one_way() -> None:
                 names = ([a.name for a in node.names] if isinstance(node, ast.Import)
                          else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
                 for name in names:
-                    if layer == "shield" and name == "hprl.agents.control":
-                        continue
                     parts = name.split(".")
                     assert not (parts[0] == "hprl" and len(parts) > 1 and parts[1] in banned), (
                         f"{path.name} imports {name}")

@@ -18,11 +18,11 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from hprl.codegen import generate_all
 from hprl.codegen.monitor_module import module_name
 from hprl.ltl.errors import HprlError
 from hprl.ltl.spec import Spec
 from hprl.shield import Shield
+from hprl.shield.module import shield_files
 from hprl.shield.runtime import load_source
 
 CORE_FILE = "program_core.py"
@@ -65,7 +65,7 @@ def load_core(proofs: Path, spec: Spec, require_proof: bool = True) -> ModuleTyp
     name = f"{spec_stem(spec)}_contracts"
     contracts_path = proofs / GENERATED / f"{name}.py"
     contracts = _certified_bytes(contracts_path, require_proof)
-    expected = generate_all(spec, contracts=True)[f"{name}.py"]
+    expected = shield_files(spec, shield=False, contracts=True)[f"{name}.py"]
     if contracts.decode("utf-8") != expected:
         raise ProgramError(f"{contracts_path}: not the contracts {spec.file} generates "
                            f"(regenerate with `hprl-ltl compile {spec.file} --shield "
