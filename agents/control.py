@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from hprl.shield.control import Control
+from hprl.shield.control import Control as Control  # the command this module executes
 
 #: Acceleration at full throttle and standstill [m/s²].
 MAX_THROTTLE_ACCEL = 4.0
