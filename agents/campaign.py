@@ -32,11 +32,6 @@ from hprl.agents.scenarios import Scenario, scenario
 from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.ltl.spec import Spec, load_spec
 
-#: s a "stop" scenario runs: long enough to stop and stay stopped (ours)
-STOP_TIME = 30.0
-#: m/s under which the ego counts as stopped at the end of a "stop" scenario
-STOPPED = 0.5
-
 
 @dataclass(frozen=True)
 class Setup:
@@ -61,7 +56,7 @@ class Job:
 class EpisodeResult:
     job: Job
     outcome: Outcome
-    succeeded: bool  # the scenario's own success condition
+    succeeded: bool  # the goal reached (no collision, on the road)
     wall: float  # s of CPU time the episode took (program, agents, world)
 
 
@@ -117,19 +112,9 @@ def run_episode(setup: Setup, job: Job, record: bool = False) -> EpisodeResult:
     program.record = record
     started = time.process_time()
     env, obs, mission = start(scn, job.seed)
-    max_time = STOP_TIME if scn.success == "stop" else None
-    out = program.run(env, obs, mission, job.seed, **({"max_time": max_time}
-                                                         if max_time else {}))
+    out = program.run(env, obs, mission, job.seed)
     env.close()
-    return EpisodeResult(job, out, succeeded(scn, out), time.process_time() - started)
-
-
-def succeeded(scn: Scenario, out: Outcome) -> bool:
-    """The scenario's success condition: the goal reached, or (a blocked way) stopped
-    short of it at the end, without a collision or leaving the road either way."""
-    if out.collision or out.off_road:
-        return False
-    return out.success if scn.success == "goal" else out.speed < STOPPED
+    return EpisodeResult(job, out, out.success, time.process_time() - started)
 
 
 @dataclass

@@ -1,7 +1,8 @@
 """The paper's Table 2 scenarios on the town, and the route task, as data.
 
 A scenario is a mission (start and goal on the town map), what happens on the way (town
-events: `town/events.py`), traffic density, and its success condition; which properties
+events: `town/events.py`) and traffic density; it succeeds when the ego reaches the goal
+without a collision or leaving the road. Which properties
 of the spec and which agents it exercises are stated beside it, as Table 2 does (the
 agents follow from the mission: `mission.tasks_of`). Placement is randomised from the
 episode's seed: the ego starts anywhere on its first lane (drive_straight's start
@@ -34,8 +35,6 @@ class Scenario:
     #: (start, goal) boundary points; None: drawn per episode from BOUNDARY (route task)
     route: tuple[str, str] | None
     properties: tuple[str, ...]  # the spec's properties it exercises
-    #: "goal": reach the goal; "stop": stop short of what blocks the way, no collision
-    success: str = "goal"
     vehicles: int = 0
     #: event descriptions (`events.parse_events`); a [lo, hi] list is drawn per episode
     events: tuple[Mapping[str, Any], ...] = ()
@@ -73,22 +72,22 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
     Scenario("lead_braking", "lead vehicle sudden braking ahead of the ego",
              ("S.w", "U.e"), ("lon_distance",),
              events=({"kind": "lead_brakes", "gap": [18.0, 30.0], "at": [2.0, 5.0],
-                      "brake_to": 0.0, "hold": 6.0},)),
+                      "brake_to": 0.0, "hold": 6.0, "speed": [6.0, 10.0]},)),
     Scenario("obstacle_known", "obstacle ahead with prior action: a stopped car on the "
              "link's left lane from the start; the mission plans the right lane",
              ("S.w", "U.e"), ("lon_distance", "lane_clearance"), via=("L.a", "L.b", 1),
              events=({"kind": "obstacle", "lane": _LINK_0, "s": [60.0, 90.0], "at": 0.0},)),
     Scenario("obstacle_sudden", "obstacle ahead without prior action: a stopped car "
-             "appears in the ego's lane ahead; the ego must stop short of it",
-             ("S.w", "U.e"), ("lon_distance",), success="stop",
-             events=({"kind": "obstacle", "lane": _LINK_0, "s": [60.0, 90.0],
-                      "at": [3.0, 5.0]},)),
+             "appears 30-45 m ahead of the ego on the link; the ego stops short of it, then "
+             "changes lanes around it", ("S.w", "U.e"),
+             ("lon_distance", "lane_clearance", "lat_distance"), leg=4,
+             events=({"kind": "obstacle_ahead", "ahead": [30.0, 45.0], "at": [1.0, 2.0]},)),
     Scenario("lane_change_slow_lead", "lane change around a slow lead: a lead on the "
              "link's left lane brakes to a crawl; blocked for t_eps, the program changes "
              "to the right lane once it has clearance", ("S.w", "U.e"),
              ("lon_distance", "lane_clearance", "lat_distance"), leg=4,
              events=({"kind": "lead_brakes", "gap": [10.0, 20.0], "at": [0.5, 1.5],
-                      "brake_to": 0.1, "hold": 60.0},)),
+                      "brake_to": 0.1, "hold": 60.0, "speed": [6.0, 10.0]},)),
     Scenario("red_light_runner", "a crossing vehicle runs its red at S while the ego "
              "goes straight through on green", ("S.s", "S.n"),
              ("junction_priority", "red_light"), leg=1,

@@ -131,7 +131,6 @@ def test_every_scenario_starts_and_states_what_it_exercises() -> None:
         env.close()
         assert scn.properties and set(scn.properties) <= set(SPEC.properties), scn.name
         assert mission.tasks, scn.name
-        assert scn.success in ("goal", "stop")
 
 
 def test_hprl_run_refuses_what_it_cannot_run(tmp_path: Path) -> None:

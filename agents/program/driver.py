@@ -61,7 +61,6 @@ class Outcome:
     distance: float = 0.0  # m driven
     tasks_done: int = 0
     end: str = "time limit"  # what ended it: goal, collision, off road, time limit
-    speed: float = 0.0  # m/s at the end
     #: s of CPU spent in the shield's step (watching, unshielded): its overhead
     shield_seconds: float = 0.0
     #: property -> policy steps the shield changed the control to keep it
@@ -169,7 +168,6 @@ class Program:
             blocked = blocked if not planned else 0  # an overtake's lane change counts it
         out.verdicts = {p: v.value for p, v in monitor.verdicts.items()}
         out.red_light_crossings = crossings + int(env.red_light_crossings)
-        out.speed = float(env.ego.speed)
         out.time = out.steps / policy_hz
         return out
 

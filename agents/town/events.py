@@ -7,13 +7,16 @@ do to the ego beyond traffic.
 - `ObstacleAt` (obstacle ahead, with and without prior action): a static obstacle, the size
   of a car, on lane `lane` at `s` m, on the road from `at` s (0: from the start, so the
   ego sees it from afar; later: it appears in the ego's path mid-run).
+- `ObstacleAhead` (obstacle ahead without prior action): the same obstacle appearing at
+  `at` s `ahead` m in front of the ego along its route, wherever the ego then is.
 - `VehicleAt` (the junction scenarios): a car on route (entry, exit), `to_line` m short of
   its approach's stop line at `speed`, that gives way by the town's rules or, with
   `runs_red`, runs its red; placed at `at` s, or once the ego is within `ego_within` m of
   its own stop line and its light is not red (so it meets the ego at the junction as the
   ego goes, wherever the ego started).
 - `LeadBrakes` (lead vehicle sudden braking): a car `gap` m ahead of the ego on its route
-  at the ego's speed that brakes to `brake_to` × its speed at `at` s, for `hold` s.
+  at `speed` (default the ego's) that brakes to `brake_to` × its speed at `at` s, for
+  `hold` s.
 
 A scenario describes them as data (`parse_events`: dicts with a "kind"), an env takes
 them as `TownEnv(config={"events": [...]})`, and `Schedule` applies each once when the
@@ -31,6 +34,7 @@ from highway_env.road.road import LaneIndex
 from highway_env.vehicle.objects import Obstacle
 
 from hprl.agents.control import Control
+from hprl.agents.town.perception import lanes_ahead
 from hprl.agents.town.priority import own_light
 from hprl.agents.town.routes import Route
 from hprl.agents.town.traffic import BrakingTraffic, GiveWayTraffic, TownRedLightRunner
@@ -64,19 +68,26 @@ class VehicleAt:
 
 
 @dataclass(frozen=True)
+class ObstacleAhead:
+    ahead: float  # m from the ego's front bumper to the obstacle, along the ego's route
+    at: float  # s, world time it appears
+
+
+@dataclass(frozen=True)
 class LeadBrakes:
     gap: float  # m, bumper gap ahead of the ego when placed
     at: float  # s, world time it brakes
     brake_to: float = 0.0  # × its speed
     hold: float = 6.0  # s it stays slow, then drives on
+    speed: float | None = None  # m/s when placed; None: the ego's
 
 
-Event = ControlLoss | ObstacleAt | VehicleAt | LeadBrakes
+Event = ControlLoss | ObstacleAt | ObstacleAhead | VehicleAt | LeadBrakes
 #: s: the world clock adds 1/15 s a frame, so 15 frames make 0.9999999999999999 s
 TIME_TOLERANCE = 1e-9
 KINDS: dict[str, type[Event]] = {
-    "control_loss": ControlLoss, "obstacle": ObstacleAt, "vehicle": VehicleAt,
-    "lead_brakes": LeadBrakes}
+    "control_loss": ControlLoss, "obstacle": ObstacleAt, "obstacle_ahead": ObstacleAhead,
+    "vehicle": VehicleAt, "lead_brakes": LeadBrakes}
 
 
 class EventError(ValueError):
@@ -88,7 +99,7 @@ def parse_events(items: Sequence[Mapping[str, Any] | Event]) -> list[Event]:
     {"kind": "obstacle", "lane": ["L.a", "L.b", 0], "s": 80.0, "at": 0.0}."""
     events: list[Event] = []
     for item in items:
-        if isinstance(item, ControlLoss | ObstacleAt | VehicleAt | LeadBrakes):
+        if isinstance(item, ControlLoss | ObstacleAt | ObstacleAhead | VehicleAt | LeadBrakes):
             events.append(item)
             continue
         args = dict(item)
@@ -148,6 +159,8 @@ class Schedule:
                 lane = self.road.network.get_lane(event.lane)
                 self.road.objects.append(Obstacle(self.road, lane.position(event.s, 0.0),
                                                   float(lane.heading_at(event.s))))
+            elif isinstance(event, ObstacleAhead):
+                self._add_obstacle_ahead(event)
             elif isinstance(event, VehicleAt):
                 self._add_vehicle(event)
             elif isinstance(event, ControlLoss):
@@ -173,14 +186,33 @@ class Schedule:
         self.road.add(cls, route, short_of_line(lane, event.to_line), event.speed, leg=leg,
                       target_speed=event.speed)
 
-    def _add_braking_lead(self, event: LeadBrakes) -> None:
-        """`gap` m ahead of the ego on its lane, at its speed (none if the lane ends first)."""
+    def _add_obstacle_ahead(self, event: ObstacleAhead) -> None:
+        """`ahead` m past the ego's front bumper along its route (none past its end)."""
         ego = self.ego
         lane = self.road.network.get_lane(ego.lane_index)
-        s = float(lane.local_coordinates(ego.position)[0]) + event.gap + ego.LENGTH
+        s = float(lane.local_coordinates(ego.position)[0]) + (ego.LENGTH + Obstacle.LENGTH
+                                                                ) / 2 + event.ahead
+        for index in lanes_ahead(ego):
+            lane = self.road.network.get_lane(index)
+            if s < lane.length:
+                self.road.objects.append(Obstacle(self.road, lane.position(s, 0.0),
+                                                  float(lane.heading_at(s))))
+                return
+            s -= float(lane.length)
+
+    def _add_braking_lead(self, event: LeadBrakes) -> None:
+        """`gap` m ahead of the ego on its lane (none if the lane ends first), in place of
+        any car ahead of the ego there: the scenario's lead is the one that brakes."""
+        ego = self.ego
+        lane = self.road.network.get_lane(ego.lane_index)
+        s_ego = float(lane.local_coordinates(ego.position)[0])
+        s = s_ego + event.gap + ego.LENGTH
         if s >= lane.length:
             return
-        speed = float(ego.speed)
+        self.road.vehicles = [v for v in self.road.vehicles if v is ego
+                              or v.lane_index != ego.lane_index
+                              or float(lane.local_coordinates(v.position)[0]) < s_ego]
+        speed = float(ego.speed) if event.speed is None else event.speed
         self.road.add(BrakingTraffic, self.road.planner.route(ego.lane_index,
                                                               ego.route_plan[-1]),
                       s, speed, target_speed=speed, brake_at=event.at,
