@@ -6,11 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from highway_env.vehicle.objects import Obstacle
 
 from hprl.agents.control import Control
 from hprl.agents.town.env import TownEnv
 from hprl.agents.town.events import EventError, ObstacleAt, parse_events
 from hprl.agents.town.perception import route_lead_gap
+from hprl.agents.town.priority import own_light
+from hprl.agents.town.traffic import TownRedLightRunner
 from hprl.agents.town.world import TownTraffic
 from hprl.agents.world import StopLine
 
@@ -83,3 +86,47 @@ def test_bad_event_descriptions_are_refused(event: dict[str, object], message: s
 def test_events_as_values_pass_through() -> None:
     event = ObstacleAt(("L.a", "L.b", 0), 10.0)
     assert parse_events([event]) == [event]
+
+
+def test_a_vehicle_meets_the_ego_at_its_junction_as_it_may_go() -> None:
+    """`ego_within`: placed once the ego is that close to its line and its light is not
+    red, `to_line` m short of its own line; a red runner does not stop there."""
+    env = TownEnv(config={"events": [{"kind": "vehicle", "route": ["S.w", "U.e"],
+                                      "junction": "S", "to_line": 30.0, "speed": 10.0,
+                                      "runs_red": True, "ego_within": 20.0}],
+                          "route": ("S.s", "S.n"), "start_s": 5.0, "signal_start": 0.0})
+    env.reset(seed=0)
+    assert len(env.road.vehicles) == 1  # not yet: the ego is far from its line
+    while env.ego.to_stop_line() > 20.0 or own_light(env.road, env.ego) == "red":
+        env.step(THROTTLE)
+    env.step(THROTTLE)
+    runner = next(v for v in env.road.vehicles if v is not env.ego)
+    assert isinstance(runner, TownRedLightRunner) and runner.lane_index[0] == "S.w.app"
+    assert 25.0 < runner.to_stop_line() <= 30.0
+    assert own_light(env.road, runner) == "red"
+    for _ in range(15):
+        env.road.vehicles = [runner]  # the runner alone: it does not stop at its red
+        env.step(np.array([0.0, 0.0]))
+    assert runner.to_stop_line() < 0.0
+
+
+def test_a_lead_brakes_and_an_obstacle_appears_ahead_of_the_ego() -> None:
+    env = _env([{"kind": "lead_brakes", "gap": 12.0, "at": 1.0, "brake_to": 0.0,
+                 "hold": 30.0, "speed": 8.0},
+                {"kind": "obstacle_ahead", "ahead": 35.0, "at": 2.0}])
+    leads = [v for v in env.road.vehicles if v is not env.ego]
+    assert len(leads) == 1 and leads[0].speed == 8.0
+    assert route_lead_gap(env.road, env.ego) == pytest.approx(12.0, abs=0.5)
+    def obstacles() -> list[Obstacle]:
+        return [o for o in env.road.objects if isinstance(o, Obstacle)
+                and not isinstance(o, StopLine)]
+
+    while not obstacles():
+        env.step(np.array([0.0, 0.0]))
+    (obstacle,) = obstacles()
+    forward = [np.cos(env.ego.heading), np.sin(env.ego.heading)]
+    ahead = float(np.dot(obstacle.position - env.ego.position, forward))
+    assert 35.0 < ahead < 45.0  # centre to centre: 35 m past the ego's bumper, two halves
+    for _ in range(10):  # 4 s: the lead has braked to a stop
+        env.step(np.array([0.0, 0.0]))
+    assert leads[0].speed < 0.5
