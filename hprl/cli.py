@@ -54,6 +54,9 @@ def demo(
     proofs: Annotated[Path, typer.Option(
         help="Folder of the proved program core and shield (hprl-verify it first)")] = Path(
         "proofs"),
+    allow_unproved: Annotated[bool, typer.Option(
+        "--allow-unproved", help="Run the core and shield text without a passing "
+                                 "certificate (labelled unproved)")] = False,
 ) -> None:
     """The main job on shipped defaults: spec, monitors, shield, example trace, campaign.
 
@@ -81,19 +84,24 @@ def demo(
     for line in render_text(spec, report):
         typer.echo(f"  {line}")
 
-    typer.echo(f"== 4. a short campaign ({', '.join(DEMO_SCENARIOS)}, {episodes} seeds): "
-               "the program P drives each mission with the shipped agents, behind the "
-               "proved shield of proofs/ and without it, the spec's monitors watching")
+    seeds = f"{episodes} seed{'s' if episodes != 1 else ''}"
+    shield = "the unproved text of the shield" if allow_unproved else (
+        f"the proved shield of {proofs}/")
+    typer.echo(f"== 4. a short campaign ({', '.join(DEMO_SCENARIOS)}, {seeds}): the program "
+               f"P drives each mission with the shipped agents, behind {shield} and without "
+               "it, the spec's monitors watching")
     rows = run_cli.campaign_rows(list(DEMO_SCENARIOS), episodes, run_cli.DEFAULT_FIRST_SEED,
                                  workers=2, algos=None, proofs=proofs,
-                                 allow_unproved=False, out=None, as_json=False)
+                                 allow_unproved=allow_unproved, out=None, as_json=False)
     shielded = [r for r in rows if r.shielded]
     bad = sum(sum(r.violations.values()) for r in shielded)
     acted = sum(sum(r.interventions.values()) for r in shielded)
     caught = sum(sum(r.violations.values()) for r in rows if not r.shielded)
+    verdict = ("NOT as proved" if bad else "as expected; the text ran unproved"
+               if allow_unproved else "as proved")
     typer.echo(f"== summary: the spec checked, its monitors and shield generated, the example "
                f"trace's red-light violation found (it is there on purpose); shielded runs: "
-               f"{bad} monitor violations ({'as proved' if bad == 0 else 'NOT as proved'}), "
+               f"{bad} monitor violations ({verdict}), "
                f"the shield changed {acted} controls; unshielded runs: {caught} violations "
                "caught by the monitors. `hprl run` runs the whole campaign.")
 
