@@ -19,6 +19,7 @@ from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -224,8 +225,8 @@ def write_outputs(out: Path, spec: Spec, results: Sequence[EpisodeResult],
     import pyarrow.parquet as pq
 
     out.mkdir(parents=True, exist_ok=True)
-    written = [_atomic(out / "results.json", json.dumps(
-        [{**r.as_dict(), "shield": shield} for r in rows], indent=1).encode())]
+    results_json = json.dumps([{**r.as_dict(), "shield": shield} for r in rows], indent=1)
+    written = [_replace(out / "results.json", lambda tmp: tmp.write_text(results_json))]
     columns = [*spec.observations, *spec.controls]
     for r in results:
         j = r.job
@@ -233,18 +234,20 @@ def write_outputs(out: Path, spec: Spec, results: Sequence[EpisodeResult],
             f"{j.algo}_{'shielded' if j.shielded else 'unshielded'}_{j.seed}.parquet")
         path.parent.mkdir(parents=True, exist_ok=True)
         table = pa.table({c: [row[c] for row in r.outcome.trace] for c in columns})
-        tmp = path.with_name(f".{path.name}.tmp")
-        pq.write_table(table, tmp)
-        tmp.replace(path)
-        written.append(path)
+        written.append(_replace(path, partial(pq.write_table, table)))
     written.append(_plot(out / "campaign.png", rows))
     return written
 
 
-def _atomic(path: Path, data: bytes) -> Path:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
+def _replace(path: Path, write: Callable[[Path], object]) -> Path:
+    """`write` a file beside `path` (same suffix, for writers that go by it), then move
+    it there: no half-written output is left as if complete."""
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    try:
+        write(tmp)
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 
@@ -271,8 +274,7 @@ def _plot(path: Path, rows: Sequence[Row]) -> Path:
     axes[1].set_xticks(range(len(names)), names, rotation=30, ha="right")
     axes[0].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    try:
+        return _replace(path, lambda tmp: fig.savefig(tmp, dpi=120))
+    finally:
+        plt.close(fig)

@@ -17,6 +17,7 @@ import json
 import sys
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 from hprl.codegen.monitor_module import module_name
 from hprl.ltl.errors import HprlError
@@ -38,42 +39,40 @@ def spec_stem(spec: Spec) -> str:
     return module_name(spec).removesuffix("_monitor")
 
 
-def _certified_bytes(path: Path, require_proof: bool) -> bytes:
-    """The file's bytes, read once; with `require_proof`, the bytes its passing
-    certificate names."""
+def _certified_bytes(path: Path, require_proof: bool) -> tuple[bytes, dict[str, Any]]:
+    """The file's bytes, read once, and (with `require_proof`) its passing certificate,
+    which names those bytes ({} without)."""
     try:
         data = path.read_bytes()
     except OSError as err:
         raise ProgramError(f"{path}: cannot read: {err.strerror or err}") from None
     if not require_proof:
-        return data
+        return data, {}
     from hprl.verify import certificate_path, certificate_problem
 
     if problem := certificate_problem(path):
         raise ProgramError(f"{path}: no passing proof: {problem}")
-    cert = json.loads(certificate_path(path).read_text())
+    cert: dict[str, Any] = json.loads(certificate_path(path).read_text())
     if cert.get("sha256") != hashlib.sha256(data).hexdigest():
         raise ProgramError(f"{path}: changed while it was checked; run again")
-    return data
+    return data, cert
 
 
 def load_core(proofs: Path, spec: Spec, require_proof: bool = True) -> ModuleType:
     """Run `proofs/program_core.py` with the contracts it was proved against, which must
     be the spec's generated contracts (`hprl-ltl compile --contracts`)."""
     core_path = proofs / CORE_FILE
-    core = _certified_bytes(core_path, require_proof)
+    core, certificate = _certified_bytes(core_path, require_proof)
     name = f"{spec_stem(spec)}_contracts"
     contracts_path = proofs / GENERATED / f"{name}.py"
-    contracts = _certified_bytes(contracts_path, require_proof)
+    contracts, _ = _certified_bytes(contracts_path, require_proof)
     expected = shield_files(spec, shield=False, contracts=True)[f"{name}.py"]
     if contracts.decode("utf-8") != expected:
         raise ProgramError(f"{contracts_path}: not the contracts {spec.file} generates "
                            f"(regenerate with `hprl-ltl compile {spec.file} --shield "
                            f"--contracts -o {proofs / GENERATED}`)")
     if require_proof:
-        from hprl.verify import certificate_path
-
-        imports = json.loads(certificate_path(core_path).read_text()).get("imports") or {}
+        imports = certificate.get("imports") or {}
         if imports.get(f"{GENERATED}/{name}.py") != hashlib.sha256(contracts).hexdigest():
             raise ProgramError(f"{core_path}: its proof is not over {contracts_path}")
     package = ModuleType(GENERATED)

@@ -108,7 +108,7 @@ class Program:
             name = tasks[k]
             lane_change = name in LANE_CHANGES
             signals = perceive(env.goal_lane if lane_change and triggered else None)
-            seen = {key: signals[key] for key in self.spec.observations}
+            seen = self._observed(signals)
             proposal = as_control(self.policies[name](env, obs))
             st, o = self.watch.state, self.watch.observation(seen)
             c = self.watch.module.Control(proposal.throttle, proposal.brake, proposal.steer)
@@ -116,8 +116,7 @@ class Program:
                 mode = core.junction_step(mode, self._at_line(env), st, o, c)
                 proposed = EMERGENCY_STOP if core.holds(mode) else proposal
             elif lane_change and not triggered:
-                prospective = self.watch.observation(
-                    {key: perceive(env.goal_lane)[key] for key in self.spec.observations})
+                prospective = self.watch.observation(self._observed(perceive(env.goal_lane)))
                 triggered = bool(core.may_change_lane(planned, blocked, st, prospective, c))
                 proposed = proposal if triggered else EMERGENCY_STOP
             elif env.sets.to_program is not None and env.program_takes_over():
@@ -170,6 +169,11 @@ class Program:
         out.red_light_crossings = crossings + int(env.red_light_crossings)
         out.time = out.steps / policy_hz
         return out
+
+    def _observed(self, signals: Mapping[str, Any]) -> dict[str, Any]:
+        """The spec's observations among the perceived signals (they also hold the
+        controls the ego last executed)."""
+        return {key: signals[key] for key in self.spec.observations}
 
     @staticmethod
     def _blocked(signals: Mapping[str, Any]) -> bool:
