@@ -8,8 +8,6 @@ them so `--help` stays fast.
 
 from __future__ import annotations
 
-import dataclasses
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -17,7 +15,6 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from hprl.agents import cli as agents_cli
-from hprl.ltl.spec import Spec
 from hprl.nagini_env import NaginiInstall, find_python
 
 from . import run_cli
@@ -30,7 +27,7 @@ from .ltl_cli import state_limit as _state_limit
 from .ltl_cli import write_module as _write_module
 
 if TYPE_CHECKING:
-    from hprl.verify import Report
+    from hprl.verify.checks import BmcCheck
     from hprl.verify_report import Case
 
 # ---------------------------------------------------------------------------------------
@@ -189,6 +186,7 @@ def verify(
     """
     from hprl.nagini_env import VerifySetupError, default_venv, existing, provisioned
     from hprl.verify import ModuleResult, run
+    from hprl.verify.checks import bmc_checks, generated_shields
     from hprl.verify_report import json_lines, progress_lines, summary_line, write_junit
 
     def say(line: str) -> None:
@@ -230,17 +228,20 @@ def verify(
     typer.echo(summary_line(report), err=as_json)
     extra: list[Case] = []
     ok = report.ok
-    shields = _shields(report, checked=bmc is not None or mutants)
-    if bmc is not None:  # an independent check: proved or not
-        extra += _bmc_shields(shields, specs, spec is not None, bmc, as_json)
-    if mutants:
-        if not report.ok:
+    try:
+        shields = generated_shields([r.path for r in report.results],
+                                    checked=bmc is not None or mutants)
+        if bmc is not None:  # an independent check: proved or not
+            extra += _show_bmc(bmc_checks(shields, specs, spec is not None, bmc), as_json)
+        if mutants and not report.ok:
             say("hprl-verify: mutants skipped: the modules themselves are not all proved")
-        else:
+        elif mutants:
             cases = _mutant_shields(shields, install, cache_dir=cache_dir, jobs=jobs,
                                     timeout=timeout, limit=mutant_limit, as_json=as_json)
             ok = ok and bool(cases)
             extra += cases
+    except VerifySetupError as err:
+        raise _fail(str(err)) from None
     if junit is not None:
         write_junit(report, junit, extra)
     raise typer.Exit(0 if ok and all(c.failure is None for c in extra) else 1)
@@ -259,111 +260,37 @@ def _stop_warm(nagini: Path | None) -> None:
                                   else "no warm verifier was running"), err=True)
 
 
-def _shields(report: Report, checked: bool) -> list[Path]:
-    """The generated shields among the report's modules; with `checked` (for --bmc and
-    --mutants, which read their methods) one of an earlier generator's shape is exit 2."""
-    from hprl.mutants import is_generated_shield, outdated
-
-    sources = {Path(r.path): Path(r.path).read_text(encoding="utf-8") for r in report.results}
-    shields = [path for path, text in sources.items() if is_generated_shield(text)]
-    for path in shields if checked else []:
-        problem = outdated(sources[path])
-        if problem is not None:
-            raise _fail(f"{path}: error: a shield of an earlier hprl-ltl ({problem}): "
-                        "regenerate it with `hprl-ltl compile --shield`")
-    return shields
-
-
 def _mutant_shields(shields: list[Path], install: Callable[[], NaginiInstall], *,
                     cache_dir: Path | None, jobs: int, timeout: float, limit: int | None,
                     as_json: bool) -> list[Case]:
     """`--mutants` on each shield: a line (and with `as_json` a JSON line) per mutant as
     it finishes, then the kill rate; a case per mutant (none: no mutant was made)."""
     from hprl.mutants import Outcome, run_mutants
-    from hprl.nagini_env import VerifySetupError
-    from hprl.verify_report import mutant_case, mutant_line
+    from hprl.verify_report import mutant_case, mutant_json, mutant_line, mutants_line
 
     def progress(outcome: Outcome, done: int, total: int) -> None:
         typer.echo(mutant_line(outcome, done, total), err=as_json)
         if as_json:
-            typer.echo(json.dumps({"mutant": dataclasses.asdict(outcome.mutant) | {
-                "source": None}, "original": outcome.original, "status": outcome.status.value,
-                "killed": outcome.killed, "killed_by": outcome.killed_by}))
+            typer.echo(mutant_json(outcome))
 
-    try:
-        outcomes = run_mutants(shields, install, cache_dir=cache_dir, jobs=jobs,
-                               timeout=timeout, limit=limit, progress=progress,
-                               echo=lambda line: typer.echo(line, err=True))
-    except VerifySetupError as err:
-        raise _fail(str(err)) from None
-    killed = sum(o.killed for o in outcomes)
-    rate = f"{100 * killed / len(outcomes):.0f}%" if outcomes else "no mutants"
-    typer.echo(f"hprl-verify: mutants: {killed} of {len(outcomes)} killed ({rate})",
-               err=as_json)
+    outcomes = run_mutants(shields, install, cache_dir=cache_dir, jobs=jobs, timeout=timeout,
+                           limit=limit, progress=progress,
+                           echo=lambda line: typer.echo(line, err=True))
+    typer.echo(mutants_line(outcomes), err=as_json)
     return [mutant_case(o) for o in outcomes]
 
 
-def _bmc_shields(shields: list[Path], given: list[tuple[Path, Spec]], explicit: bool, k: int,
-                 as_json: bool) -> list[Case]:
-    """`--bmc K` on each generated shield, with the spec its header names by sha256, and
-    on each `--spec` no shield can enforce (synthesis's forcing play); a case per check,
-    failed where it finds a counterexample."""
-    from hprl.shield import ShieldError, solve
-    from hprl.shield.bmc import bmc
-    from hprl.shield.game import Game
-    from hprl.verify_report import Case
+def _show_bmc(checks: list[BmcCheck], as_json: bool) -> list[Case]:
+    """Each `--bmc` check's lines (and with `as_json` its JSON line); a case per check."""
+    from hprl.verify_report import bmc_case, bmc_json, bmc_lines
 
-    specs = {loaded.sha256: loaded for _, loaded in given}
-    games: dict[str, Game | ShieldError] = {}  # by sha256: each spec solved at most once
-
-    def game_of(loaded: Spec) -> Game | ShieldError:
-        if loaded.sha256 not in games:
-            try:
-                games[loaded.sha256] = solve(loaded)
-            except ShieldError as err:
-                games[loaded.sha256] = err
-        return games[loaded.sha256]
-
-    cases = []
-    for file, loaded in given if explicit else []:
-        refusal = game_of(loaded)
-        if isinstance(refusal, ShieldError):  # no shield can enforce it: the forcing play
-            why = str(refusal).removeprefix(f"{loaded.file}: ")  # the path is said once
-            cases.append(Case(str(file), "bmc: enforceable", f"COUNTEREXAMPLE: {why}"))
-            typer.echo(f"{file}: bmc: COUNTEREXAMPLE: {why}", err=as_json)
-    for path in shields:
-        source = path.read_text(encoding="utf-8")
-        match = next((s for sha, s in specs.items() if f"sha256 {sha}" in source), None)
-        if match is None:
-            raise _fail(f"{path}: error: --bmc needs the spec it was generated from "
-                        "(pass it with --spec)")
-        game = game_of(match)
-        try:
-            if isinstance(game, ShieldError):
-                raise game
-            cex = bmc(match, game.properties, source, k)
-        except ShieldError as err:
-            raise _fail(str(err)) from None
-        if as_json:
-            typer.echo(json.dumps({"bmc": str(path), "k": k, "counterexample":
-                                   None if cex is None else dataclasses.asdict(cex)}))
-        name = f"bmc {k} steps"
-        if cex is None:
-            cases.append(Case(str(path), name))
-            typer.echo(f"{path}: bmc: no violation of {', '.join(game.properties)} within "
-                       f"{k} steps (z3)", err=as_json)
-            continue
-        found = f"COUNTEREXAMPLE: {cex.property} violated at step {len(cex.steps)}"
-        cases.append(Case(str(path), name, found))
-        typer.echo(f"{path}: bmc: {found}", err=as_json)
-        for i, ((obs, ctrl), sent) in enumerate(zip(cex.steps, cex.sent, strict=True), 1):
-            typer.echo(f"  step {i}: observe {_values(obs)}; propose {_values(ctrl)}; "
-                       f"sent {_values(sent)}", err=as_json)
-    return cases
-
-
-def _values(values: dict[str, object]) -> str:
-    return ", ".join(f"{n}={v}" for n, v in values.items())
+    for check in checks:
+        line = bmc_json(check)
+        if as_json and line is not None:
+            typer.echo(line)
+        for text in bmc_lines(check):
+            typer.echo(text, err=as_json)
+    return [bmc_case(c) for c in checks]
 
 
 def verify_main() -> None:

@@ -160,6 +160,7 @@ def _converse(lines: Iterable[str], send: Callable[[dict[str, Any]], None],
         if request.get("stop"):
             return True
         if request.get("end"):
+            sys.stderr.write(f"a client sent {len(pending)} request(s)\n")
             break
         tokens.append(f"{conversation}:{request['id']}")
         pending.append(pool.submit(answer, request, tokens[-1]))

@@ -1,7 +1,9 @@
-"""How `hprl-verify` shows a run: a progress line per module, JSON lines, JUnit XML."""
+"""How `hprl-verify` shows a run: a progress line per module, JSON lines, JUnit XML, and
+the lines of its mutants and BMC checks."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from collections.abc import Sequence
@@ -11,6 +13,7 @@ from xml.etree import ElementTree as ET
 
 from hprl.mutants import Outcome
 from hprl.verify import ModuleResult, Report, Status
+from hprl.verify.checks import BmcCheck
 
 
 def progress_lines(result: ModuleResult, done: int, total: int) -> list[str]:
@@ -66,6 +69,60 @@ def mutant_line(outcome: Outcome, done: int, total: int) -> str:
 def mutant_case(outcome: Outcome) -> Case:
     return Case(outcome.original, mutant_name(outcome),
                 None if outcome.killed else mutant_verdict(outcome))
+
+
+def mutant_json(outcome: Outcome) -> str:
+    """One JSON line per mutant (its source left out: it is the original but one edit)."""
+    return json.dumps({"mutant": dataclasses.asdict(outcome.mutant) | {"source": None},
+                       "original": outcome.original, "status": outcome.status.value,
+                       "killed": outcome.killed, "killed_by": outcome.killed_by})
+
+
+def mutants_line(outcomes: Sequence[Outcome]) -> str:
+    """The kill rate: `hprl-verify: mutants: K of N killed (R%)`."""
+    killed = sum(o.killed for o in outcomes)
+    rate = f"{100 * killed / len(outcomes):.0f}%" if outcomes else "no mutants"
+    return f"hprl-verify: mutants: {killed} of {len(outcomes)} killed ({rate})"
+
+
+def bmc_case(check: BmcCheck) -> Case:
+    if check.refusal is not None:
+        return Case(check.path, "bmc: enforceable", f"COUNTEREXAMPLE: {check.refusal}")
+    return Case(check.path, f"bmc {check.k} steps", _bmc_found(check))
+
+
+def bmc_lines(check: BmcCheck) -> list[str]:
+    """`<shield>: bmc: no violation of ... within K steps (z3)`, or the counterexample:
+    what was observed, proposed and sent at each step up to the violation."""
+    found, cex = _bmc_found(check), check.counterexample
+    if found is None:
+        return [f"{check.path}: bmc: no violation of {', '.join(check.properties)} within "
+                f"{check.k} steps (z3)"]
+    steps = [] if cex is None else [
+        f"  step {i}: observe {_values(obs)}; propose {_values(ctrl)}; sent {_values(sent)}"
+        for i, ((obs, ctrl), sent) in enumerate(zip(cex.steps, cex.sent, strict=True), 1)]
+    return [f"{check.path}: bmc: {found}", *steps]
+
+
+def bmc_json(check: BmcCheck) -> str | None:
+    """A shield's check as one JSON line (a refused spec has none: no shield to check)."""
+    if check.refusal is not None:
+        return None
+    cex = check.counterexample
+    return json.dumps({"bmc": check.path, "k": check.k,
+                       "counterexample": None if cex is None else dataclasses.asdict(cex)})
+
+
+def _bmc_found(check: BmcCheck) -> str | None:
+    if check.refusal is not None:
+        return f"COUNTEREXAMPLE: {check.refusal}"
+    cex = check.counterexample
+    return None if cex is None else (f"COUNTEREXAMPLE: {cex.property} violated at step "
+                                     f"{len(cex.steps)}")
+
+
+def _values(values: dict[str, object]) -> str:
+    return ", ".join(f"{n}={v}" for n, v in values.items())
 
 
 def summary_line(report: Report) -> str:

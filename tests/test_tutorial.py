@@ -1,7 +1,7 @@
-"""docs/tutorial.md as a new user follows it: every file it shows is written, every command
-it shows is run in order, in a fresh folder, and prints what the page says (`...` stands
-for any text: timings) with the exit status it says (`# exit N`, else 0). The proof step
-runs real Nagini, cold (its own cache)."""
+"""docs/tutorial.md and docs/verify.md's quick start as a new user follows them: every file
+a page shows is written, every command it shows is run in order, in a fresh folder, and
+prints what the page says (`...` stands for any text: timings) with the exit status it says
+(`# exit N`, else 0). The proof steps run real Nagini, cold (their own cache)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "tutorial.md"
+import pytest
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
 FENCE = re.compile(r"^```(\w+)(?: file=(\S+))?\n(.*?)^```$", re.MULTILINE | re.DOTALL)
 
 
@@ -33,16 +35,20 @@ def matches(expected: str, got: str) -> bool:
     return re.fullmatch(pattern, got, re.DOTALL) is not None
 
 
-def test_the_tutorial_runs_as_written(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("page", "files", "commands"), [
+    ("tutorial.md", ["thermostat.ltl", "trace.csv", "shield_demo.py"], 7),
+    ("verify.md", ["brake.py"], 6),
+])
+def test_the_page_runs_as_written(page: str, files: list[str], commands: int,
+                                  tmp_path: Path) -> None:
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
            "HPRL_VERIFY_CACHE": str(tmp_path / "cache"), "TMPDIR": str(tmp_path / "tmp")}
     (tmp_path / "tmp").mkdir()
     work = tmp_path / "work"
     work.mkdir()
-    done = steps(TUTORIAL.read_text(encoding="utf-8"))
-    assert [s[1] for s in done if s[0] == "file"] == ["thermostat.ltl", "trace.csv",
-                                                       "shield_demo.py"]
-    assert sum(s[0] == "run" for s in done) == 7
+    done = steps((DOCS / page).read_text(encoding="utf-8"))
+    assert [s[1] for s in done if s[0] == "file"] == files
+    assert sum(s[0] == "run" for s in done) == commands
     for kind, what, content in done:
         if kind == "file":
             (work / what).write_text(content, encoding="utf-8")

@@ -312,7 +312,7 @@ def test_a_changed_server_never_answers_for_the_new_one(tmp_path: Path,
                                                          monkeypatch: pytest.MonkeyPatch) -> None:
     """The warm socket is keyed by the server's code: a verifier kept warm by an older
     hprl is not asked to verify for a newer one (it would ignore what it does not know)."""
-    import hprl.verify as verify
+    import hprl.verify.verifier as verify
 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     install = NaginiInstall(Path(sys.executable), "1.3.1")

@@ -394,3 +394,46 @@ def test_the_cached_count_is_of_cached_results(tmp_path: Path, env: dict[str, st
     run.terminate()
     run.communicate(timeout=60)
     assert line.startswith("hprl-verify: starting Nagini 1.3.1 for 1 module(s) (0 cached"), line
+
+
+def _wait_for(log: Path, text: str, seconds: float) -> str:
+    """The log once it holds `text` (or at the deadline)."""
+    deadline = time.monotonic() + seconds
+    while text not in (got := log.read_text() if log.exists() else "") and \
+            time.monotonic() < deadline:
+        time.sleep(0.1)
+    return got
+
+
+def test_a_warm_verifier_drops_the_requests_of_a_client_that_left(
+        tmp_path: Path, env: dict[str, str]) -> None:
+    """A client killed once a warm verifier (`--jobs 1`) has its three modules: the one
+    running is cancelled, the two queued are dropped (never started), and the verifier
+    then serves the next run."""
+    first, many, cache = tmp_path / "first", tmp_path / "many", tmp_path / "cache"
+    first.mkdir()
+    many.mkdir()
+    shutil.copy(DATA / "limits.py", first)
+    control = (DATA / "control.py").read_text()
+    for k in range(3):  # the same obligations, three modules to verify
+        (many / f"control_{k}.py").write_text(control.replace("5.0", f"{k + 1}.5"))
+    shutil.copy(DATA / "limits.py", many)
+    warm = ("--jobs", "1", "--cache-dir", str(cache), "--keep-warm", "300")
+    log = cache / "nagini-server.log"
+    try:
+        out = hprl_verify(str(first), *warm, env=env)  # starts the warm verifier
+        assert out.returncode == 0, out.stderr
+        client = spawn(str(many), *warm, env=env)
+        got = _wait_for(log, "a client sent 3 request(s)", 120)
+        assert "a client sent 3 request(s)" in got, got
+        client.send_signal(signal.SIGTERM)
+        client.communicate(timeout=60)
+        got = _wait_for(log, "a client left:", 60)
+        assert "a client left: 2 queued request(s) dropped, the running ones cancelled" in \
+            got, got
+        (first / "control.py").write_text(control)
+        after = hprl_verify(str(first), "--json", *warm, env=env)
+        assert after.returncode == 0, after.stderr
+        assert json.loads(after.stdout.splitlines()[-1])["summary"]["verifier_warm"]
+    finally:
+        hprl_verify("--stop-warm", env=env)
