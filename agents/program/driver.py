@@ -94,9 +94,11 @@ class Program:
         self.policies, self.shielded, self.record = policies, shielded, record
 
     def run(self, env: TownOptionEnv, obs: np.ndarray, mission: Mission, seed: int,
-            max_time: float = MAX_TIME) -> Outcome:
+            max_time: float = MAX_TIME,
+            observe: Callable[[TownOptionEnv], object] | None = None) -> Outcome:
         """Drive `mission` from `env` (reset at the mission's start, its first option),
-        for at most `max_time` s of world time."""
+        for at most `max_time` s of world time; `observe` sees the option env in force
+        after each policy step (the world the next option takes over: `Film` renders it)."""
         out, core, tasks = Outcome(), self.core, mission.tasks
         self.watch.reset()
         monitor = SpecMonitor(self.spec)
@@ -135,6 +137,8 @@ class Program:
             out.shield_seconds += time.perf_counter() - started
             before = env.ego.position.copy()
             obs, _, _, _, info = env.step(sent)
+            if observe is not None:
+                observe(env)
             out.distance += float(np.linalg.norm(env.ego.position - before))
             verdicts = monitor.step({**seen, "throttle": sent.throttle, "brake": sent.brake,
                                      "steer": sent.steer})
