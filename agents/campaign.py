@@ -5,8 +5,9 @@ An episode is one mission of a scenario (`scenarios.py`) driven by the program P
 (`program.driver.Program`) with one algorithm's six option models. Shielded and
 unshielded runs of a seed start from the same world. The spec's monitors watch every
 step of both, so a shielded run's verdicts check the shield, and an unshielded run's
-show what it let through. Episodes are independent: `workers` processes share them out
-and the results do not depend on how many there are.
+show what it let through. Episodes are independent: a backend (`backends.py`: this
+machine's processes or a Ray cluster) runs them, and the results do not depend on which
+or on how many workers it has.
 """
 
 from __future__ import annotations
@@ -16,8 +17,7 @@ import json
 import time
 import warnings
 from collections import Counter
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Collection, Iterable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from functools import partial
 from pathlib import Path
@@ -25,7 +25,9 @@ from typing import Any
 
 import numpy as np
 
+from hprl.agents.backends import Backend, local
 from hprl.agents.catalog import ALGO_NAMES, TOWN_NAMES
+from hprl.agents.film import Film
 from hprl.agents.program.core import load_core, load_shield
 from hprl.agents.program.driver import Outcome, Program
 from hprl.agents.program.mission import Mission, plan
@@ -58,7 +60,8 @@ class EpisodeResult:
     job: Job
     outcome: Outcome
     succeeded: bool  # the goal reached (no collision, on the road)
-    wall: float  # s of CPU time the episode took (program, agents, world)
+    wall: float  # s of CPU time the episode took (program, agents, world; not filming)
+    gif: bytes | None = None  # the episode filmed (`film.Film`), when asked
 
 
 _CACHE: dict[tuple[Setup, str], tuple[Spec, Callable[[bool], Program]]] = {}
@@ -100,8 +103,10 @@ def start(scn: Scenario, seed: int) -> tuple[TownDriveStraight, np.ndarray, Miss
     return env, obs, plan(env.road.planner, entry, goal, scn.via, env.ego.leg)
 
 
-def run_episode(setup: Setup, job: Job, record: bool = False) -> EpisodeResult:
-    """One seeded mission of `job.scenario` (the same world for both shield settings)."""
+def run_episode(setup: Setup, job: Job, record: bool = False,
+                film: bool = False) -> EpisodeResult:
+    """One seeded mission of `job.scenario` (the same world for both shield settings),
+    with its trace if `record` and its GIF if `film`."""
     import torch
 
     torch.set_num_threads(1)
@@ -111,11 +116,13 @@ def run_episode(setup: Setup, job: Job, record: bool = False) -> EpisodeResult:
     _, make = prepare(setup, job.algo)
     program = make(job.shielded)
     program.record = record
+    camera = Film() if film else None
     started = time.process_time()
     env, obs, mission = start(scn, job.seed)
-    out = program.run(env, obs, mission, job.seed)
+    out = program.run(env, obs, mission, job.seed, observe=camera)
     env.close()
-    return EpisodeResult(job, out, out.success, time.process_time() - started)
+    wall = time.process_time() - started - (camera.seconds if camera else 0.0)
+    return EpisodeResult(job, out, out.success, wall, camera.gif() if camera else None)
 
 
 @dataclass
@@ -176,27 +183,34 @@ def jobs(scenarios: Sequence[str], seeds: int, first_seed: int,
             itertools.product(scenarios, algos, (True, False), range(seeds))]
 
 
-def run(setup: Setup, todo: Sequence[Job], workers: int = 1,
-        progress: Callable[[EpisodeResult], None] | None = None,
-        record: bool = False) -> list[EpisodeResult]:
-    """Every job's episode (with its trace if `record`), in job order; `progress` is
-    called as each one finishes."""
-    results: list[EpisodeResult] = []
-    if workers <= 1:
-        done: Iterable[EpisodeResult] = (run_episode(setup, job, record) for job in todo)
-        pool = None
-    else:
-        pool = ProcessPoolExecutor(max_workers=workers)
-        done = pool.map(run_episode, itertools.repeat(setup), todo, itertools.repeat(record))
-    try:
-        for result in done:
-            results.append(result)
-            if progress:
-                progress(result)
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
-    return results
+def filmed(todo: Sequence[Job]) -> set[Job]:
+    """The episode per scenario that `write_outputs` keeps a GIF of: its first shielded
+    job (the first algo's, the first seed's)."""
+    first: dict[str, Job] = {}
+    for job in todo:
+        if job.shielded:
+            first.setdefault(job.scenario, job)
+    return set(first.values())
+
+
+def run(setup: Setup, todo: Sequence[Job], backend: Backend | None = None,
+        progress: Callable[[EpisodeResult], None] | None = None, record: bool = False,
+        film: Collection[Job] = ()) -> list[EpisodeResult]:
+    """Every job's episode on `backend` (default: this process), in job order, with its
+    trace if `record` and a GIF for the jobs in `film`; `progress` is called as each one
+    finishes."""
+    done: dict[int, EpisodeResult] = {}
+    for i, result in (backend or local())(partial(_episode, setup, record, frozenset(film)),
+                                          todo):
+        done[i] = result
+        if progress:
+            progress(result)
+    return [done[i] for i in range(len(todo))]  # a job the backend lost: KeyError
+
+
+def _episode(setup: Setup, record: bool, film: frozenset[Job], job: Job) -> EpisodeResult:
+    """`run_episode` as a backend's task (picklable: a module function)."""
+    return run_episode(setup, job, record, job in film)
 
 
 def render(rows: Sequence[Row], shield: str) -> list[str]:
@@ -220,7 +234,8 @@ def render(rows: Sequence[Row], shield: str) -> list[str]:
 def write_outputs(out: Path, spec: Spec, results: Sequence[EpisodeResult],
                   rows: Sequence[Row], shield: str) -> list[Path]:
     """results.json, a Parquet trace per episode (the spec's signals and the controls
-    sent, one row per policy step: `hprl-ltl monitor` reads it) and campaign.png."""
+    sent, one row per policy step: `hprl-ltl monitor` reads it), a GIF per filmed
+    episode and campaign.png."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -230,11 +245,15 @@ def write_outputs(out: Path, spec: Spec, results: Sequence[EpisodeResult],
     columns = [*spec.observations, *spec.controls]
     for r in results:
         j = r.job
-        path = out / "traces" / j.scenario / (
-            f"{j.algo}_{'shielded' if j.shielded else 'unshielded'}_{j.seed}.parquet")
+        name = f"{j.algo}_{'shielded' if j.shielded else 'unshielded'}_{j.seed}"
+        path = out / "traces" / j.scenario / f"{name}.parquet"
         path.parent.mkdir(parents=True, exist_ok=True)
         table = pa.table({c: [row[c] for row in r.outcome.trace] for c in columns})
         written.append(_replace(path, partial(pq.write_table, table)))
+        if r.gif is not None:
+            path = out / "gifs" / j.scenario / f"{name}.gif"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            written.append(_replace(path, partial(Path.write_bytes, data=r.gif)))
     written.append(_plot(out / "campaign.png", rows))
     return written
 

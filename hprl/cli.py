@@ -64,6 +64,7 @@ def demo(
     shipped example trace, then runs a short campaign of the program P with the shipped
     agents behind the proved shield (`hprl-verify proofs/` first: `make demo` does).
     """
+    from hprl.agents import backends
     from hprl.monitors.trace import TraceError, check_trace, render_text
 
     spec_path = default_spec_path()
@@ -91,7 +92,7 @@ def demo(
                f"P drives each mission with the shipped agents, behind {shield} and without "
                "it, the spec's monitors watching")
     rows = run_cli.campaign_rows(list(DEMO_SCENARIOS), episodes, run_cli.DEFAULT_FIRST_SEED,
-                                 workers=2, algos=None, proofs=proofs,
+                                 backends.local(workers=2), algos=None, proofs=proofs,
                                  allow_unproved=allow_unproved, out=None, as_json=False)
     shielded = [r for r in rows if r.shielded]
     bad = sum(sum(r.violations.values()) for r in shielded)

@@ -16,6 +16,7 @@ from .ltl_cli import fail as _fail
 from .ltl_cli import load_spec_or_exit
 
 if TYPE_CHECKING:
+    from hprl.agents.backends import Backend
     from hprl.agents.campaign import EpisodeResult, Job, Row, Setup
 
 #: Episodes per scenario × algo × shield setting by default: the whole campaign in a few
@@ -35,14 +36,19 @@ def run(
     first_seed: Annotated[int, typer.Option(help="Seed of the first episode")] =
         DEFAULT_FIRST_SEED,
     workers: Annotated[int, typer.Option(min=1, help="Processes that share the "
-                                                     "episodes")] = 2,
+                                                     "episodes (the local backend)")] = 2,
+    backend: Annotated[str, typer.Option(
+        help="local (this machine's processes) or ray (a Ray task per episode)")] = "local",
+    ray_address: Annotated[str | None, typer.Option(
+        help="The Ray cluster to run on (ray.init's address, e.g. auto or "
+             "ray://HOST:10001; default: a local one started for the run)")] = None,
     algo: Annotated[list[str] | None, typer.Option(
         help="dqn or ddpg (repeatable; default both)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON list of rows "
                                           "(scenario × algo × shielded)")] = False,
     out: Annotated[Path | None, typer.Option(
         help="Write results.json, a Parquet trace per episode (readable by hprl-ltl "
-             "monitor) and campaign.png here")] = None,
+             "monitor), a GIF of one episode per scenario and campaign.png here")] = None,
     proofs: Annotated[Path, typer.Option(
         help="Folder of the proved program core and generated shield")] = Path("proofs"),
     allow_unproved: Annotated[bool, typer.Option(
@@ -73,11 +79,28 @@ def run(
         raise _fail(f"unknown algo {unknown[0]!r}; expected 'dqn' or 'ddpg'")
     if problem := seed_problem(first_seed, seeds):
         raise _fail(f"--first-seed: {problem}")
-    campaign_rows(list(names), seeds, first_seed, workers, algos, proofs, allow_unproved, out,
-                  as_json, vehicles)
+    campaign_rows(list(names), seeds, first_seed, _backend(backend, workers, ray_address),
+                  algos, proofs, allow_unproved, out, as_json, vehicles)
 
 
-def campaign_rows(names: list[str], seeds: int, first_seed: int, workers: int,
+def _backend(name: str, workers: int, ray_address: str | None) -> Backend:
+    """`--backend`'s, or a one-line error (exit 2): an unknown name, an address without
+    ray, ray not installed."""
+    from hprl.agents import backends
+
+    if name == "local" and ray_address is None:
+        return backends.local(workers)
+    if name == "local":
+        raise _fail("--ray-address goes with --backend ray")
+    if name != "ray":
+        raise _fail(f"unknown backend {name!r}; expected 'local' or 'ray'")
+    try:
+        return backends.ray_cluster(ray_address)
+    except ModuleNotFoundError as err:
+        raise _fail(f"--backend ray needs Ray ({err}): pip install ray") from None
+
+
+def campaign_rows(names: list[str], seeds: int, first_seed: int, backend: Backend,
                   algos: list[str] | None, proofs: Path, allow_unproved: bool,
                   out: Path | None, as_json: bool, vehicles: int | None = None) -> list[Row]:
     """Check what the campaign needs (one-line errors, exit 2), run it, print its table
@@ -108,7 +131,8 @@ def campaign_rows(names: list[str], seeds: int, first_seed: int, workers: int,
     except ModelError as err:
         raise _fail(str(err)) from None
     todo = campaign.jobs(names, seeds, first_seed, algos)
-    results = _run_with_progress(setup, todo, workers, record=out is not None)
+    film = campaign.filmed(todo) if out is not None else set()
+    results = _run_with_progress(setup, todo, backend, record=out is not None, film=film)
     rows = campaign.summarise(results)
     label = "unproved" if allow_unproved else "proved"
     if as_json:
@@ -122,14 +146,16 @@ def campaign_rows(names: list[str], seeds: int, first_seed: int, workers: int,
         except OSError as err:
             raise _fail(f"cannot write {err.filename or out}: {err.strerror or err}") from None
         traces = sum(p.suffix == ".parquet" for p in written)
+        gifs = sum(p.suffix == ".gif" for p in written)
         typer.echo(f"wrote {out}/results.json, {traces} traces under {out}/traces/ (check one "
-                   f"with `hprl-ltl monitor {spec_path} TRACE`) and {out}/campaign.png",
+                   f"with `hprl-ltl monitor {spec_path} TRACE`), {gifs} "
+                   f"GIF{'s' * (gifs != 1)} under {out}/gifs/ and {out}/campaign.png",
                    err=as_json)
     return rows
 
 
-def _run_with_progress(setup: Setup, todo: list[Job], workers: int,
-                       record: bool) -> list[EpisodeResult]:
+def _run_with_progress(setup: Setup, todo: list[Job], backend: Backend, record: bool,
+                       film: set[Job]) -> list[EpisodeResult]:
     """The campaign's episodes behind a progress bar on stderr."""
     from rich.console import Console
     from rich.progress import Progress
@@ -138,4 +164,5 @@ def _run_with_progress(setup: Setup, todo: list[Job], workers: int,
 
     with Progress(transient=True, console=Console(stderr=True)) as bar:
         task = bar.add_task("episodes", total=len(todo))
-        return campaign.run(setup, todo, workers, lambda _: bar.advance(task), record=record)
+        return campaign.run(setup, todo, backend, lambda _: bar.advance(task), record,
+                            film)

@@ -16,7 +16,7 @@ from types import ModuleType
 import numpy as np
 import pytest
 
-from hprl.agents import campaign
+from hprl.agents import backends, campaign
 from hprl.agents.program.core import ProgramError, load_core
 from hprl.agents.program.mission import JUNCTION_OPTIONS, plan
 from hprl.agents.scenarios import BOUNDARY, SCENARIOS
@@ -104,7 +104,7 @@ def test_shielded_runs_never_violate_the_spec_and_traces_recheck_alike(
     unshielded, the spec's own monitors catch what the program alone let through. The
     Parquet traces give `check_trace` the online verdicts."""
     todo = campaign.jobs(["red_light_runner", "right_turn_yield"], 2, 40_000, ["dqn"])
-    results = campaign.run(SETUP, todo, workers=2, record=True)
+    results = campaign.run(SETUP, todo, backends.local(2), record=True)
     shielded = [r for r in results if r.job.shielded]
     assert all(not r.outcome.violations for r in shielded), [
         (r.job, r.outcome.violations) for r in shielded]
@@ -121,7 +121,7 @@ def test_shielded_runs_never_violate_the_spec_and_traces_recheck_alike(
     assert json.loads((tmp_path / "results.json").read_text())[0]["scenario"] == (
         "red_light_runner")
     # the same seeds in one process: the same episodes
-    again = campaign.run(SETUP, todo[:2], workers=1)
+    again = campaign.run(SETUP, todo[:2], backends.local(1))
     assert [r.outcome.steps for r in again] == [r.outcome.steps for r in results[:2]]
 
 
@@ -144,7 +144,9 @@ def test_hprl_run_refuses_what_it_cannot_run(tmp_path: Path) -> None:
                           (["--algo", "ppo"], "unknown algo 'ppo'"),
                           (["--proofs", str(unproved)], "no passing proof"),
                           (["--proofs", str(tmp_path / "none")], "cannot read"),
-                          (["--first-seed", "-1"], "out of range")):
+                          (["--first-seed", "-1"], "out of range"),
+                          (["--backend", "dask"], "unknown backend 'dask'"),
+                          (["--ray-address", "auto"], "--ray-address goes with --backend ray")):
         out = run(*args)
         assert out.returncode == 2, (args, out.stderr)
         assert message in out.stderr and "Traceback" not in out.stderr, out.stderr
