@@ -19,7 +19,7 @@ from hprl.agents.town.option_envs.base import TownOptionEnv
 #: policy steps between frames (0.6 s of world time at the town's 5 Hz)
 STRIDE = 3
 #: frames kept at most: past it every second one is dropped and the stride doubles, so the
-#: longest mission (240 s) stays at about 200 KB like a 2-minute one
+#: longest mission (240 s) has at most 200 frames (a 200 s route in traffic: about 200 KB)
 MAX_FRAMES = 200
 #: the env's screen (800 × 600) over this: 400 × 300 frames
 REDUCE = 2
