@@ -146,6 +146,9 @@ class Row:
     steps: int = 0
     ms_per_step: float = 0.0  # CPU ms per policy step
     shield_share: float = 0.0  # part of the step time spent in the shield's step
+    #: shielded rows: the shield's ms per step less the pass-through's (the unshielded
+    #: twin's watch, which only moves the monitors), as a part of the step time
+    overhead: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -173,7 +176,20 @@ def summarise(results: Iterable[EpisodeResult]) -> list[Row]:
             float(np.mean(goals)) if goals else None, steps,
             1000 * wall / max(steps, 1),
             sum(o.shield_seconds for o in outs) / wall if wall else 0.0))
-    return rows
+    return _with_overhead(rows)
+
+
+def _with_overhead(rows: list[Row]) -> list[Row]:
+    """Each shielded row's overhead against its unshielded twin of the same run: what the
+    shield costs per step beyond a pass-through that still watches the monitors."""
+    def shield_ms(r: Row) -> float:
+        return r.shield_share * r.ms_per_step
+
+    twins = {(r.scenario, r.algo): r for r in rows if not r.shielded}
+    return [replace(r, overhead=(shield_ms(r) - shield_ms(twins[r.scenario, r.algo]))
+                    / r.ms_per_step)
+            if r.shielded and (r.scenario, r.algo) in twins and r.ms_per_step else r
+            for r in rows]
 
 
 def jobs(scenarios: Sequence[str], seeds: int, first_seed: int,
@@ -216,11 +232,12 @@ def _episode(setup: Setup, record: bool, film: frozenset[Job], job: Job) -> Epis
 def render(rows: Sequence[Row], shield: str) -> list[str]:
     """One small table per scenario: a line per algo and shield setting."""
     lines: list[str] = []
-    for name, group in itertools.groupby(rows, key=lambda r: r.scenario):
+    for name, grouped in itertools.groupby(rows, key=lambda r: r.scenario):
+        group_rows = list(grouped)
         lines += [f"== {name}: {scenario(name).description}",
                   f"  {'algo':<5} {'shield':<11} {'success':>7} {'coll.':>5} {'red':>4} "
                   f"{'speed':>6} {'to goal':>7}  interventions / violations"]
-        for r in group:
+        for r in group_rows:
             setting = shield if r.shielded else "off"
             to_goal = "-" if r.time_to_goal is None else f"{r.time_to_goal:.1f} s"
             act = ", ".join(f"{p} {n}" for p, n in r.interventions.items()) or "none"
@@ -228,6 +245,10 @@ def render(rows: Sequence[Row], shield: str) -> list[str]:
             lines.append(f"  {r.algo:<5} {setting:<11} {r.success_rate:>7.0%} "
                          f"{r.collisions:>5} {r.red_light_crossings:>4} "
                          f"{r.mean_speed:>4.1f} m/s {to_goal:>7}  {act} / {bad}")
+        costs = [f"{r.algo} {r.overhead:.1%} of {r.ms_per_step:.1f} ms" for r in group_rows
+                 if r.overhead is not None]
+        if costs:
+            lines.append(f"  shield overhead per step, against pass-through: {', '.join(costs)}")
     return lines
 
 

@@ -263,6 +263,8 @@ def main() -> None:
         threading.Thread(target=connections.watch, args=(stop,), daemon=True).start()
 
         def left(pending: list[Future[None]], tokens: list[str]) -> None:
+            if not pending:  # a client that only asked whether a verifier answers here
+                return
             dropped = sum(f.cancel() for f in pending)  # not started: never will be
             for token in tokens:  # running: stopped (a finished one's token is unknown)
                 service.cancel(token)

@@ -9,7 +9,7 @@ construction; only the checks differ in how they report the first bad row.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -91,6 +91,25 @@ def check_value(signal: Signal, value: object) -> str | None:
     if bounds is not None and not bounds[0] <= value <= bounds[1]:  # type: ignore[operator]
         return f"{_shown(value)} is outside its declared range [{bounds[0]}, {bounds[1]}]"
     return None
+
+
+def plainly_valid(signal: Signal) -> Callable[[object], bool]:
+    """A fast test that accepts the plain Python values `check_value` accepts for
+    `signal` (a `bool`, an `int` in int64, a `float` that is not NaN, a member's name;
+    inside the declared range): where it says False, ask `check_value` why (it may still
+    accept a numpy value or an int for a float). A control loop checks every value of
+    every step; this keeps the check off its cost."""
+    kind, bounds = signal.type.kind, signal.bounds
+    lo, hi = bounds if bounds is not None else (-math.inf, math.inf)
+    if kind == "bool":
+        return lambda v: type(v) is bool and lo <= v <= hi
+    if kind == "int":
+        lo, hi = max(lo, _INT64[0]), min(hi, _INT64[1])
+        return lambda v: type(v) is int and lo <= v <= hi
+    if kind == "float":
+        return lambda v: type(v) is float and lo <= v <= hi  # NaN fails both comparisons
+    members = frozenset(signal.type.members)
+    return lambda v: type(v) is str and v in members
 
 
 def _shown(value: object) -> str:

@@ -28,7 +28,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from hprl.ltl.spec import Spec
-from hprl.monitors.signals import SignalError, check_value
+from hprl.monitors.signals import SignalError, check_value, plainly_valid
 
 from . import contracts
 from .atoms import ShieldError
@@ -103,8 +103,8 @@ class Shield:
                          for n, s in spec.observations.items() if s.type.kind == "enum"}
         self._next = [(p, getattr(self.module, f"next_{p}")) for p in game.properties]
         self._winning = self.module.winning
-        self._observed = tuple(spec.observations.items())
-        self._controls = tuple(spec.controls.items())
+        self._observed = tuple((n, s, plainly_valid(s)) for n, s in spec.observations.items())
+        self._controls = tuple((n, s, plainly_valid(s)) for n, s in spec.controls.items())
         self.reset()
 
     @classmethod
@@ -149,11 +149,11 @@ class Shield:
         their member's index): what the module, and code proved against its contracts,
         is called with."""
         fields = {}
-        for name, sig in self._observed:
+        for name, sig, valid in self._observed:
             if name not in observation:
                 raise SignalError(f"missing observation {name!r}")
             value = _python(observation[name])
-            problem = check_value(sig, value)
+            problem = None if valid(value) else check_value(sig, value)
             if problem:
                 raise SignalError(f"observation {name!r}: {problem}")
             fields[name] = self._members[name][str(value)] if name in self._members else value
@@ -163,13 +163,13 @@ class Shield:
         """One control step: the control to send and which monitors it had to move."""
         o = self.observation(observation)
         values = {k: _python(v) for k, v in _values_of(proposed).items()}
-        for name, sig in self._controls:
+        for name, sig, valid in self._controls:
             if name not in values:
                 raise SignalError(f"missing control {name!r}")
-            problem = check_value(sig, values[name])
+            problem = None if valid(values[name]) else check_value(sig, values[name])
             if problem:
                 raise SignalError(f"control {name!r}: {problem}")
-        c = self.module.Control(**{n: values[n] for n, _ in self._controls})
+        c = self.module.Control(**{n: values[n] for n, _, _ in self._controls})
         before = self.state
         step = self.module.check_functional_safety(before, o, c)
         if not self._winning(*(getattr(step.state, p) for p in self.game.properties)):
@@ -182,7 +182,7 @@ class Shield:
             return Decision(_with_values(proposed, values), ())
         moved = tuple(p for p, step in self._next
                       if step(getattr(before, p), o, c) != getattr(self.state, p))
-        repaired = {**values, **{n: getattr(sent, n) for n, _ in self._controls}}
+        repaired = {**values, **{n: getattr(sent, n) for n, _, _ in self._controls}}
         return Decision(_with_values(proposed, repaired), moved)
 
     def advance(self, observation: Mapping[str, object], sent: object) -> None:
@@ -190,7 +190,7 @@ class Shield:
         unshielded run), so their state is that of the run, winning or not."""
         o = self.observation(observation)
         values = {k: _python(v) for k, v in _values_of(sent).items()}
-        c = self.module.Control(**{n: values[n] for n, _ in self._controls})
+        c = self.module.Control(**{n: values[n] for n, _, _ in self._controls})
         self.state = self.module.State(*(step(getattr(self.state, p), o, c)
                                          for p, step in self._next))
 

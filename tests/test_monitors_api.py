@@ -6,6 +6,7 @@ import random
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hprl.ltl import load_spec, parse_formula
@@ -138,8 +139,6 @@ def test_spec_monitor_bad_rows(change: dict[str, object], message: str) -> None:
 
 
 def test_offline_matches_online_on_random_traces() -> None:
-    import numpy as np
-
     from hprl.monitors.trace import check_columns
 
     spec = load_spec(DRIVING)
@@ -167,3 +166,33 @@ def test_offline_matches_online_on_random_traces() -> None:
         for r in offline:
             want = (online.verdicts[r.property], decided[r.property])
             assert (r.verdict, r.decided_at) == want, (trial, r)
+
+
+EDGE_VALUES: list[object] = [
+    True, False, 0, 1, -1, 2**63 - 1, 2**63, -(2**63), -(2**63) - 1, 10**400, 0.0, -0.0,
+    0.7, 1e308, 5e-324, float("inf"), float("-inf"), float("nan"), "red", "green", "blue",
+    "", None, [], np.float32(0.7), np.int64(3), np.bool_(True), np.float64("nan"),
+]
+
+
+@pytest.mark.parametrize(("declaration", "atom"), [
+    ("signal b : bool", "b"), ("signal i : int", "i > 0"), ("control i : int [-3, 3]", "i > 0"),
+    ("signal x : float", "x > 0.0"), ("control x : float [0, 1]", "x > 0.0"),
+    ("control x : float [-1.5, 0.5]", "x > 0.0"), ("signal e : enum {red, green}", "e == red")])
+def test_the_fast_check_accepts_only_what_check_value_accepts(declaration: str,
+                                                              atom: str) -> None:
+    """`plainly_valid` is the control loop's fast path: wherever it accepts a value,
+    `check_value` must accept it too, and it must accept every plain value that
+    `check_value` accepts (else the loop pays for the full check)."""
+    from hprl.ltl import parse_spec
+    from hprl.monitors.signals import check_value, plainly_valid
+
+    signal = next(iter(parse_spec(f"{declaration}\nproperty p : G({atom})\n").signals.values()))
+    fast = plainly_valid(signal)
+    for value in [*EDGE_VALUES, *(random.uniform(-5, 5) for _ in range(200)),
+                  *(random.randint(-5, 5) for _ in range(50))]:
+        ok = check_value(signal, value) is None
+        if fast(value):
+            assert ok, (declaration, value)
+        elif ok and type(value) in (bool, int, float, str):
+            assert signal.type.kind == "float" and type(value) is int, (declaration, value)

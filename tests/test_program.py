@@ -111,6 +111,11 @@ def test_shielded_runs_never_violate_the_spec_and_traces_recheck_alike(
     assert sum(sum(r.outcome.interventions.values()) for r in shielded) > 0
     assert any(r.outcome.violations for r in results if not r.job.shielded)
     rows = campaign.summarise(results)
+    # the shield's cost beyond the pass-through watch, measured in the same run
+    assert all((r.overhead is not None) == r.shielded for r in rows), rows
+    assert all(-0.05 < (r.overhead or 0.0) < 0.05 for r in rows), rows
+    assert "shield overhead per step, against pass-through: dqn " in "\n".join(
+        campaign.render(rows, "proved"))
     written = campaign.write_outputs(tmp_path, SPEC, results, rows, "unproved")
     for result, trace in zip(results, [p for p in written if p.suffix == ".parquet"],
                              strict=True):

@@ -428,7 +428,8 @@ def test_a_warm_verifier_drops_the_requests_of_a_client_that_left(
         assert "a client sent 3 request(s)" in got, got
         client.send_signal(signal.SIGTERM)
         client.communicate(timeout=60)
-        got = _wait_for(log, "a client left:", 60)
+        got = _wait_for(log, "a client left:", 60)  # a probe (`answers`) is not "left"
+        assert got.count("a client left:") == 1, got
         assert "a client left: 2 queued request(s) dropped, the running ones cancelled" in \
             got, got
         (first / "control.py").write_text(control)
