@@ -82,6 +82,29 @@ def as_control(action: np.ndarray) -> Control:
     return Control(throttle=throttle, steer=steer)
 
 
+@dataclass
+class _Drive:
+    """Where a mission stands: the option in force, its env, and the program's own state
+    for it."""
+
+    env: TownOptionEnv
+    obs: np.ndarray
+    tasks: tuple[str, ...]
+    mode: int  # the core's junction state (APPROACH, WAIT, CROSS)
+    k: int = 0  # the sub-task in force
+    blocked: int = 0  # policy steps the ego has been held at rest behind a lead
+    triggered: bool = False  # the lane change in force has been triggered
+    planned: bool = True  # the lane change in force is the mission's (else an overtake)
+    crossings: int = 0  # red lights crossed under the options already ended
+
+    def task(self) -> str:
+        return self.tasks[self.k]
+
+    def changing(self) -> bool:
+        """A triggered lane change is in force: perception reads its target lane."""
+        return self.task() in LANE_CHANGES and self.triggered
+
+
 class Program:
     """The program P: triggers the mission's options, holds where its core says, and
     sends every control through `shield` (None: unshielded, the shield only watches so
@@ -99,80 +122,103 @@ class Program:
         """Drive `mission` from `env` (reset at the mission's start, its first option),
         for at most `max_time` s of world time; `observe` sees the option env in force
         after each policy step (the world the next option takes over: `Film` renders it)."""
-        out, core, tasks = Outcome(), self.core, mission.tasks
+        out, drive = Outcome(), _Drive(env, obs, mission.tasks, self.core.APPROACH)
         self.watch.reset()
         monitor = SpecMonitor(self.spec)
         perceive = TownPerception(env.road, env.ego)
         policy_hz = int(env.config["policy_frequency"])
-        k, mode, blocked, triggered, planned = 0, core.APPROACH, 0, False, True
-        crossings = 0
         for step in range(int(max_time * policy_hz)):
-            name = tasks[k]
-            lane_change = name in LANE_CHANGES
-            signals = perceive(env.goal_lane if lane_change and triggered else None)
+            signals = perceive(drive.env.goal_lane if drive.changing() else None)
             seen = self._observed(signals)
-            proposal = as_control(self.policies[name](env, obs))
-            st, o = self.watch.state, self.watch.observation(seen)
-            c = self.watch.module.Control(proposal.throttle, proposal.brake, proposal.steer)
-            if name in JUNCTION_OPTIONS:
-                mode = core.junction_step(mode, self._at_line(env), st, o, c)
-                proposed = EMERGENCY_STOP if core.holds(mode) else proposal
-            elif lane_change and not triggered:
-                prospective = self.watch.observation(self._observed(perceive(env.goal_lane)))
-                triggered = bool(core.may_change_lane(planned, blocked, st, prospective, c))
-                proposed = proposal if triggered else EMERGENCY_STOP
-            elif env.sets.to_program is not None and env.program_takes_over():
-                proposed = env.program_control()  # drive_straight's hand-back: brake
-                blocked = blocked + 1 if self._blocked(signals) else 0
-            else:
-                proposed, blocked = proposal, 0
-            started = time.perf_counter()
-            if self.shielded:
-                decision = self.watch.step(seen, proposed)
-                sent = decision.control
-                out.interventions.update(decision.interventions)
-            else:
-                sent = proposed
-                self.watch.advance(seen, sent)
-            out.shield_seconds += time.perf_counter() - started
-            before = env.ego.position.copy()
-            obs, _, _, _, info = env.step(sent)
+            sent = self._send(seen, self._decide(drive, signals, seen, perceive), out)
+            before = drive.env.ego.position.copy()
+            drive.obs, _, _, _, info = drive.env.step(sent)
             if observe is not None:
-                observe(env)
-            out.distance += float(np.linalg.norm(env.ego.position - before))
-            verdicts = monitor.step({**seen, "throttle": sent.throttle, "brake": sent.brake,
-                                     "steer": sent.steer})
-            out.violations.update(p for p, v in verdicts.items() if v is Verdict.VIOLATED)
-            if self.record:
-                out.trace.append({**seen, "throttle": sent.throttle, "brake": sent.brake,
-                                  "steer": sent.steer})
+                observe(drive.env)
+            out.distance += float(np.linalg.norm(drive.env.ego.position - before))
+            self._watched(out, monitor, {**seen, "throttle": sent.throttle,
+                                         "brake": sent.brake, "steer": sent.steer})
             out.steps = step + 1
-            if env.ego.crashed or env.is_off_road():
-                out.collision, out.off_road = bool(env.ego.crashed), env.is_off_road()
+            if drive.env.ego.crashed or drive.env.is_off_road():
+                out.collision, out.off_road = bool(drive.env.ego.crashed), drive.env.is_off_road()
                 out.end = "collision" if out.collision else "off road"
                 break
-            around = (self._around(env) if name == "drive_straight" and blocked >= core.T_EPS
-                      else None)
-            if around is not None:  # change lanes around the lead that blocks the ego
-                tasks = tasks[:k] + self._replan(env, around)
-                planned = False
-            elif not env.goal_reached():
-                continue
-            else:
-                planned = True
-            k += 1
-            out.tasks_done = k
-            if k == len(tasks):
-                out.success, out.end = True, "goal"
+            out.success = self._hand_over(drive, info, seed)
+            out.tasks_done = drive.k
+            if out.success:
+                out.end = "goal"
                 break
-            crossings += int(info["red_light_crossings"])
-            env, obs = self._trigger(tasks[k], env, seed)
-            mode, triggered = core.APPROACH, False
-            blocked = blocked if not planned else 0  # an overtake's lane change counts it
         out.verdicts = {p: v.value for p, v in monitor.verdicts.items()}
-        out.red_light_crossings = crossings + int(env.red_light_crossings)
+        out.red_light_crossings = drive.crossings + int(drive.env.red_light_crossings)
         out.time = out.steps / policy_hz
         return out
+
+    def _decide(self, drive: _Drive, signals: Mapping[str, Any], seen: Mapping[str, Any],
+                perceive: TownPerception) -> Control:
+        """Algorithm 1's proposal: the option's control, or the program's hold where the
+        proved core says so (at a junction's line; a lane change not yet triggered) or
+        where drive_straight hands the ego back."""
+        name, core = drive.task(), self.core
+        proposal = as_control(self.policies[name](drive.env, drive.obs))
+        st, o = self.watch.state, self.watch.observation(seen)
+        c = self.watch.module.Control(proposal.throttle, proposal.brake, proposal.steer)
+        if name in JUNCTION_OPTIONS:
+            drive.mode = core.junction_step(drive.mode, self._at_line(drive.env), st, o, c)
+            return EMERGENCY_STOP if core.holds(drive.mode) else proposal
+        if name in LANE_CHANGES and not drive.triggered:
+            prospective = self.watch.observation(self._observed(perceive(drive.env.goal_lane)))
+            drive.triggered = bool(core.may_change_lane(drive.planned, drive.blocked, st,
+                                                        prospective, c))
+            return proposal if drive.triggered else EMERGENCY_STOP
+        if drive.env.sets.to_program is not None and drive.env.program_takes_over():
+            drive.blocked = drive.blocked + 1 if self._blocked(signals) else 0
+            return drive.env.program_control()  # drive_straight's hand-back: brake
+        drive.blocked = 0
+        return proposal
+
+    def _send(self, seen: Mapping[str, Any], proposed: Control, out: Outcome) -> Control:
+        """`check_functional_safety(obs, proposed)` (unshielded: the proposal, the shield
+        only moving its monitors); its CPU time counted as the shield's."""
+        started = time.perf_counter()
+        if self.shielded:
+            decision = self.watch.step(seen, proposed)
+            sent = decision.control
+            out.interventions.update(decision.interventions)
+        else:
+            sent = proposed
+            self.watch.advance(seen, sent)
+        out.shield_seconds += time.perf_counter() - started
+        return sent
+
+    def _watched(self, out: Outcome, monitor: SpecMonitor, row: dict[str, Any]) -> None:
+        """The spec's monitors on what was sent (and the row kept, when recording)."""
+        verdicts = monitor.step(row)
+        out.violations.update(p for p, v in verdicts.items() if v is Verdict.VIOLATED)
+        if self.record:
+            out.trace.append(row)
+
+    def _hand_over(self, drive: _Drive, info: Mapping[str, Any], seed: int) -> bool:
+        """After a step: re-plan around a lead that has blocked the ego for t_eps, or, at
+        the option's sub-goal, trigger the next sub-task where it ended; True once the
+        last one's goal is reached."""
+        around = (self._around(drive.env)
+                  if drive.task() == "drive_straight" and drive.blocked >= self.core.T_EPS
+                  else None)
+        if around is not None:  # change lanes around the lead that blocks the ego
+            drive.tasks = drive.tasks[:drive.k] + self._replan(drive.env, around)
+            drive.planned = False
+        elif not drive.env.goal_reached():
+            return False
+        else:
+            drive.planned = True
+        drive.k += 1
+        if drive.k == len(drive.tasks):
+            return True
+        drive.crossings += int(info["red_light_crossings"])
+        drive.env, drive.obs = self._trigger(drive.tasks[drive.k], drive.env, seed)
+        drive.mode, drive.triggered = self.core.APPROACH, False
+        drive.blocked = drive.blocked if not drive.planned else 0  # an overtake counts it
+        return False
 
     def _observed(self, signals: Mapping[str, Any]) -> dict[str, Any]:
         """The spec's observations among the perceived signals (they also hold the
