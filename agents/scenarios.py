@@ -67,7 +67,7 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
     Scenario("control_loss", "control loss: the ego's heading is kicked and it slips "
              "sideways, then it must recover its lane", ("S.w", "U.e"),
              ("lat_distance", "lon_distance"),
-             events=({"kind": "control_loss", "at": [2.0, 6.0], "heading": [-0.15, 0.15],
+             events=({"kind": "control_loss", "at": [2.0, 6.0], "heading": [-0.5, 0.5],
                       "slip": [-0.5, 0.5], "lost": 0.4},)),
     Scenario("lead_braking", "lead vehicle sudden braking ahead of the ego",
              ("S.w", "U.e"), ("lon_distance",),

@@ -4,6 +4,7 @@ runs never violate the spec, with traces that `hprl-ltl monitor` re-checks alike
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import shutil
@@ -191,3 +192,20 @@ def test_the_program_changes_lanes_around_a_lead_that_blocks_it() -> None:
     assert not set(mission.tasks) & {"change_left_lane", "change_right_lane"}
     result = campaign.run_episode(SETUP, campaign.Job(scn.name, "dqn", True, 40_000))
     assert result.succeeded and result.outcome.tasks_done == len(mission.tasks) + 2
+
+
+@pytest.mark.parametrize("kick", [0.5, -0.5])
+def test_the_program_recovers_from_a_half_radian_kick(kick: float,
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """Kicked 0.5 rad off its lane (out of every option's operating set) with a lateral
+    slip and 0.4 s of lost actuation, the ego is steered back by the program and its
+    mission goes on to the goal, shielded and not (the trained drive_straight alone left
+    the road in 8 of 10 such episodes)."""
+    kicked = {"kind": "control_loss", "at": [2.0, 6.0], "heading": [kick, kick],
+              "slip": [-0.5, 0.5], "lost": 0.4}
+    monkeypatch.setitem(SCENARIOS, "control_loss", dataclasses.replace(
+        SCENARIOS["control_loss"], events=(kicked,)))
+    for seed, shielded in itertools.product((40_000, 40_001), (True, False)):
+        result = campaign.run_episode(SETUP, campaign.Job("control_loss", "dqn", shielded,
+                                                          seed))
+        assert result.succeeded, (seed, shielded, result.outcome.end)

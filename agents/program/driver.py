@@ -28,12 +28,14 @@ from highway_env.road.road import LaneIndex
 
 from hprl.agents.control import EMERGENCY_STOP, Control
 from hprl.agents.program.mission import JUNCTION_OPTIONS, LANE_CHANGES, Mission, tasks_of
+from hprl.agents.program.recovery import needs_recovery, recovered, recovery_control
 from hprl.agents.rewards import spec_const
 from hprl.agents.town.learning import TOWN_OPTIONS
 from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.agents.town.perception import TownPerception
 from hprl.agents.town.routes import RouteError
+from hprl.agents.world import lane_state
 from hprl.ltl.spec import Spec
 from hprl.monitors import SpecMonitor, Verdict
 from hprl.shield import Shield
@@ -96,6 +98,7 @@ class _Drive:
     triggered: bool = False  # the lane change in force has been triggered
     planned: bool = True  # the lane change in force is the mission's (else an overtake)
     crossings: int = 0  # red lights crossed under the options already ended
+    recovering: bool = False  # the program steers the ego back onto its lane
 
     def task(self) -> str:
         return self.tasks[self.k]
@@ -159,6 +162,13 @@ class Program:
         proved core says so (at a junction's line; a lane change not yet triggered) or
         where drive_straight hands the ego back."""
         name, core = drive.task(), self.core
+        if name not in LANE_CHANGES:  # a lane change is off its lane by design
+            _, lat, heading_error = lane_state(
+                drive.env.road.network.get_lane(drive.env.ego.lane_index), drive.env.ego)
+            drive.recovering = (not recovered(lat, heading_error) if drive.recovering
+                                else needs_recovery(heading_error))
+            if drive.recovering:
+                return recovery_control(lat, heading_error, drive.env.ego.speed)
         proposal = as_control(self.policies[name](drive.env, drive.obs))
         st, o = self.watch.state, self.watch.observation(seen)
         c = self.watch.module.Control(proposal.throttle, proposal.brake, proposal.steer)
