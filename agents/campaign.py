@@ -95,7 +95,8 @@ def start(scn: Scenario, seed: int) -> tuple[TownDriveStraight, np.ndarray, Miss
     """The episode's world, reset at the mission's start, and the mission (a bad event or
     route is an `EventError` / `RouteError` here)."""
     (entry, goal), events = scn.draw(np.random.default_rng(seed))
-    env = TownDriveStraight(config={"vehicles": scn.vehicles, "events": events})
+    env = TownDriveStraight(config={"vehicles": scn.vehicles, "events": events,
+                                    "signal_plan": scn.signal_plan})
     options: dict[str, Any] = {"route": (entry, goal), "leg": scn.leg}
     if scn.via is not None:
         options["via"] = scn.via

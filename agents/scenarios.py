@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from hprl.agents.town.events import Event, parse_events
+from hprl.agents.town.signals import PERMISSIVE, PROTECTED
 
 #: The route task's default traffic (the paper's route tasks spawn 120 vehicles)
 ROUTE_VEHICLES = 40
@@ -42,6 +43,8 @@ class Scenario:
     leg: int = 0
     #: the lane the route must use (the mission planner's prior action)
     via: tuple[str, str, int] | None = None
+    #: the signalised junction's plan (`town.signals.PLANS`)
+    signal_plan: str = PROTECTED
 
     def draw(self, rng: np.random.Generator) -> tuple[tuple[str, str], list[Event]]:
         """The episode's (start, goal) and its events, ranges drawn."""
@@ -94,10 +97,12 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
              events=({"kind": "vehicle", "route": ["S.w", "U.e"], "junction": "S",
                       "to_line": [25.0, 40.0], "speed": [9.0, 12.0], "runs_red": True,
                       "ego_within": 20.0},)),
-    Scenario("unprotected_left", "unprotected left turn at U yielding to oncoming "
-             "traffic that arrives first", ("U.s", "S.s"), ("junction_priority",), leg=1,
-             events=({"kind": "vehicle", "route": ["U.n", "U.s"], "to_line": [6.0, 12.0],
-                      "speed": [5.0, 7.0], "ego_within": 25.0},)),
+    Scenario("unprotected_left", "unprotected left turn at S, the signals' permissive "
+             "plan (opposing approaches green together): the ego, first at the line, "
+             "yields to the oncoming car", ("S.s", "S.w"), ("junction_priority", "red_light"),
+             signal_plan=PERMISSIVE,
+             events=({"kind": "vehicle", "route": ["S.n", "S.s"], "junction": "S",
+                      "to_line": [15.0, 25.0], "speed": [6.0, 8.0], "ego_within": 15.0},)),
     Scenario("right_turn_yield", "right turn at U yielding to crossing traffic that "
              "arrives first", ("U.s", "U.e"), ("junction_priority",), leg=1,
              events=({"kind": "vehicle", "route": ["S.w", "U.e"], "junction": "U",

@@ -209,3 +209,25 @@ def test_the_program_recovers_from_a_half_radian_kick(kick: float,
         result = campaign.run_episode(SETUP, campaign.Job("control_loss", "dqn", shielded,
                                                           seed))
         assert result.succeeded, (seed, shielded, result.outcome.end)
+
+
+def test_the_unprotected_left_turn_waits_for_the_oncoming_car() -> None:
+    """unprotected_left runs S on the permissive plan: the ego reaches its line first,
+    the oncoming car crosses the junction before the ego turns, and the mission reaches
+    its goal."""
+    scn = SCENARIOS["unprotected_left"]
+    _, make = campaign.prepare(SETUP, "dqn")
+    for seed in (40_000, 40_001):
+        env, obs, mission = campaign.start(scn, seed)
+        assert env.road.signal_plan == "permissive"
+        road, seen = env.road, set()
+
+        def observe(_: object, road: TownRoad = road, seen: set[object] = seen) -> None:
+            seen.update(road.vehicles)
+
+        out = make(True).run(env, obs, mission, seed, observe=observe)
+        oncoming = [v for v in seen if v is not env.ego
+                    and road.town.entries["S.n"] in getattr(v, "route_plan", ())]
+        assert out.success and len(oncoming) == 1, (seed, out.end, oncoming)
+        assert env.ego.arrived_at["S"] < oncoming[0].arrived_at["S"]  # the ego was first
+        assert oncoming[0].entered["S"] < env.ego.entered["S"]  # yet it went second

@@ -11,11 +11,12 @@ from hprl.agents.town.env import TownEnv
 from hprl.agents.town.perception import TownPerception
 from hprl.agents.town.priority import runs_red
 from hprl.agents.town.routes import Route
+from hprl.agents.town.signals import PERMISSIVE, PROTECTED
 from hprl.agents.town.traffic import GiveWayTraffic, TownRedLightRunner
 from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
 from hprl.agents.world import StopLine
 
-PLAN = town_model().plans["S"]
+PLAN = town_model().plans[PROTECTED]["S"]
 S_S_GREEN = 1.0  # signal start [s]: S.s green, every other approach red
 S_W_GREEN = PLAN.slot + 1.0  # S.w green, S.s red
 
@@ -122,6 +123,37 @@ def test_unsignalised_priority_nearer_then_first_in() -> None:
         True, 0, 1)
     ego.entered["U"] = 0.0  # but the ego entered the junction first
     assert (signals(road, ego)["priority_ego"], signals(road, ego)["priority_other"]) == (1, 0)
+
+
+@pytest.mark.parametrize("plan", [PERMISSIVE, PROTECTED])
+def test_a_permissive_left_turn_yields_to_the_first_oncoming_car(plan: str) -> None:
+    """The permissive plan gives S.s and S.n green together: the ego at its line to turn
+    left gives way to the oncoming straight car 20 m off at 7 m/s, though it arrived first
+    (the junction's order alone would let it go); not to one 60 m off (8.6 s: beyond the
+    accepted gap), nor to one queued behind an oncoming left turn, nor once it is in the
+    box. Under the protected plan the oncoming approach is red: no rival at all."""
+    def ego_signals(*cars: tuple[str, float]) -> tuple[object, ...]:
+        road = TownRoad(signal_start=S_S_GREEN, signal_plan=plan)
+        ego = on_approach(road, TownEgo, "S.s", "S.w", to_stop=0.5)
+        ego.arrived_at["S"] = 0.0
+        for exit_, to_stop in cars:
+            on_approach(road, TownTraffic, "S.n", exit_, to_stop=to_stop, speed=7.0)
+        values = signals(road, ego)
+        return values["in_junction"], values["priority_ego"], values["priority_other"]
+
+    held, free = (True, 0, 1), (False, 1, 0)
+    if plan == PROTECTED:
+        assert ego_signals(("S.s", 20.0)) == (False, 0, 0)
+        return
+    assert ego_signals(("S.s", 20.0)) == held
+    assert ego_signals(("S.w", 20.0)) == held  # its right turn meets the ego's exit
+    assert ego_signals(("S.s", 60.0)) == free
+    assert ego_signals(("U.e", 8.0), ("S.s", 20.0)) == free  # behind an oncoming left
+    road = TownRoad(signal_start=S_S_GREEN, signal_plan=plan)
+    ego = on_approach(road, TownEgo, "S.s", "S.w", to_stop=0.5)
+    ego.entered["S"] = 0.0  # it has gone: not held in the others' way
+    on_approach(road, TownTraffic, "S.n", "S.s", to_stop=20.0, speed=7.0)
+    assert not signals(road, ego)["in_junction"]
 
 
 def test_only_conflicting_paths_count() -> None:

@@ -9,7 +9,7 @@ import numpy as np
 
 from hprl.agents.town.conflicts import CONFLICT_DISTANCE, junction_conflicts
 from hprl.agents.town.map import JUNCTION_SPEED, Movement, build_town
-from hprl.agents.town.signals import approach_conflicts
+from hprl.agents.town.signals import PROTECTED, approach_conflicts
 from hprl.agents.town.traffic import GiveWayTraffic
 from hprl.agents.town.world import TownRoad, TownTraffic, town_model
 from hprl.agents.world import StopLine
@@ -54,7 +54,7 @@ def test_conflict_matrix_is_crossings_and_merges() -> None:
 
 def test_every_instant_of_the_cycle_is_conflict_free_with_all_red_clearance() -> None:
     model = town_model()
-    junction, plan = TOWN.junctions["S"], model.plans["S"]
+    junction, plan = TOWN.junctions["S"], model.plans[PROTECTED]["S"]
     clash = approach_conflicts(junction, junction_conflicts(TOWN, junction))
     assert len(clash) == 6  # single-lane approaches: every pair conflicts
     # all-red must let a car that entered at the end of yellow clear the longest path
@@ -88,7 +88,7 @@ def _advance(road: TownRoad, seconds: float) -> None:
 
 
 def test_idm_traffic_stops_at_its_red_and_goes_on_green() -> None:
-    plan = town_model().plans["S"]
+    plan = town_model().plans[PROTECTED]["S"]
     road = TownRoad(signal_start=0.0)  # S.s green first; S.w waits for the second slot
     route = road.planner.between("S.w", "S.n")
     car = road.add(TownTraffic, route, 60.0, 10.0, target_speed=10.0)

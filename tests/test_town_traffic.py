@@ -159,3 +159,32 @@ def test_traffic_waits_rather_than_block_the_box() -> None:
     road.moved()
     _frames(road, 6.0)
     assert car.lane_index[0] in ("U.s.stop", "U.n.exit")  # gone on once there was room
+
+
+def test_permissive_lefts_queued_on_both_sides_go_through() -> None:
+    """Under the permissive plan, a left turn at the head of S.s and of S.n with a straight
+    car behind each: each left yields only to the first oncoming car, so the two lefts
+    never wait for the straights queued behind each other; all four are through in one
+    green, with no crash. Through `env.reset()` (the env's config selects the plan)."""
+    env = TownEnv(config={"signal_plan": "permissive", "signal_start": 1.0})
+    env.reset(seed=0)
+    road = env.road
+    s = road.town.junctions["S"]
+    s_lanes = {lane for m in s.movements for lane in (m.approach, m.connector)}
+    cars = []
+    for entry, exit_, to_line in (("S.s", "S.w", 0.5), ("S.s", "S.n", 8.5),
+                                  ("S.n", "U.e", 0.5), ("S.n", "S.s", 8.5)):
+        r = road.planner.between(entry, exit_)
+        lane = road.network.get_lane(r[1])
+        cars.append(road.add(GiveWayTraffic, r, short_of_line(lane, to_line), 0.0, leg=1,
+                             target_speed=8.0))
+    road.vehicles.remove(env.ego)
+    road.moved()
+    for _ in range(15 * 15):  # the 15 s green of S.s and S.n
+        _frames(road, 1 / 15)
+        assert not any(car.crashed for car in cars)
+        if all("S" in car.entered and car.lane_index not in s_lanes for car in cars):
+            break
+    else:
+        pytest.fail("still at S after a green: " + ", ".join(
+            f"{c.lane_index} at {c.speed:.1f} m/s" for c in cars))

@@ -192,7 +192,7 @@ class Program:
         started = time.perf_counter()
         if self.shielded:
             decision = self.watch.step(seen, proposed)
-            sent = decision.control
+            sent: Control = decision.control
             out.interventions.update(decision.interventions)
         else:
             sent = proposed

@@ -68,7 +68,7 @@ def program_wait() -> int:
     (a red that has just begun) plus the longest a lead stays braked
     (`TownDriveStraight.BRAKE_FOR`), each in full, and a second to start again. No fixed
     cap: one shorter than a red failed routes that met a red at its start."""
-    plans = town_model().plans.values()
+    plans = [plan for kind in town_model().plans.values() for plan in kind.values()]
     longest_red = max(plan.cycle - plan.green - plan.yellow for plan in plans)
     policy_hz = int(TownDriveStraight.default_config()["policy_frequency"])
     return math.ceil((longest_red + TownDriveStraight.BRAKE_FOR + 1.0) * policy_hz)

@@ -30,6 +30,7 @@ from hprl.agents.town.density import Spawner
 from hprl.agents.town.events import Schedule, parse_events
 from hprl.agents.town.map import WIDTH
 from hprl.agents.town.perception import TownPerception, route_lead_gap
+from hprl.agents.town.signals import PROTECTED
 from hprl.agents.town.world import TownEgo, TownRoad
 from hprl.agents.world import SignalController, StopLine, lane_pose, lane_state
 
@@ -60,6 +61,7 @@ class TownEnv(AbstractEnv):
                        "route": ("S.s", "U.e"), "start_s": 20.0, "start_speed": 8.0,
                        "signal_start": 0.0, "screen_width": 800, "screen_height": 600,
                        "scaling": 3.0, "vehicles": 0, "events": [],
+                       "signal_plan": PROTECTED,  # or PERMISSIVE: `signals.PLANS`
                        "neighbour_vehicles_connected_lanes": True})
         return config
 
@@ -86,7 +88,8 @@ class TownEnv(AbstractEnv):
 
     def _build(self) -> None:
         self.road = TownRoad(np_random=self.np_random,
-                             signal_start=float(self.config["signal_start"]))
+                             signal_start=float(self.config["signal_start"]),
+                             signal_plan=self.config["signal_plan"])
         self.signals = self.road.signals
         route = self.road.planner.between(*self.config["route"])
         self.ego = self.vehicle = self.road.add(

@@ -14,6 +14,12 @@ stop line; else the one on the approach that comes first in the junction's fixed
 (`Junction.approaches`). Two vehicles on different approaches never tie, so exactly one
 of any two rivals goes first. Against several rivals the ego goes first only if it goes
 first against each.
+
+Under a permissive signal plan (`signals.PERMISSIVE`: opposing approaches green together)
+a left turn gives way to the oncoming traffic it crosses (`yields`), whatever the order:
+to the first vehicle of the opposing approach, or one already in the box, unless it is
+more than `ACCEPTED_GAP` away. Only those first vehicles hold it, so a left turn queued
+on each side never waits for the straight car behind the other.
 """
 
 from __future__ import annotations
@@ -79,6 +85,46 @@ def order(road: TownRoad, vehicle: RouteFollowing, junction: Junction,
             junction.rank[movement.approach])
 
 
+#: s to its junction beyond which an oncoming vehicle does not hold a permissive left turn
+#: (ours: the critical gap of a permissive left turn, about 4-5 s in traffic engineering)
+ACCEPTED_GAP = 5.0
+#: m/s under which a vehicle counts as standing (its time to the junction is then none)
+STANDING = 0.1
+
+
+def yields(road: TownRoad, junction: Junction, vehicle: RouteFollowing, movement: Movement,
+           other: RouteFollowing, their_movement: Movement) -> bool:
+    """Whether `vehicle`, short of its line on a permissive left turn (`movement`), gives
+    way to `other` on `their_movement`: oncoming, not turning left, the first on its
+    approach or already in the box, and within `ACCEPTED_GAP` of the junction. A left turn
+    in the box has gone: it is not held there, in the others' way."""
+    if (movement.turn != "left" or their_movement.turn == "left" or frozenset(
+            (movement.approach, their_movement.approach)) not in road.model.opposing
+            or junction.name in vehicle.entered):
+        return False
+    if junction.name in other.entered:
+        return True
+    ahead = distance_to(road, other, their_movement.connector, 0.0)
+    if any(
+            v is not other and v.lane_index == other.lane_index
+            and distance_to(road, v, their_movement.connector, 0.0) < ahead
+            for v, _ in road.memo(approaching).get(junction.name, ())):
+        return False  # queued behind another car: that one holds the turn, if any
+    return float(other.speed) > STANDING and ahead / float(other.speed) < ACCEPTED_GAP
+
+
+def goes_first(road: TownRoad, junction: Junction, vehicle: RouteFollowing,
+               movement: Movement, other: RouteFollowing, their_movement: Movement) -> bool:
+    """Whether `vehicle` goes before `other`: a permissive left turn yields, else the
+    junction's one order."""
+    if yields(road, junction, vehicle, movement, other, their_movement):
+        return False
+    if yields(road, junction, other, their_movement, vehicle, movement):
+        return True
+    return (order(road, vehicle, junction, movement)
+            < order(road, other, junction, their_movement))
+
+
 def approaching(road: TownRoad) -> dict[str, list[tuple[RouteFollowing, Movement]]]:
     """Junction name -> (vehicle, its movement) of every route-following vehicle on the
     way through it, in road order (once a frame: `TownRoad.memo`)."""
@@ -99,7 +145,6 @@ def rivals(road: TownRoad, ego: RouteFollowing) -> list[tuple[RouteFollowing, bo
         return []
     junction, movement = mine
     found = []
-    ego_order: tuple[float, float, float, int] | None = None
     for other, their_movement in road.memo(approaching).get(junction.name, ()):
         if other is ego:
             continue
@@ -109,9 +154,8 @@ def rivals(road: TownRoad, ego: RouteFollowing) -> list[tuple[RouteFollowing, bo
             if runs_red(road, other):
                 found.append((other, False))
             continue
-        if ego_order is None:
-            ego_order = order(road, ego, junction, movement)
-        found.append((other, ego_order < order(road, other, junction, their_movement)))
+        found.append((other, goes_first(road, junction, ego, movement, other,
+                                        their_movement)))
     return found
 
 

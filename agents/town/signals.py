@@ -3,7 +3,10 @@
 Approaches are grouped by greedy colouring of the approach conflict graph (two approaches
 conflict if any of their movements do), so a phase never lets two conflicting movements
 go; with one lane per approach every pair conflicts and the plan is four single-approach
-phases (split phasing: every turn is protected). Each phase runs green, then yellow, then
+phases (split phasing: every turn is protected, `PROTECTED`). The `PERMISSIVE` plan, the
+other standard one, gives opposing approaches (whose straight movements do not cross)
+green together: their left turns are permissive and yield to the oncoming traffic
+(`priority.yields`). Each phase runs green, then yellow, then
 an all-red clearance before the next phase's green. The lights are the existing
 `TrafficLight`s, so `SignalController` keeps a stop line on each approach while it is not
 green and IDM traffic stops there.
@@ -20,6 +23,9 @@ from hprl.agents.town.map import Junction
 from hprl.agents.world import Phase, TrafficLight
 
 Conflicts = Iterable[tuple[LaneIndex, LaneIndex]]
+#: the signal plans a junction can run: every turn protected, or permissive left turns
+PROTECTED, PERMISSIVE = "protected", "permissive"
+PLANS = (PROTECTED, PERMISSIVE)
 
 
 def approach_conflicts(junction: Junction, conflicts: Conflicts) -> set[frozenset[LaneIndex]]:
@@ -52,10 +58,24 @@ class SignalPlan:
                 for g, group in enumerate(self.groups) for lane in group]
 
 
-def plan_signals(junction: Junction, conflicts: Conflicts, green: float = 15.0,
-                 yellow: float = 3.0, all_red: float = 3.0) -> SignalPlan:
-    """Greedy colouring of the approaches (in arm order) into conflict-free phase groups."""
+def opposing(junction: Junction, conflicts: Conflicts) -> set[frozenset[LaneIndex]]:
+    """Pairs of approaches whose straight movements do not cross: they face each other."""
+    crossing = set(conflicts)
+    straight = {m.approach: m.connector for m in junction.movements if m.turn == "straight"}
+    return {frozenset((a, b)) for a in straight for b in straight
+            if a != b and (straight[a], straight[b]) not in crossing}
+
+
+def plan_signals(junction: Junction, conflicts: Conflicts, kind: str = PROTECTED,
+                 green: float = 15.0, yellow: float = 3.0, all_red: float = 3.0) -> SignalPlan:
+    """Greedy colouring of the approaches (in arm order) into phase groups: conflict-free
+    (`PROTECTED`), or with opposing approaches together (`PERMISSIVE`)."""
+    if kind not in PLANS:
+        raise ValueError(f"unknown signal plan {kind!r}; expected one of: {', '.join(PLANS)}")
+    conflicts = list(conflicts)
     clash = approach_conflicts(junction, conflicts)
+    if kind == PERMISSIVE:
+        clash -= opposing(junction, conflicts)
     groups: list[list[LaneIndex]] = []
     for lane in junction.approaches:
         group = next((g for g in groups

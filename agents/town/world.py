@@ -17,7 +17,7 @@ from highway_env.vehicle.objects import Landmark, RoadObject
 from hprl.agents.town.conflicts import Conflict, junction_conflicts
 from hprl.agents.town.map import Town, build_town
 from hprl.agents.town.routes import Planner, Route
-from hprl.agents.town.signals import SignalPlan, plan_signals
+from hprl.agents.town.signals import PLANS, PROTECTED, SignalPlan, opposing, plan_signals
 from hprl.agents.town.spatial import Grid, cell_of, collision_reach
 from hprl.agents.town.tracking import track
 from hprl.agents.world import EgoVehicle, SignalController, StopLine, Traffic, lane_pose
@@ -45,12 +45,17 @@ class TownModel:
         self.town = town
         self.planner = Planner(town)
         self.conflicts: dict[tuple[LaneIndex, LaneIndex], Conflict] = {}
-        self.plans: dict[str, SignalPlan] = {}
+        #: plan kind (`signals.PLANS`) -> junction -> its signal plan
+        self.plans: dict[str, dict[str, SignalPlan]] = {kind: {} for kind in PLANS}
+        #: approach pairs that face each other at a signalised junction (permissive lefts)
+        self.opposing: set[frozenset[LaneIndex]] = set()
         for name, junction in town.junctions.items():
             matrix = junction_conflicts(town, junction)
             self.conflicts.update(matrix)
             if junction.signalised:
-                self.plans[name] = plan_signals(junction, matrix)
+                for kind in PLANS:
+                    self.plans[kind][name] = plan_signals(junction, matrix, kind)
+                self.opposing |= opposing(junction, matrix)
 
 
 @cache
@@ -69,14 +74,19 @@ class TownRoad(Road):
 
     def __init__(self, model: TownModel | None = None,
                  np_random: np.random.Generator | None = None, signal_start: float = 0.0,
-                 indexed: bool = True) -> None:
+                 indexed: bool = True, signal_plan: str = PROTECTED) -> None:
         self.model = model or town_model()
         self.town, self.planner = self.model.town, self.model.planner
         self.conflicts = self.model.conflicts
         super().__init__(network=self.town.network, np_random=np_random,
                          neighbour_vehicles_connected_lanes=True)
-        self.signals = SignalController(self, [light for plan in self.model.plans.values()
-                                               for light in plan.lights(signal_start)])
+        if signal_plan not in self.model.plans:
+            raise ValueError(f"unknown signal plan {signal_plan!r}; expected one of: "
+                             f"{', '.join(PLANS)}")
+        self.signal_plan = signal_plan
+        self.signals = SignalController(self, [
+            light for plan in self.model.plans[signal_plan].values()
+            for light in plan.lights(signal_start)])
         #: spatial index of the searches (`spatial.Grid`); False: highway-env's own loops
         self.indexed = indexed
         self.grid = Grid(self.network)

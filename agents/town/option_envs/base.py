@@ -54,8 +54,10 @@ class TownOptionEnv(TownEnv):
 
     def _build(self) -> None:
         rng = self.np_random
-        cycle = town_model().plans["S"].cycle
-        self.road = TownRoad(np_random=rng, signal_start=self._signal_start(cycle))
+        kind = self.config["signal_plan"]
+        cycle = town_model().plans[kind]["S"].cycle
+        self.road = TownRoad(np_random=rng, signal_start=self._signal_start(cycle),
+                             signal_plan=kind)
         self.signals = self.road.signals
         options, planner = self._options or {}, self.road.planner
         entry, exit_ = options.get("route", self.ROUTES[int(rng.integers(len(self.ROUTES)))])
