@@ -94,10 +94,13 @@ def prepare(setup: Setup, algo: str) -> tuple[Spec, Callable[[bool], Program]]:
 def start(scn: Scenario, seed: int) -> tuple[TownDriveStraight, np.ndarray, Mission]:
     """The episode's world, reset at the mission's start, and the mission (a bad event or
     route is an `EventError` / `RouteError` here)."""
-    (entry, goal), events = scn.draw(np.random.default_rng(seed))
+    rng = np.random.default_rng(seed)
+    (entry, goal), events = scn.draw(rng)
     env = TownDriveStraight(config={"vehicles": scn.vehicles, "events": events,
                                     "signal_plan": scn.signal_plan})
     options: dict[str, Any] = {"route": (entry, goal), "leg": scn.leg}
+    if scn.start_s is not None:
+        options["start_s"] = float(rng.uniform(*scn.start_s))
     if scn.via is not None:
         options["via"] = scn.via
     obs, _ = env.reset(seed=seed, options=options)

@@ -45,6 +45,8 @@ class Scenario:
     via: tuple[str, str, int] | None = None
     #: the signalised junction's plan (`town.signals.PLANS`)
     signal_plan: str = PROTECTED
+    #: m into the start lane where the ego starts, a [lo, hi] range (None: anywhere)
+    start_s: tuple[float, float] | None = None
 
     def draw(self, rng: np.random.Generator) -> tuple[tuple[str, str], list[Event]]:
         """The episode's (start, goal) and its events, ranges drawn."""
@@ -83,7 +85,7 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
     Scenario("obstacle_sudden", "obstacle ahead without prior action: a stopped car "
              "appears 30-45 m ahead of the ego on the link; the ego stops short of it, then "
              "changes lanes around it", ("S.w", "U.e"),
-             ("lon_distance", "lane_clearance", "lat_distance"), leg=4,
+             ("lon_distance", "lane_clearance", "lat_distance"), leg=4, start_s=(0.0, 20.0),
              events=({"kind": "obstacle_ahead", "ahead": [30.0, 45.0], "at": [1.0, 2.0]},)),
     Scenario("lane_change_slow_lead", "lane change around a slow lead: a lead on the "
              "link's left lane brakes to a crawl; blocked for t_eps, the program changes "

@@ -231,3 +231,25 @@ def test_the_unprotected_left_turn_waits_for_the_oncoming_car() -> None:
         assert out.success and len(oncoming) == 1, (seed, out.end, oncoming)
         assert env.ego.arrived_at["S"] < oncoming[0].arrived_at["S"]  # the ego was first
         assert oncoming[0].entered["S"] < env.ego.entered["S"]  # yet it went second
+
+
+def test_the_sudden_obstacle_appears_on_the_link_with_room_to_pass() -> None:
+    """obstacle_sudden says "30-45 m ahead of the ego on the link": with the ego started
+    anywhere on the link, two in three obstacles landed past its end or within its last
+    30 m (in the merge, or on U's single-lane approach: no way around, or a lane change
+    that ran off the link's end and the road); it starts in the link's first 20 m."""
+    from highway_env.vehicle.objects import Obstacle
+
+    from hprl.agents.world import StopLine
+
+    scn = SCENARIOS["obstacle_sudden"]
+    _, make = campaign.prepare(SETUP, "dqn")
+    for seed in range(40_000, 40_008):
+        env, obs, mission = campaign.start(scn, seed)
+        make(True).run(env, obs, mission, seed, max_time=3.0)  # the event is at 1-2 s
+        [obstacle] = [o for o in env.road.objects
+                      if isinstance(o, Obstacle) and not isinstance(o, StopLine)]
+        index = env.road.network.get_closest_lane_index(obstacle.position, obstacle.heading)
+        lane = env.road.network.get_lane(index)
+        assert index[:2] == ("L.a", "L.b"), (seed, index)
+        assert lane.length - lane.local_coordinates(obstacle.position)[0] >= 30.0, seed

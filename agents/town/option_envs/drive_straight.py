@@ -131,13 +131,17 @@ class TownDriveStraight(TownOptionEnv):
                                             max(high, ego_speed)))
 
     def _start(self, route: Route) -> tuple[Route, int, float]:
-        """Anywhere on the start lane, but not where a red light would hand the ego back
-        at once (the program does not trigger drive_straight there)."""
-        leg = int((self._options or {}).get("leg", 0))
+        """Anywhere on the start lane (at `start_s` m into it if the reset's options say,
+        a scenario's placement), but not where a red light would hand the ego back at once
+        (the program does not trigger drive_straight there)."""
+        options = self._options or {}
+        leg = int(options.get("leg", 0))
         lane = self.road.network.get_lane(route[leg])
         end = float(lane.length) - self.END_MARGIN
         if route[leg] in self.road.town.by_approach:
             end = min(end, StopLine.s_on(lane) - self.RED_HANDOVER - self.RED_MARGIN)
+        if "start_s" in options:
+            return route, leg, min(float(options["start_s"]), max(end, 0.0))
         return route, leg, float(self.np_random.uniform(0.0, max(end, 0.0)))
 
     def stop_line_ahead(self) -> float:
