@@ -41,11 +41,12 @@ def main() -> None:
         ax_r.plot([c["steps"] for c in checks], [c["mean_return"] for c in checks], "o-",
                   label="greedy policy, validation seeds")
     ax_s.set_ylabel("success %")
-    ax_s.legend(fontsize=8)
+    ax_s.legend(fontsize=8, ncol=2, frameon=False, loc="lower left",
+                bbox_to_anchor=(0.0, 1.0))  # above the axes: never over the data
     ax_r.set_ylabel("mean return")
     ax_r.set_xlabel("environment steps")
     fig.suptitle(args.out.stem)
-    fig.tight_layout()
+    fig.tight_layout()  # makes room for the legend above the first axes
     fig.savefig(args.out, dpi=80)
 
 
