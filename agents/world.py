@@ -158,6 +158,10 @@ class SignalController:
     def __init__(self, road: Road, lights: Sequence[TrafficLight]) -> None:
         self.road = road
         self.lights = list(lights)
+        #: lane -> its (first) light: every car asks for its own light several times a frame
+        self._by_lane: dict[LaneIndex, TrafficLight] = {}
+        for light in self.lights:
+            self._by_lane.setdefault(light.lane_index, light)
         self.time = 0.0
         for light in self.lights:
             light.stop_line = StopLine.at_end_of(road, light.lane_index)
@@ -177,7 +181,7 @@ class SignalController:
 
     def light_for(self, lane_index: LaneIndex | None) -> TrafficLight | None:
         """The light at the end of `lane_index`, if there is one."""
-        return next((light for light in self.lights if light.lane_index == lane_index), None)
+        return None if lane_index is None else self._by_lane.get(lane_index)
 
     def state_for(self, lane_index: LaneIndex | None) -> LightState:
         """State of the light governing `lane_index`; "green" where there is none."""

@@ -30,8 +30,10 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-from highway_env.road.lane import AbstractLane, CircularLane, LineType, StraightLane
+from highway_env.road.lane import AbstractLane, LineType
 from highway_env.road.road import LaneIndex, RoadNetwork
+
+from hprl.agents.town.lanes import TownCircularLane, TownStraightLane
 
 #: Arms in highway-env's corner order: rotation by 90° k maps the south arm onto arm k.
 ARMS = ("s", "w", "n", "e")
@@ -146,7 +148,7 @@ def _straight(net: RoadNetwork, a: str, b: str, start: Sequence[float] | np.ndar
               end: Sequence[float] | np.ndarray,
               lines: tuple[LineType, LineType], speed: float = ROAD_SPEED) -> LaneIndex:
     index = len(net.graph.get(a, {}).get(b, []))
-    net.add_lane(a, b, StraightLane(start, end, line_types=lines, speed_limit=speed))
+    net.add_lane(a, b, TownStraightLane(start, end, line_types=lines, speed_limit=speed))
     return a, b, index
 
 
@@ -162,16 +164,16 @@ def _junction(net: RoadNetwork, name: str, centre: np.ndarray, signalised: bool)
             exit_arm = ARMS[(k + turn) % 4]
             a, b = f"{name}.{arm}.stop", f"{name}.{exit_arm}.exit"
             if turn == 3:
-                lane: AbstractLane = CircularLane(
+                lane: AbstractLane = TownCircularLane(
                     centre + rot @ [OUTER, OUTER], RIGHT_RADIUS, angle + np.pi,
                     angle + 1.5 * np.pi, line_types=[_N, _C], speed_limit=JUNCTION_SPEED)
             elif turn == 1:
-                lane = CircularLane(
+                lane = TownCircularLane(
                     centre + rot @ [-LEFT_RADIUS + WIDTH / 2, LEFT_RADIUS - WIDTH / 2],
                     LEFT_RADIUS, angle, angle - np.pi / 2, clockwise=False,
                     line_types=[_N, _N], speed_limit=JUNCTION_SPEED)
             else:
-                lane = StraightLane(centre + rot @ [WIDTH / 2, OUTER],
+                lane = TownStraightLane(centre + rot @ [WIDTH / 2, OUTER],
                                     centre + rot @ [WIDTH / 2, -OUTER],
                                     line_types=[_S, _N], speed_limit=JUNCTION_SPEED)
             net.add_lane(a, b, lane)
