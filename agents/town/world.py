@@ -15,6 +15,7 @@ from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Landmark, RoadObject
 
 from hprl.agents.town.conflicts import Conflict, junction_conflicts
+from hprl.agents.town.idm import QuickIDM
 from hprl.agents.town.map import Town, build_town
 from hprl.agents.town.routes import Planner, Route
 from hprl.agents.town.signals import SignalPlan, plan_signals
@@ -77,7 +78,8 @@ class TownRoad(Road):
                          neighbour_vehicles_connected_lanes=True)
         self.signals = SignalController(self, [light for plan in self.model.plans.values()
                                                for light in plan.lights(signal_start)])
-        #: spatial index of the searches (`spatial.Grid`); False: highway-env's own loops
+        #: the fast paths: spatial index of the searches (`spatial.Grid`), the IDM act
+        #: without numpy's scalar clip (`idm.QuickIDM`); False: highway-env's own code
         self.indexed = indexed
         self.grid = Grid(self.network)
         self._grid_stale = True
@@ -248,7 +250,7 @@ class TownEgo(RouteFollowing, EgoVehicle):
     """The agent's `Control`-driven car on a route."""
 
 
-class TownTraffic(RouteFollowing, Traffic):
+class TownTraffic(QuickIDM, RouteFollowing, Traffic):
     """IDM traffic on a route (steers along the route's lanes, segment by segment). In the
     link's taper highway-env's leader search goes by position, so a car follows the one
     ahead on the lane it merges with (tests/test_town_traffic.py)."""
