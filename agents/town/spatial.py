@@ -1,20 +1,19 @@
-"""A uniform grid over the town for highway-env's two O(n²) searches, with its semantics.
+"""A uniform grid over the town for highway-env's O(n²) leader search, with its semantics.
 
 highway-env's `Road.neighbour_vehicles` tests every vehicle and object against every lane
-it searches, and `Road.step` tests every pair for a collision: at 120 cars that is most
-of a step. Here vehicles are bucketed by grid cell once per frame. Each lane knows the
-cells its `on_lane` region can touch (computed once from its geometry, padded), so the
-leader search runs highway-env's own code on only the vehicles in those cells, and the
-collision pass tests only pairs in neighbouring cells (the cell is at least as wide as
-the farthest two vehicles can be apart and still collide). Both are supersets of what
-can match, visited in the road's order, so results, ties included, are highway-env's.
+it searches: at 120 cars that was most of a step. Here vehicles are bucketed by grid cell
+once per frame. Each lane knows the cells its `on_lane` region can touch (computed once
+from its geometry, padded), so the leader search runs highway-env's own code on only the
+vehicles in those cells: a superset of what can match, visited in the road's order, so
+results, ties included, are highway-env's. (The other O(n²) pass, collisions, is
+`collisions.collision_pairs`.)
 """
 
 from __future__ import annotations
 
 import math
 from collections import defaultdict
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from highway_env.road.lane import AbstractLane
@@ -144,31 +143,3 @@ class Grid:
         if cells is None:
             cells = self._lane_cells[id(lane)] = lane_cells(lane)
         return cells
-
-    def collision_candidates(self, objects: Sequence[RoadObject], reach: float
-                             ) -> Iterator[tuple[Vehicle, list[Vehicle], list[RoadObject]]]:
-        """For each vehicle in road order: the later vehicles and the objects, each in road
-        order, whose centres may be within `reach` m of it (all in its own and the eight
-        neighbouring cells; `reach` ≤ CELL)."""
-        if reach > CELL:
-            raise ValueError(f"reach {reach} m exceeds the grid cell ({CELL} m)")
-        near_objects: dict[Cell, list[int]] = defaultdict(list)
-        for m, obj in enumerate(objects):
-            for cell in _cells_around(np.asarray(obj.position), CELL):
-                near_objects[cell].append(m)
-        for i, vehicle in enumerate(self.vehicles):
-            ci, cj = cell_of(vehicle.position)
-            later = sorted(k for di in (-1, 0, 1) for dj in (-1, 0, 1)
-                           for k in self._buckets.get((ci + di, cj + dj), ()) if k > i)
-            yield (vehicle, [self.vehicles[k] for k in later],
-                   [objects[m] for m in near_objects.get((ci, cj), ())])
-
-
-def collision_reach(vehicles: Sequence[Vehicle], others: Sequence[RoadObject],
-                    dt: float) -> float:
-    """The farthest apart (centres) two of `vehicles`, or a vehicle and one of `others`,
-    can be for `RoadObject._is_colliding` to look closer: half the two largest diagonals
-    plus the fastest vehicle's travel in `dt`."""
-    diagonals = [float(getattr(o, "diagonal", 0.0)) for o in [*vehicles, *others]]
-    speeds = [abs(float(v.speed)) for v in vehicles]
-    return max(diagonals, default=0.0) + max(speeds, default=0.0) * dt + math.ulp(1.0)

@@ -14,12 +14,13 @@ from highway_env.road.road import LaneIndex, Road
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Landmark, RoadObject
 
+from hprl.agents.town.collisions import collision_pairs
 from hprl.agents.town.conflicts import Conflict, junction_conflicts
 from hprl.agents.town.idm import QuickIDM
 from hprl.agents.town.map import Town, build_town
 from hprl.agents.town.routes import Planner, Route
 from hprl.agents.town.signals import SignalPlan, plan_signals
-from hprl.agents.town.spatial import Grid, cell_of, collision_reach
+from hprl.agents.town.spatial import Grid, cell_of
 from hprl.agents.town.tracking import track
 from hprl.agents.world import EgoVehicle, SignalController, StopLine, Traffic, lane_pose
 
@@ -166,13 +167,8 @@ class TownRoad(Road):
             for vehicle in self.vehicles:
                 vehicle.step(dt)
             self.moved()
-            grid = self._fresh_grid()
-            reach = collision_reach(self.vehicles, self.objects, dt)
-            for vehicle, others, objects in grid.collision_candidates(self.objects, reach):
-                for other in others:
-                    vehicle.handle_collisions(other, dt)
-                for obj in objects:
-                    vehicle.handle_collisions(obj, dt)
+            for vehicle, other in collision_pairs(self.vehicles, self.objects, dt):
+                vehicle.handle_collisions(other, dt)
         else:
             super().step(dt)
         self.vehicles = [v for v in self.vehicles
