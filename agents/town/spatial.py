@@ -11,7 +11,6 @@ results, ties included, are highway-env's. (The other O(n²) pass, collisions, i
 
 from __future__ import annotations
 
-import math
 from collections import defaultdict
 from collections.abc import Sequence
 
@@ -22,6 +21,8 @@ from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import RoadObject
 
 Cell = tuple[int, int]
+#: what a leader search is asked: the lane, and whether connected lanes are searched too
+Search = tuple[LaneIndex, bool]
 
 #: m, side of a grid cell (ours: about two car lengths; a lane of 100 m touches ~20 cells)
 CELL = 10.0
@@ -30,10 +31,6 @@ CELL = 10.0
 SEARCH_MARGIN = 1.0
 #: m between samples along a lane when its cells are computed
 SAMPLE_STEP = 1.0
-
-
-def cell_of(point: np.ndarray) -> Cell:
-    return math.floor(point[0] / CELL), math.floor(point[1] / CELL)
 
 
 def _cells_around(point: np.ndarray, radius: float) -> set[Cell]:
@@ -81,18 +78,17 @@ class Grid:
     def __init__(self, network: RoadNetwork) -> None:
         self.network = network
         self._lane_cells: dict[int, frozenset[Cell]] = {}
-        self._search: dict[tuple[LaneIndex, bool],
-                           tuple[list[tuple[AbstractLane, float]], frozenset[Cell]]] = {}
+        self._search: dict[Search, list[tuple[AbstractLane, float]]] = {}
         self.vehicles: list[Vehicle] = []
         self._buckets: dict[Cell, list[int]] = {}
         self._members: dict[int, list[tuple[int, float]]] = {}
-        self._objects: dict[tuple[int, int],
-                            tuple[RoadObject, tuple[float, float], float | None]] = {}
+        self._along: dict[Search, list[tuple[float, Vehicle]]] = {}
+        self._objects: dict[tuple[Search, int], tuple[RoadObject, bytes, float | None]] = {}
 
     def rebuild(self, vehicles: Sequence[Vehicle]) -> None:
         """Bucket `vehicles` (in their order) by the cell of their position."""
         self.vehicles = list(vehicles)
-        self._members = {}
+        self._members, self._along = {}, {}
         buckets: dict[Cell, list[int]] = defaultdict(list)
         if self.vehicles:
             cells = np.floor(np.array([v.position for v in self.vehicles]) / CELL).astype(int)
@@ -115,27 +111,43 @@ class Grid:
             self._members[id(lane)] = members
         return members
 
-    def object_s(self, lane: AbstractLane, obj: RoadObject) -> float | None:
-        """s of `obj` on `lane` if `lane.on_lane(·, margin=SEARCH_MARGIN)` accepts it, else
-        None; cached while the object stays where it is (objects rarely move)."""
-        key = (id(lane), id(obj))
+    def along(self, index: LaneIndex, connected: bool) -> list[tuple[float, Vehicle]]:
+        """(s in `index`'s frame, vehicle) of every vehicle on a lane `search_lanes` gives
+        (s from the first such lane), in road order; once a frame."""
+        key = (index, connected)
+        found = self._along.get(key)
+        if found is None:
+            first: dict[int, float] = {}  # road position -> s in the lane's frame
+            for lane, offset in self.search(index, connected):
+                for k, s_other in self.on_lane(lane):
+                    first.setdefault(k, s_other + offset)
+            found = self._along[key] = [(first[k], self.vehicles[k]) for k in sorted(first)]
+        return found
+
+    def object_along(self, index: LaneIndex, connected: bool, obj: RoadObject
+                     ) -> float | None:
+        """s in `index`'s frame of `obj` on the first searched lane whose
+        `on_lane(·, margin=SEARCH_MARGIN)` accepts it, else None; cached while the object
+        stays where it is (objects rarely move, but come and go during a frame)."""
+        key = ((index, connected), id(obj))
         cached = self._objects.get(key)
-        where = (float(obj.position[0]), float(obj.position[1]))
+        where = np.asarray(obj.position, dtype=float).tobytes()
         if cached is None or cached[0] is not obj or cached[1] != where:
-            s, lat = lane.local_coordinates(obj.position)
-            on = lane.on_lane(obj.position, s, lat, margin=SEARCH_MARGIN)
-            cached = self._objects[key] = (obj, where, s if on else None)
+            found = None
+            for lane, offset in self.search(index, connected):
+                s, lat = lane.local_coordinates(obj.position)
+                if lane.on_lane(obj.position, s, lat, margin=SEARCH_MARGIN):
+                    found = s + offset
+                    break
+            cached = self._objects[key] = (obj, where, found)
         return cached[2]
 
-    def search(self, index: LaneIndex, connected: bool
-               ) -> tuple[list[tuple[AbstractLane, float]], frozenset[Cell]]:
-        """`search_lanes` and the cells they can touch, cached for the network's life."""
+    def search(self, index: LaneIndex, connected: bool) -> list[tuple[AbstractLane, float]]:
+        """`search_lanes`, cached for the network's life."""
         key = (index, connected)
         found = self._search.get(key)
         if found is None:
-            lanes = search_lanes(self.network, index, connected)
-            cells = frozenset().union(*(self._cells_of(lane) for lane, _ in lanes))
-            found = self._search[key] = (lanes, cells)
+            found = self._search[key] = search_lanes(self.network, index, connected)
         return found
 
     def _cells_of(self, lane: AbstractLane) -> frozenset[Cell]:

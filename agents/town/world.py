@@ -20,7 +20,7 @@ from hprl.agents.town.idm import QuickIDM
 from hprl.agents.town.map import Town, build_town
 from hprl.agents.town.routes import Planner, Route
 from hprl.agents.town.signals import SignalPlan, plan_signals
-from hprl.agents.town.spatial import Grid, cell_of
+from hprl.agents.town.spatial import Grid
 from hprl.agents.town.tracking import track
 from hprl.agents.world import EgoVehicle, SignalController, StopLine, Traffic, lane_pose
 
@@ -124,29 +124,22 @@ class TownRoad(Road):
                            ) -> tuple[RoadObject | None, RoadObject | None]:
         """highway-env's leader search (`Road.neighbour_vehicles`: the first searched lane
         a vehicle or object is on gives its s; the nearest ahead and behind win, ties to
-        the later one ahead and the earlier one behind), with the vehicles on each lane
-        taken from the grid; objects, which change during `act`, are read as they are."""
+        the later one ahead and the earlier one behind), with the vehicles on the searched
+        lanes taken from the grid once a frame; objects, which change during `act`, are
+        read as they are."""
         lane_index = lane_index or vehicle.lane_index
         if not self.indexed or not lane_index:
             return cast(tuple[RoadObject | None, RoadObject | None],
                         super().neighbour_vehicles(vehicle, lane_index))
         grid = self._fresh_grid()
-        searched, cells = grid.search(lane_index, self.neighbour_vehicles_connected_lanes)
-        s = searched[0][0].local_coordinates(vehicle.position)[0]
-        found: dict[int, float] = {}  # road position -> s in the lane's frame (first lane)
-        for lane, offset in searched:
-            for k, s_other in grid.on_lane(lane):
-                found.setdefault(k, s_other + offset)
-        candidates: list[tuple[float, RoadObject]] = [
-            (found[k], grid.vehicles[k]) for k in sorted(found)]
+        connected = self.neighbour_vehicles_connected_lanes
+        s = self.network.get_lane(lane_index).local_coordinates(vehicle.position)[0]
+        candidates: list[tuple[float, RoadObject]] = [*grid.along(lane_index, connected)]
         for obj in self.objects:
-            if isinstance(obj, Landmark) or cell_of(obj.position) not in cells:
-                continue
-            for lane, offset in searched:
-                s_obj = grid.object_s(lane, obj)
+            if not isinstance(obj, Landmark):
+                s_obj = grid.object_along(lane_index, connected, obj)
                 if s_obj is not None:
-                    candidates.append((s_obj + offset, obj))
-                    break
+                    candidates.append((s_obj, obj))
         front = rear = None
         s_front = s_rear = 0.0
         for s_other, other in candidates:
