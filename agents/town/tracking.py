@@ -12,6 +12,7 @@ way (more than 90° off the vehicle) are never taken.
 from __future__ import annotations
 
 import numpy as np
+from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, RoadNetwork
 
 from hprl.agents.town.routes import Route
@@ -21,6 +22,22 @@ def next_on_route(route: Route, leg: int) -> LaneIndex | None:
     """The first route lane after `route[leg]` on another road segment."""
     segment = route[leg][:2]
     return next((lane for lane in route[leg + 1:] if lane[:2] != segment), None)
+
+
+#: highway-env's weight of the heading error in `AbstractLane.distance_with_heading`
+HEADING_WEIGHT = 1.0
+
+
+def fit(lane: AbstractLane, position: np.ndarray, heading: float) -> float | None:
+    """`lane.distance_with_heading(position, heading)`, or None where the heading is more
+    than 90° off the lane's: highway-env's formula on the one (s, lateral) and heading
+    error it needs (it would work both out twice, ~3 µs a candidate lane)."""
+    s, r = lane.local_coordinates(position)
+    angle = lane.local_angle(heading, s)
+    if not abs(angle) < np.pi / 2:
+        return None
+    return float(abs(r) + max(s - lane.length, 0) + max(0 - s, 0)
+                 + HEADING_WEIGHT * np.abs(angle))
 
 
 def track(network: RoadNetwork, route: Route, leg: int, current: LaneIndex,
@@ -33,10 +50,9 @@ def track(network: RoadNetwork, route: Route, leg: int, current: LaneIndex,
         candidates.append(ahead)
     scored = []
     for index in candidates:
-        lane = network.get_lane(index)
-        s = lane.local_coordinates(position)[0]
-        if abs(lane.local_angle(heading, s)) < np.pi / 2:
-            scored.append((lane.distance_with_heading(position, heading), index))
+        distance = fit(network.get_lane(index), position, heading)
+        if distance is not None:
+            scored.append((distance, index))
     lane_index = min(scored)[1] if scored else current
     if lane_index in route[leg:]:
         leg = route.index(lane_index, leg)

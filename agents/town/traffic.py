@@ -11,9 +11,20 @@ from __future__ import annotations
 
 from typing import Any
 
+from highway_env.road.road import LaneIndex
+from highway_env.vehicle.kinematics import Vehicle
+
 from hprl.agents.town.priority import junction_signals, movement_ahead
-from hprl.agents.town.world import TownTraffic
+from hprl.agents.town.world import TownRoad, TownTraffic
 from hprl.agents.world import RedLightRunner, StopLine
+
+
+def by_lane(road: TownRoad) -> dict[LaneIndex, list[Vehicle]]:
+    """Lane -> the vehicles on it, in road order (once a frame: `TownRoad.memo`)."""
+    found: dict[LaneIndex, list[Vehicle]] = {}
+    for vehicle in road.vehicles:
+        found.setdefault(vehicle.lane_index, []).append(vehicle)
+    return found
 
 
 class GiveWayTraffic(TownTraffic):
@@ -52,8 +63,8 @@ class GiveWayTraffic(TownTraffic):
             return True
         exit_lane = self.road.network.get_lane(ahead[1].exit)
         return all(float(exit_lane.local_coordinates(v.position)[0]) - v.LENGTH / 2
-                   >= self.EXIT_ROOM for v in self.road.vehicles
-                   if v is not self and v.lane_index == ahead[1].exit)
+                   >= self.EXIT_ROOM for v in self.road.memo(by_lane).get(ahead[1].exit, ())
+                   if v is not self)
 
 
 class BrakingTraffic(TownTraffic):

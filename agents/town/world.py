@@ -194,6 +194,29 @@ class RouteFollowing(Vehicle):
     route_plan: Route
     leg: int
 
+    @property
+    def direction(self) -> np.ndarray:
+        """highway-env's (cos, sin) of the heading, kept while the heading is the same
+        object (IDM asks for it, and for `velocity`, several times a frame; a float is
+        replaced, never changed, when the car turns); read-only, so no caller can alter
+        the kept one."""
+        kept: tuple[float, np.ndarray] | None = self.__dict__.get("_direction")
+        if kept is None or kept[0] is not self.heading:
+            value = super().direction
+            value.flags.writeable = False
+            kept = self.__dict__["_direction"] = (self.heading, value)
+        return kept[1]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """highway-env's speed times direction, kept like `direction`."""
+        kept: tuple[float, float, np.ndarray] | None = self.__dict__.get("_velocity")
+        if kept is None or kept[0] is not self.speed or kept[1] is not self.heading:
+            value = super().velocity
+            value.flags.writeable = False
+            kept = self.__dict__["_velocity"] = (self.speed, self.heading, value)
+        return kept[2]
+
     def follow(self, route: Route, leg: int = 0) -> None:
         """Start following `route` from `route[leg]` (where the vehicle is)."""
         self.route_plan, self.leg = tuple(route), leg
