@@ -1,18 +1,19 @@
 """A uniform grid over the town for highway-env's O(n²) leader search, with its semantics.
 
 highway-env's `Road.neighbour_vehicles` tests every vehicle and object against every lane
-it searches: at 120 cars that was most of a step. Here vehicles are bucketed by grid cell
-once per frame. Each lane knows the cells its `on_lane` region can touch (computed once
-from its geometry, padded), so the leader search runs highway-env's own code on only the
-vehicles in those cells: a superset of what can match, visited in the road's order, so
-results, ties included, are highway-env's. (The other O(n²) pass, collisions, is
-`collisions.collision_pairs`.)
+it searches: at 120 cars that was most of a step. Each lane knows the cells its `on_lane`
+region can touch (computed once from its geometry, padded), and once per frame each
+vehicle is listed with the lanes of its cell, so the leader search runs highway-env's own
+code on only the vehicles in a lane's cells: a superset of what can match, visited in the
+road's order, so results, ties included, are highway-env's. (The other O(n²) pass,
+collisions, is `collisions.collision_pairs`.)
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Sequence
+from functools import cache
 
 import numpy as np
 from highway_env.road.lane import AbstractLane
@@ -52,6 +53,18 @@ def lane_cells(lane: AbstractLane) -> frozenset[Cell]:
     return frozenset(cells)
 
 
+@cache
+def lanes_by_cell(network: RoadNetwork) -> dict[Cell, tuple[int, ...]]:
+    """Cell -> ids of the network's lanes whose `lane_cells` hold it (once per network)."""
+    found: dict[Cell, list[int]] = defaultdict(list)
+    for ends in network.graph.values():
+        for lanes in ends.values():
+            for lane in lanes:
+                for cell in lane_cells(lane):
+                    found[cell].append(id(lane))
+    return {cell: tuple(ids) for cell, ids in found.items()}
+
+
 def search_lanes(network: RoadNetwork, index: LaneIndex, connected: bool
                  ) -> list[tuple[AbstractLane, float]]:
     """(lane, offset into `index`'s frame) of each lane `Road.neighbour_vehicles` searches
@@ -73,28 +86,30 @@ def search_lanes(network: RoadNetwork, index: LaneIndex, connected: bool
 
 
 class Grid:
-    """Vehicles bucketed by cell for one frame; lane cells cached for the network's life."""
+    """Each lane's candidate vehicles (those in its cells) for one frame; the lanes of
+    each cell cached for the network's life."""
 
     def __init__(self, network: RoadNetwork) -> None:
         self.network = network
-        self._lane_cells: dict[int, frozenset[Cell]] = {}
         self._search: dict[Search, list[tuple[AbstractLane, float]]] = {}
         self.vehicles: list[Vehicle] = []
-        self._buckets: dict[Cell, list[int]] = {}
+        self._candidates: dict[int, list[int]] = {}
         self._members: dict[int, list[tuple[int, float]]] = {}
         self._along: dict[Search, list[tuple[float, Vehicle]]] = {}
         self._objects: dict[tuple[Search, int], tuple[RoadObject, bytes, float | None]] = {}
 
     def rebuild(self, vehicles: Sequence[Vehicle]) -> None:
-        """Bucket `vehicles` (in their order) by the cell of their position."""
+        """Give each lane the `vehicles` in its cells, in their order."""
         self.vehicles = list(vehicles)
         self._members, self._along = {}, {}
-        buckets: dict[Cell, list[int]] = defaultdict(list)
+        candidates: dict[int, list[int]] = defaultdict(list)
         if self.vehicles:
+            lanes = lanes_by_cell(self.network)
             cells = np.floor(np.array([v.position for v in self.vehicles]) / CELL).astype(int)
             for k, (i, j) in enumerate(cells.tolist()):
-                buckets[i, j].append(k)
-        self._buckets = dict(buckets)
+                for lane in lanes.get((i, j), ()):
+                    candidates[lane].append(k)
+        self._candidates = dict(candidates)
 
     def on_lane(self, lane: AbstractLane) -> list[tuple[int, float]]:
         """(position in `vehicles`, s on `lane`) of every vehicle that
@@ -102,8 +117,7 @@ class Grid:
         members = self._members.get(id(lane))
         if members is None:
             members = []
-            for k in sorted(k for cell in self._cells_of(lane)
-                            for k in self._buckets.get(cell, ())):
+            for k in self._candidates.get(id(lane), ()):
                 vehicle = self.vehicles[k]
                 s, lat = lane.local_coordinates(vehicle.position)
                 if lane.on_lane(vehicle.position, s, lat, margin=SEARCH_MARGIN):
@@ -149,9 +163,3 @@ class Grid:
         if found is None:
             found = self._search[key] = search_lanes(self.network, index, connected)
         return found
-
-    def _cells_of(self, lane: AbstractLane) -> frozenset[Cell]:
-        cells = self._lane_cells.get(id(lane))
-        if cells is None:
-            cells = self._lane_cells[id(lane)] = lane_cells(lane)
-        return cells
