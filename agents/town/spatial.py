@@ -19,7 +19,7 @@ import numpy as np
 from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, RoadNetwork
 from highway_env.vehicle.kinematics import Vehicle
-from highway_env.vehicle.objects import RoadObject
+from highway_env.vehicle.objects import Landmark, RoadObject
 
 Cell = tuple[int, int]
 #: what a leader search is asked: the lane, and whether connected lanes are searched too
@@ -96,7 +96,7 @@ class Grid:
         self._candidates: dict[int, list[int]] = {}
         self._members: dict[int, list[tuple[int, float]]] = {}
         self._along: dict[Search, list[tuple[float, Vehicle]]] = {}
-        self._objects: dict[tuple[Search, int], tuple[RoadObject, bytes, float | None]] = {}
+        self._objects: dict[Search, dict[int, tuple[RoadObject, bytes, float | None]]] = {}
 
     def rebuild(self, vehicles: Sequence[Vehicle]) -> None:
         """Give each lane the `vehicles` in its cells, in their order."""
@@ -138,23 +138,34 @@ class Grid:
             found = self._along[key] = [(first[k], self.vehicles[k]) for k in sorted(first)]
         return found
 
-    def object_along(self, index: LaneIndex, connected: bool, obj: RoadObject
-                     ) -> float | None:
-        """s in `index`'s frame of `obj` on the first searched lane whose
-        `on_lane(·, margin=SEARCH_MARGIN)` accepts it, else None; cached while the object
-        stays where it is (objects rarely move, but come and go during a frame)."""
-        key = ((index, connected), id(obj))
-        cached = self._objects.get(key)
-        where = np.asarray(obj.position, dtype=float).tobytes()
-        if cached is None or cached[0] is not obj or cached[1] != where:
-            found = None
-            for lane, offset in self.search(index, connected):
-                s, lat = lane.local_coordinates(obj.position)
-                if lane.on_lane(obj.position, s, lat, margin=SEARCH_MARGIN):
-                    found = s + offset
-                    break
-            cached = self._objects[key] = (obj, where, found)
-        return cached[2]
+    def objects_along(self, index: LaneIndex, connected: bool,
+                      objects: Sequence[RoadObject]) -> list[tuple[float, RoadObject]]:
+        """(s in `index`'s frame, object) of each of `objects` but landmarks that the
+        first searched lane whose `on_lane(·, margin=SEARCH_MARGIN)` accepts it gives, in
+        their order; each object's s cached while it stays where it is (objects rarely
+        move, but come and go during a frame)."""
+        key = (index, connected)
+        known = self._objects.get(key)
+        if known is None:
+            known = self._objects[key] = {}
+        found: list[tuple[float, RoadObject]] = []
+        for obj in objects:
+            if isinstance(obj, Landmark):
+                continue
+            where = np.asarray(obj.position, dtype=float).tobytes()
+            cached = known.get(id(obj))
+            if cached is None or cached[0] is not obj or cached[1] != where:
+                cached = known[id(obj)] = (obj, where, self._object_s(key, obj))
+            if cached[2] is not None:
+                found.append((cached[2], obj))
+        return found
+
+    def _object_s(self, key: Search, obj: RoadObject) -> float | None:
+        for lane, offset in self.search(*key):
+            s, lat = lane.local_coordinates(obj.position)
+            if lane.on_lane(obj.position, s, lat, margin=SEARCH_MARGIN):
+                return float(s + offset)
+        return None
 
     def search(self, index: LaneIndex, connected: bool) -> list[tuple[AbstractLane, float]]:
         """`search_lanes`, cached for the network's life."""

@@ -12,7 +12,7 @@ import numpy as np
 from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, Road
 from highway_env.vehicle.kinematics import Vehicle
-from highway_env.vehicle.objects import Landmark, RoadObject
+from highway_env.vehicle.objects import RoadObject
 
 from hprl.agents.town.collisions import collision_pairs
 from hprl.agents.town.conflicts import Conflict, junction_conflicts
@@ -134,12 +134,9 @@ class TownRoad(Road):
         grid = self._fresh_grid()
         connected = self.neighbour_vehicles_connected_lanes
         s = self.network.get_lane(lane_index).local_coordinates(vehicle.position)[0]
-        candidates: list[tuple[float, RoadObject]] = [*grid.along(lane_index, connected)]
-        for obj in self.objects:
-            if not isinstance(obj, Landmark):
-                s_obj = grid.object_along(lane_index, connected, obj)
-                if s_obj is not None:
-                    candidates.append((s_obj, obj))
+        candidates: list[tuple[float, RoadObject]] = [
+            *grid.along(lane_index, connected),
+            *grid.objects_along(lane_index, connected, self.objects)]
         front = rear = None
         s_front = s_rear = 0.0
         for s_other, other in candidates:
