@@ -45,10 +45,11 @@ def collision_pairs(vehicles: Sequence[Vehicle], objects: Sequence[RoadObject], 
     speed = np.array([o.speed for o in items], dtype=float)
     diagonal = np.array([o.diagonal for o in items], dtype=float)
     half = np.array([(o.LENGTH / 2, o.WIDTH / 2) for o in items], dtype=float)
-    later = np.triu(np.ones((n, len(items)), dtype=bool), k=1)
-    gap = np.linalg.norm(pos[None, :, :] - pos[:n, None, :], axis=2)
-    reach = (diagonal[:n, None] + diagonal[None, :]) / 2 + speed[:n, None] * dt
-    i, j = np.nonzero(later & (gap <= reach + SLACK))
+    later = np.arange(len(items))[None, :] > np.arange(n)[:, None]
+    dx, dy = pos[None, :, 0] - pos[:n, None, 0], pos[None, :, 1] - pos[:n, None, 1]
+    reach = (diagonal[:n, None] + diagonal[None, :]) / 2 + speed[:n, None] * dt + SLACK
+    # squared, against the square of a reach that is not negative (no square root)
+    i, j = np.nonzero(later & (reach >= 0) & (dx * dx + dy * dy <= reach * reach))
     if len(i) == 0:
         return []
     along, across = _axes(heading)
