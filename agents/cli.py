@@ -241,7 +241,7 @@ def town_stats(
     steps: Annotated[int, typer.Option(help="Policy steps (5 Hz) to run")] = 300,
     seed: Annotated[int, typer.Option(help="Seed of the traffic")] = 0,
     stock: Annotated[bool, typer.Option(
-        "--stock", metavar="", help="highway-env's own O(n²) searches, not the grid")] = False,
+        "--stock", metavar="", help="highway-env's own searches and IDM act, not ours")] = False,
     as_json: Annotated[bool, typer.Option(
         "--json", metavar="", help="Print one JSON object")] = False,
 ) -> None:

@@ -1,5 +1,5 @@
-"""Town traffic at 0, 10, 40 and 120 cars: CPU ms per policy step with the spatial grid and
-with highway-env's own O(n²) leader search and collision checks, same seeds, same run
+"""Town traffic at 0, 10, 40 and 120 cars: CPU ms per policy step with our fast paths and
+with highway-env's own O(n²) leader search, collision checks and IDM act, same seeds, same run
 (both give the same trajectories: tests/test_town_density.py), and the behaviour bars.
 
 Run: .venv/bin/python benchmarks/bench_density.py [--steps 300] [--seeds 5] [--stock-steps 60]

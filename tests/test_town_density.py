@@ -34,8 +34,9 @@ def _state(road: TownRoad) -> np.ndarray:
 
 @pytest.mark.parametrize("seed", [0, 7])
 def test_the_index_gives_highway_envs_trajectories(seed: int) -> None:
-    """Same seed, same traffic: with the grid and with highway-env's own O(n²) searches
-    every car ends bit for bit where it ends (leaders, ties and collisions alike)."""
+    """Same seed, same traffic: with our fast paths and with highway-env's own searches
+    and IDM act every car ends bit for bit where it ends (leaders, ties and collisions
+    alike)."""
     indexed, stock = _run(True, 60, 150, seed), _run(False, 60, 150, seed)
     assert len(indexed.vehicles) == len(stock.vehicles) > 40
     assert np.array_equal(_state(indexed), _state(stock))
