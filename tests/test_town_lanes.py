@@ -3,6 +3,9 @@ one highway-env's own lane class computes for the position as it is now, bit for
 
 from __future__ import annotations
 
+import copy
+import pickle
+
 import numpy as np
 from highway_env.road.lane import AbstractLane, CircularLane, StraightLane
 
@@ -57,3 +60,12 @@ def test_the_memo_stays_bounded_and_other_inputs_pass_through() -> None:
     assert len(lane.__dict__["_memo"]) <= CACHE_SIZE
     for point in ([1.0, 2.0], (1.0, 2.0), np.array([1, 2]), np.array([1.0, 2.0], np.float32)):
         assert _bits(lane.local_coordinates(point)) == _bits(_stock(lane, np.asarray(point)))
+
+
+def test_pickles_and_copies_leave_the_memo_behind() -> None:
+    lane = _lanes()[2]
+    point = np.asarray(lane.position(4.0, 0.3), dtype=np.float64)
+    lane.local_coordinates(point)
+    for clone in (pickle.loads(pickle.dumps(lane)), copy.deepcopy(lane)):
+        assert "_memo" not in vars(clone)
+        assert _bits(clone.local_coordinates(point)) == _bits(_stock(lane, point))

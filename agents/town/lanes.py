@@ -10,7 +10,7 @@ dict lookup and returns the very same values, bit for bit.
 
 from __future__ import annotations
 
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 from highway_env.road.lane import AbstractLane, CircularLane, StraightLane
@@ -39,6 +39,12 @@ class _MemoLane(AbstractLane):
                 memo.clear()
             found = memo[key] = super().local_coordinates(position)
         return found
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The lane without its memo: pickles and deep copies stay highway-env's size."""
+        state = dict(self.__dict__)
+        state.pop("_memo", None)
+        return state
 
 
 class TownStraightLane(_MemoLane, StraightLane):
