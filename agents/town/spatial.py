@@ -1,28 +1,29 @@
-"""A uniform grid over the town for highway-env's two O(n²) searches, with its semantics.
+"""A uniform grid over the town for highway-env's O(n²) leader search, with its semantics.
 
 highway-env's `Road.neighbour_vehicles` tests every vehicle and object against every lane
-it searches, and `Road.step` tests every pair for a collision: at 120 cars that is most
-of a step. Here vehicles are bucketed by grid cell once per frame. Each lane knows the
-cells its `on_lane` region can touch (computed once from its geometry, padded), so the
-leader search runs highway-env's own code on only the vehicles in those cells, and the
-collision pass tests only pairs in neighbouring cells (the cell is at least as wide as
-the farthest two vehicles can be apart and still collide). Both are supersets of what
-can match, visited in the road's order, so results, ties included, are highway-env's.
+it searches: at 120 cars that was most of a step. Each lane knows the cells its `on_lane`
+region can touch (computed once from its geometry, padded), and once per frame each
+vehicle is listed with the lanes of its cell, so the leader search runs highway-env's own
+code on only the vehicles in a lane's cells: a superset of what can match, visited in the
+road's order, so results, ties included, are highway-env's. (The other O(n²) pass,
+collisions, is `collisions.collision_pairs`.)
 """
 
 from __future__ import annotations
 
-import math
 from collections import defaultdict
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
+from functools import cache
 
 import numpy as np
 from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, RoadNetwork
 from highway_env.vehicle.kinematics import Vehicle
-from highway_env.vehicle.objects import RoadObject
+from highway_env.vehicle.objects import Landmark, RoadObject
 
 Cell = tuple[int, int]
+#: what a leader search is asked: the lane, and whether connected lanes are searched too
+Search = tuple[LaneIndex, bool]
 
 #: m, side of a grid cell (ours: about two car lengths; a lane of 100 m touches ~20 cells)
 CELL = 10.0
@@ -31,10 +32,6 @@ CELL = 10.0
 SEARCH_MARGIN = 1.0
 #: m between samples along a lane when its cells are computed
 SAMPLE_STEP = 1.0
-
-
-def cell_of(point: np.ndarray) -> Cell:
-    return math.floor(point[0] / CELL), math.floor(point[1] / CELL)
 
 
 def _cells_around(point: np.ndarray, radius: float) -> set[Cell]:
@@ -54,6 +51,18 @@ def lane_cells(lane: AbstractLane) -> frozenset[Cell]:
         radius = float(lane.width_at(s)) / 2 + SEARCH_MARGIN + SAMPLE_STEP
         cells |= _cells_around(np.asarray(lane.position(s, 0.0)), radius)
     return frozenset(cells)
+
+
+@cache
+def lanes_by_cell(network: RoadNetwork) -> dict[Cell, tuple[int, ...]]:
+    """Cell -> ids of the network's lanes whose `lane_cells` hold it (once per network)."""
+    found: dict[Cell, list[int]] = defaultdict(list)
+    for ends in network.graph.values():
+        for lanes in ends.values():
+            for lane in lanes:
+                for cell in lane_cells(lane):
+                    found[cell].append(id(lane))
+    return {cell: tuple(ids) for cell, ids in found.items()}
 
 
 def search_lanes(network: RoadNetwork, index: LaneIndex, connected: bool
@@ -77,29 +86,30 @@ def search_lanes(network: RoadNetwork, index: LaneIndex, connected: bool
 
 
 class Grid:
-    """Vehicles bucketed by cell for one frame; lane cells cached for the network's life."""
+    """Each lane's candidate vehicles (those in its cells) for one frame; the lanes of
+    each cell cached for the network's life."""
 
     def __init__(self, network: RoadNetwork) -> None:
         self.network = network
-        self._lane_cells: dict[int, frozenset[Cell]] = {}
-        self._search: dict[tuple[LaneIndex, bool],
-                           tuple[list[tuple[AbstractLane, float]], frozenset[Cell]]] = {}
+        self._search: dict[Search, list[tuple[AbstractLane, float]]] = {}
         self.vehicles: list[Vehicle] = []
-        self._buckets: dict[Cell, list[int]] = {}
+        self._candidates: dict[int, list[int]] = {}
         self._members: dict[int, list[tuple[int, float]]] = {}
-        self._objects: dict[tuple[int, int],
-                            tuple[RoadObject, tuple[float, float], float | None]] = {}
+        self._along: dict[Search, list[tuple[float, Vehicle]]] = {}
+        self._objects: dict[Search, dict[int, tuple[RoadObject, bytes, float | None]]] = {}
 
     def rebuild(self, vehicles: Sequence[Vehicle]) -> None:
-        """Bucket `vehicles` (in their order) by the cell of their position."""
+        """Give each lane the `vehicles` in its cells, in their order."""
         self.vehicles = list(vehicles)
-        self._members = {}
-        buckets: dict[Cell, list[int]] = defaultdict(list)
+        self._members, self._along = {}, {}
+        candidates: dict[int, list[int]] = defaultdict(list)
         if self.vehicles:
+            lanes = lanes_by_cell(self.network)
             cells = np.floor(np.array([v.position for v in self.vehicles]) / CELL).astype(int)
             for k, (i, j) in enumerate(cells.tolist()):
-                buckets[i, j].append(k)
-        self._buckets = dict(buckets)
+                for lane in lanes.get((i, j), ()):
+                    candidates[lane].append(k)
+        self._candidates = dict(candidates)
 
     def on_lane(self, lane: AbstractLane) -> list[tuple[int, float]]:
         """(position in `vehicles`, s on `lane`) of every vehicle that
@@ -107,8 +117,7 @@ class Grid:
         members = self._members.get(id(lane))
         if members is None:
             members = []
-            for k in sorted(k for cell in self._cells_of(lane)
-                            for k in self._buckets.get(cell, ())):
+            for k in self._candidates.get(id(lane), ()):
                 vehicle = self.vehicles[k]
                 s, lat = lane.local_coordinates(vehicle.position)
                 if lane.on_lane(vehicle.position, s, lat, margin=SEARCH_MARGIN):
@@ -116,59 +125,52 @@ class Grid:
             self._members[id(lane)] = members
         return members
 
-    def object_s(self, lane: AbstractLane, obj: RoadObject) -> float | None:
-        """s of `obj` on `lane` if `lane.on_lane(·, margin=SEARCH_MARGIN)` accepts it, else
-        None; cached while the object stays where it is (objects rarely move)."""
-        key = (id(lane), id(obj))
-        cached = self._objects.get(key)
-        where = (float(obj.position[0]), float(obj.position[1]))
-        if cached is None or cached[0] is not obj or cached[1] != where:
-            s, lat = lane.local_coordinates(obj.position)
-            on = lane.on_lane(obj.position, s, lat, margin=SEARCH_MARGIN)
-            cached = self._objects[key] = (obj, where, s if on else None)
-        return cached[2]
+    def along(self, index: LaneIndex, connected: bool) -> list[tuple[float, Vehicle]]:
+        """(s in `index`'s frame, vehicle) of every vehicle on a lane `search_lanes` gives
+        (s from the first such lane), in road order; once a frame."""
+        key = (index, connected)
+        found = self._along.get(key)
+        if found is None:
+            first: dict[int, float] = {}  # road position -> s in the lane's frame
+            for lane, offset in self.search(index, connected):
+                for k, s_other in self.on_lane(lane):
+                    first.setdefault(k, s_other + offset)
+            found = self._along[key] = [(first[k], self.vehicles[k]) for k in sorted(first)]
+        return found
 
-    def search(self, index: LaneIndex, connected: bool
-               ) -> tuple[list[tuple[AbstractLane, float]], frozenset[Cell]]:
-        """`search_lanes` and the cells they can touch, cached for the network's life."""
+    def objects_along(self, index: LaneIndex, connected: bool,
+                      objects: Sequence[RoadObject]) -> list[tuple[float, RoadObject]]:
+        """(s in `index`'s frame, object) of each of `objects` but landmarks that the
+        first searched lane whose `on_lane(·, margin=SEARCH_MARGIN)` accepts it gives, in
+        their order; each object's s cached while it stays where it is (objects rarely
+        move, but come and go during a frame)."""
+        key = (index, connected)
+        known = self._objects.get(key)
+        if known is None:
+            known = self._objects[key] = {}
+        found: list[tuple[float, RoadObject]] = []
+        for obj in objects:
+            if isinstance(obj, Landmark):
+                continue
+            where = np.asarray(obj.position, dtype=float).tobytes()
+            cached = known.get(id(obj))
+            if cached is None or cached[0] is not obj or cached[1] != where:
+                cached = known[id(obj)] = (obj, where, self._object_s(key, obj))
+            if cached[2] is not None:
+                found.append((cached[2], obj))
+        return found
+
+    def _object_s(self, key: Search, obj: RoadObject) -> float | None:
+        for lane, offset in self.search(*key):
+            s, lat = lane.local_coordinates(obj.position)
+            if lane.on_lane(obj.position, s, lat, margin=SEARCH_MARGIN):
+                return float(s + offset)
+        return None
+
+    def search(self, index: LaneIndex, connected: bool) -> list[tuple[AbstractLane, float]]:
+        """`search_lanes`, cached for the network's life."""
         key = (index, connected)
         found = self._search.get(key)
         if found is None:
-            lanes = search_lanes(self.network, index, connected)
-            cells = frozenset().union(*(self._cells_of(lane) for lane, _ in lanes))
-            found = self._search[key] = (lanes, cells)
+            found = self._search[key] = search_lanes(self.network, index, connected)
         return found
-
-    def _cells_of(self, lane: AbstractLane) -> frozenset[Cell]:
-        cells = self._lane_cells.get(id(lane))
-        if cells is None:
-            cells = self._lane_cells[id(lane)] = lane_cells(lane)
-        return cells
-
-    def collision_candidates(self, objects: Sequence[RoadObject], reach: float
-                             ) -> Iterator[tuple[Vehicle, list[Vehicle], list[RoadObject]]]:
-        """For each vehicle in road order: the later vehicles and the objects, each in road
-        order, whose centres may be within `reach` m of it (all in its own and the eight
-        neighbouring cells; `reach` ≤ CELL)."""
-        if reach > CELL:
-            raise ValueError(f"reach {reach} m exceeds the grid cell ({CELL} m)")
-        near_objects: dict[Cell, list[int]] = defaultdict(list)
-        for m, obj in enumerate(objects):
-            for cell in _cells_around(np.asarray(obj.position), CELL):
-                near_objects[cell].append(m)
-        for i, vehicle in enumerate(self.vehicles):
-            ci, cj = cell_of(vehicle.position)
-            later = sorted(k for di in (-1, 0, 1) for dj in (-1, 0, 1)
-                           for k in self._buckets.get((ci + di, cj + dj), ()) if k > i)
-            yield (vehicle, [self.vehicles[k] for k in later],
-                   [objects[m] for m in near_objects.get((ci, cj), ())])
-
-
-def collision_reach(vehicles: Sequence[Vehicle], others: Sequence[RoadObject],
-                    dt: float) -> float:
-    """The farthest apart (centres) two of `vehicles`, or a vehicle and one of `others`,
-    can be for `RoadObject._is_colliding` to look closer: half the two largest diagonals
-    plus the fastest vehicle's travel in `dt`."""
-    diagonals = [float(getattr(o, "diagonal", 0.0)) for o in [*vehicles, *others]]
-    speeds = [abs(float(v.speed)) for v in vehicles]
-    return max(diagonals, default=0.0) + max(speeds, default=0.0) * dt + math.ulp(1.0)

@@ -12,13 +12,15 @@ import numpy as np
 from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, Road
 from highway_env.vehicle.kinematics import Vehicle
-from highway_env.vehicle.objects import Landmark, RoadObject
+from highway_env.vehicle.objects import RoadObject
 
+from hprl.agents.town.collisions import collision_pairs
 from hprl.agents.town.conflicts import Conflict, junction_conflicts
+from hprl.agents.town.idm import QuickIDM
 from hprl.agents.town.map import Town, build_town
 from hprl.agents.town.routes import Planner, Route
 from hprl.agents.town.signals import PLANS, PROTECTED, SignalPlan, opposing, plan_signals
-from hprl.agents.town.spatial import Grid, cell_of, collision_reach
+from hprl.agents.town.spatial import Grid
 from hprl.agents.town.tracking import track
 from hprl.agents.world import EgoVehicle, SignalController, StopLine, Traffic, lane_pose
 
@@ -87,7 +89,8 @@ class TownRoad(Road):
         self.signals = SignalController(self, [
             light for plan in self.model.plans[signal_plan].values()
             for light in plan.lights(signal_start)])
-        #: spatial index of the searches (`spatial.Grid`); False: highway-env's own loops
+        #: the fast paths: spatial index of the searches (`spatial.Grid`), the IDM act
+        #: without numpy's scalar clip (`idm.QuickIDM`); False: highway-env's own code
         self.indexed = indexed
         self.grid = Grid(self.network)
         self._grid_stale = True
@@ -131,29 +134,19 @@ class TownRoad(Road):
                            ) -> tuple[RoadObject | None, RoadObject | None]:
         """highway-env's leader search (`Road.neighbour_vehicles`: the first searched lane
         a vehicle or object is on gives its s; the nearest ahead and behind win, ties to
-        the later one ahead and the earlier one behind), with the vehicles on each lane
-        taken from the grid; objects, which change during `act`, are read as they are."""
+        the later one ahead and the earlier one behind), with the vehicles on the searched
+        lanes taken from the grid once a frame; objects, which change during `act`, are
+        read as they are."""
         lane_index = lane_index or vehicle.lane_index
         if not self.indexed or not lane_index:
             return cast(tuple[RoadObject | None, RoadObject | None],
                         super().neighbour_vehicles(vehicle, lane_index))
         grid = self._fresh_grid()
-        searched, cells = grid.search(lane_index, self.neighbour_vehicles_connected_lanes)
-        s = searched[0][0].local_coordinates(vehicle.position)[0]
-        found: dict[int, float] = {}  # road position -> s in the lane's frame (first lane)
-        for lane, offset in searched:
-            for k, s_other in grid.on_lane(lane):
-                found.setdefault(k, s_other + offset)
+        connected = self.neighbour_vehicles_connected_lanes
+        s = self.network.get_lane(lane_index).local_coordinates(vehicle.position)[0]
         candidates: list[tuple[float, RoadObject]] = [
-            (found[k], grid.vehicles[k]) for k in sorted(found)]
-        for obj in self.objects:
-            if isinstance(obj, Landmark) or cell_of(obj.position) not in cells:
-                continue
-            for lane, offset in searched:
-                s_obj = grid.object_s(lane, obj)
-                if s_obj is not None:
-                    candidates.append((s_obj + offset, obj))
-                    break
+            *grid.along(lane_index, connected),
+            *grid.objects_along(lane_index, connected, self.objects)]
         front = rear = None
         s_front = s_rear = 0.0
         for s_other, other in candidates:
@@ -174,13 +167,8 @@ class TownRoad(Road):
             for vehicle in self.vehicles:
                 vehicle.step(dt)
             self.moved()
-            grid = self._fresh_grid()
-            reach = collision_reach(self.vehicles, self.objects, dt)
-            for vehicle, others, objects in grid.collision_candidates(self.objects, reach):
-                for other in others:
-                    vehicle.handle_collisions(other, dt)
-                for obj in objects:
-                    vehicle.handle_collisions(obj, dt)
+            for vehicle, other in collision_pairs(self.vehicles, self.objects, dt):
+                vehicle.handle_collisions(other, dt)
         else:
             super().step(dt)
         self.vehicles = [v for v in self.vehicles
@@ -212,6 +200,29 @@ class RouteFollowing(Vehicle):
     road: TownRoad
     route_plan: Route
     leg: int
+
+    @property
+    def direction(self) -> np.ndarray:
+        """highway-env's (cos, sin) of the heading, kept while the heading is the same
+        object (IDM asks for it, and for `velocity`, several times a frame; a float is
+        replaced, never changed, when the car turns); read-only, so no caller can alter
+        the kept one."""
+        kept: tuple[float, np.ndarray] | None = self.__dict__.get("_direction")
+        if kept is None or kept[0] is not self.heading:
+            value = super().direction
+            value.flags.writeable = False
+            kept = self.__dict__["_direction"] = (self.heading, value)
+        return kept[1]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """highway-env's speed times direction, kept like `direction`."""
+        kept: tuple[float, float, np.ndarray] | None = self.__dict__.get("_velocity")
+        if kept is None or kept[0] is not self.speed or kept[1] is not self.heading:
+            value = super().velocity
+            value.flags.writeable = False
+            kept = self.__dict__["_velocity"] = (self.speed, self.heading, value)
+        return kept[2]
 
     def follow(self, route: Route, leg: int = 0) -> None:
         """Start following `route` from `route[leg]` (where the vehicle is)."""
@@ -258,7 +269,7 @@ class TownEgo(RouteFollowing, EgoVehicle):
     """The agent's `Control`-driven car on a route."""
 
 
-class TownTraffic(RouteFollowing, Traffic):
+class TownTraffic(QuickIDM, RouteFollowing, Traffic):
     """IDM traffic on a route (steers along the route's lanes, segment by segment). In the
     link's taper highway-env's leader search goes by position, so a car follows the one
     ahead on the lane it merges with (tests/test_town_traffic.py)."""
