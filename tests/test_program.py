@@ -253,3 +253,13 @@ def test_the_sudden_obstacle_appears_on_the_link_with_room_to_pass() -> None:
         lane = env.road.network.get_lane(index)
         assert index[:2] == ("L.a", "L.b"), (seed, index)
         assert lane.length - lane.local_coordinates(obstacle.position)[0] >= 30.0, seed
+
+
+def test_no_lane_change_is_begun_without_room_to_finish_it() -> None:
+    """Blocked near the link's end (these three seeds of lane_change_slow_lead), a lane
+    change around the crawling lead ran past the link into the merge and off the road: the
+    program begins one only with LANE_CHANGE_ROOM of target lane ahead, else waits."""
+    for seed in (40_020, 40_031, 40_039):
+        result = campaign.run_episode(SETUP, campaign.Job("lane_change_slow_lead", "dqn",
+                                                          True, seed))
+        assert result.succeeded, (seed, result.outcome.end)

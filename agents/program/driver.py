@@ -48,6 +48,9 @@ MAX_TIME = 240.0
 AT_LINE_SLACK = 0.5
 #: m/s under which the ego held behind a lead counts as blocked by it (ours)
 BLOCKED_SPEED = 0.5
+#: m of the target lane a lane change around a blocking lead needs ahead of the ego (ours:
+#: about twice the longest the trained options took, 11.6 m over 39 such changes)
+LANE_CHANGE_ROOM = 25.0
 
 
 @dataclass
@@ -244,15 +247,21 @@ class Program:
     @staticmethod
     def _around(env: TownOptionEnv) -> LaneIndex | None:
         """The neighbouring lane of the ego's road segment the route can go on from, to
-        change into around a lead that blocks it (None where there is none)."""
-        planner = env.road.planner
+        change into around a lead that blocks it, with `LANE_CHANGE_ROOM` of it left
+        ahead of the ego (None where there is none: the ego waits behind the lead; a lane
+        change begun near the segment's end ran past it, off the road)."""
+        planner, network = env.road.planner, env.road.network
         for edge in planner.graph[env.ego.lane_index]:
-            if edge.lane_change:
-                try:
-                    planner.route(edge.to, env.ego.route_plan[-1])
-                except RouteError:
-                    continue
-                return edge.to
+            if not edge.lane_change:
+                continue
+            target = network.get_lane(edge.to)
+            if target.length - target.local_coordinates(env.ego.position)[0] < LANE_CHANGE_ROOM:
+                continue
+            try:
+                planner.route(edge.to, env.ego.route_plan[-1])
+            except RouteError:
+                continue
+            return edge.to
         return None
 
     @staticmethod
