@@ -192,7 +192,7 @@ class Program:
     def _send(self, seen: Mapping[str, Any], proposed: Control, out: Outcome) -> Control:
         """`check_functional_safety(obs, proposed)` (unshielded: the proposal, the shield
         only moving its monitors); its CPU time counted as the shield's."""
-        started = time.perf_counter()
+        started = time.process_time()
         if self.shielded:
             decision = self.watch.step(seen, proposed)
             sent: Control = decision.control
@@ -200,7 +200,7 @@ class Program:
         else:
             sent = proposed
             self.watch.advance(seen, sent)
-        out.shield_seconds += time.perf_counter() - started
+        out.shield_seconds += time.process_time() - started
         return sent
 
     def _watched(self, out: Outcome, monitor: SpecMonitor, row: dict[str, Any]) -> None:
