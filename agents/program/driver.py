@@ -78,6 +78,15 @@ class Outcome:
         return self.distance / self.time if self.time else 0.0
 
 
+def trigger(name: str, previous: TownOptionEnv, seed: int) -> tuple[TownOptionEnv, np.ndarray]:
+    """The option `name` taking over `previous`'s world where it ended (the handover)."""
+    env = TOWN_OPTIONS[name]()
+    env.reset(seed=seed)
+    obs = env.continue_from(previous)
+    previous.close()
+    return env, obs
+
+
 def as_control(action: np.ndarray) -> Control:
     """An agent's `[throttle, steer]` as the spec's controls (no brake: Table 1)."""
     throttle, steer = (float(x) for x in np.asarray(action, dtype=np.float64).reshape(2))
@@ -192,7 +201,7 @@ class Program:
         started = time.perf_counter()
         if self.shielded:
             decision = self.watch.step(seen, proposed)
-            sent = decision.control
+            sent: Control = decision.control
             out.interventions.update(decision.interventions)
         else:
             sent = proposed
@@ -225,7 +234,7 @@ class Program:
         if drive.k == len(drive.tasks):
             return True
         drive.crossings += int(info["red_light_crossings"])
-        drive.env, drive.obs = self._trigger(drive.tasks[drive.k], drive.env, seed)
+        drive.env, drive.obs = trigger(drive.tasks[drive.k], drive.env, seed)
         drive.mode, drive.triggered = self.core.APPROACH, False
         drive.blocked = drive.blocked if not drive.planned else 0  # an overtake counts it
         return False
@@ -263,16 +272,6 @@ class Program:
         route = ego.route_plan[:ego.leg + 1] + planner.route(lane, ego.route_plan[-1])
         ego.route_plan = route
         return tasks_of(env.road.town, route[ego.leg:])
-
-    @staticmethod
-    def _trigger(name: str, previous: TownOptionEnv, seed: int
-                 ) -> tuple[TownOptionEnv, np.ndarray]:
-        """The option `name` taking over `previous`'s world where it ended."""
-        env = TOWN_OPTIONS[name]()
-        env.reset(seed=seed)
-        obs = env.continue_from(previous)
-        previous.close()
-        return env, obs
 
     @staticmethod
     def _at_line(env: TownOptionEnv) -> bool:

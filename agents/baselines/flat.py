@@ -1,0 +1,32 @@
+"""The flat DQN of Fig. 2a: one SB3 DQN over the whole task (`task.IntersectionTask`),
+with the options' hyper-parameters (`dqn_config`), learning what the program knows by
+rule too (stop for red, go on green)."""
+
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3 import DQN
+
+from hprl.agents.baselines.curves import Snapshots
+from hprl.agents.baselines.task import IntersectionTask, Tracker
+from hprl.agents.training import hyperparams
+
+
+def train_flat(budget: int, seed: int, every: int) -> tuple[DQN, Snapshots]:
+    """A flat DQN trained `budget` env steps from `seed`, its weights every `every`."""
+    model = DQN("MlpPolicy", IntersectionTask(), seed=seed, verbose=0,
+                **hyperparams("dqn"))
+    snapshots = Snapshots(every)
+    model.learn(total_timesteps=budget, callback=snapshots)
+    return model, snapshots
+
+
+def play(model: DQN, env: IntersectionTask, seed: int) -> Tracker:
+    """One greedy task episode of `model` on `env` (or `hdqn.MetaEnv`): its tracker."""
+    obs, _ = env.reset(seed=seed)
+    done = False
+    while not done:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, _ = env.step(np.int64(action))
+        done = terminated or truncated
+    return env.tracker

@@ -1,0 +1,166 @@
+"""The paper's Fig. 2a on the town: return and success against environment steps on the
+four-way intersection task (`hprl.agents.baselines.task`) for the program-triggered
+agents, a flat DQN and a hierarchical DQN, same budget and training seeds, and each
+method's steps to success (the first point whose success rate over the seeds' held-out
+episodes reaches --threshold).
+
+Steps: the program's are its two options' training steps, half the budget each (it learns
+nothing else); the flat DQN's its own; h-DQN's the low-level steps its meta-controller's
+options ran, not counting the training of the shipped options it triggers, a count that
+favours it. Every point is scored greedily on the same held-out task seeds.
+
+Run: .venv/bin/python benchmarks/sample_efficiency.py --steps 40000 --seeds 2 --out DIR
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict
+from functools import partial
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+
+from hprl.agents.baselines import flat, hdqn, triggered
+from hprl.agents.baselines.curves import Point, curve
+from hprl.agents.baselines.task import IntersectionTask
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+ROOT = Path(__file__).resolve().parent.parent
+METHODS = {"program": "program-triggered (P + 2 DQN options)", "flat": "flat DQN",
+           "hdqn": "hierarchical DQN (meta-controller)"}
+THRESHOLD = 0.9  # ours: the success rate that counts as the task learnt
+EVAL_SEED = 5000  # ours: docs/agents.md's validation seeds, never a training seed
+POINTS = 10  # ours: scored points per curve
+
+
+def run_seed(seed: int, budget: int, every: int, eval_seeds: Sequence[int],
+             require_proof: bool) -> dict[str, list[Point]]:
+    """The three methods' curves for training seed `seed`."""
+    from hprl.agents.models import load_model
+    from hprl.agents.town.chains import learner_policy
+
+    spec, proofs = ROOT / "specs" / "driving.ltl", ROOT / "proofs"
+    out: dict[str, list[Point]] = {}
+    options = triggered.train_options(budget, seed, every)
+    program = triggered.program_for(spec, proofs, require_proof, {
+        name: learner_policy(model, name, "dqn") for name, (model, _) in options.items()})
+    out["program"] = triggered.curve(options, program, eval_seeds)
+    print(f"seed {seed}: program {out['program'][-1]}", flush=True)
+    model, snaps = flat.train_flat(budget, seed, every)
+    task = IntersectionTask()
+    out["flat"] = curve(snaps, model.policy.load_state_dict,
+                        partial(flat.play, model, task), eval_seeds)
+    print(f"seed {seed}: flat {out['flat'][-1]}", flush=True)
+    shipped = {name: learner_policy(load_model(name, "dqn"), name, "dqn")
+               for name in triggered.TASK_OPTIONS}
+    meta, snaps = hdqn.train_hdqn(shipped, budget, seed, every)
+    env = hdqn.MetaEnv(shipped)
+    out["hdqn"] = curve(snaps, meta.policy.load_state_dict,
+                        partial(flat.play, meta, env), eval_seeds)
+    return out
+
+
+def mean_curve(runs: Sequence[Sequence[Point]]) -> list[Point]:
+    """The seeds' curves averaged point by point."""
+    return [Point(group[0].steps, float(np.mean([p.mean_return for p in group])),
+                  float(np.mean([p.success_rate for p in group])))
+            for group in zip(*runs, strict=True)]
+
+
+def steps_to_success(points: Sequence[Point], threshold: float) -> int | None:
+    """The first point's steps with success >= threshold (None: not reached)."""
+    return next((p.steps for p in points if p.success_rate >= threshold), None)
+
+
+def report(means: Mapping[str, Sequence[Point]], threshold: float, budget: int) -> list[str]:
+    """Steps to success per method and the program's ratios to the baselines."""
+    reached = {m: steps_to_success(means[m], threshold) for m in METHODS}
+    lines = [f"steps to success (mean success >= {threshold:.0%}):"]
+    lines += [f"  {m:<8} {reached[m] if reached[m] is not None else f'not reached within {budget}'}"
+              for m in METHODS]
+    ours = reached["program"]
+    for m in ("flat", "hdqn"):
+        theirs = reached[m]
+        if ours is None:
+            ratio = "n/a (program not reached)"
+        elif theirs is None:
+            ratio = f"< {ours / budget:.2f} (not reached within {budget})"
+        else:
+            ratio = f"{ours / theirs:.2f}"
+        lines.append(f"  program/{m}: {ratio}")
+    return lines
+
+
+def plot(path: Path, means: Mapping[str, Sequence[Point]], threshold: float,
+         title: str) -> None:
+    """Mean return and success rate against env steps, one line per method."""
+    fig, (ax_r, ax_s) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+    for m, label in METHODS.items():
+        xs = [p.steps for p in means[m]]
+        ax_r.plot(xs, [p.mean_return for p in means[m]], marker="o", label=label)
+        ax_s.plot(xs, [100 * p.success_rate for p in means[m]], marker="o", label=label)
+    ax_s.axhline(100 * threshold, color="grey", linestyle=":", label="success threshold")
+    ax_r.set_ylabel("mean return")
+    ax_s.set_ylabel("task success [%]")
+    ax_s.set_xlabel("environment steps")
+    ax_r.set_title(title)
+    ax_s.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=int, required=True, help="env steps per method")
+    parser.add_argument("--seeds", type=int, default=1, help="training seeds 0..K-1")
+    parser.add_argument("--episodes", type=int, default=10, help="held-out episodes a point")
+    parser.add_argument("--points", type=int, default=POINTS, help="scored points a curve")
+    parser.add_argument("--threshold", type=float, default=THRESHOLD)
+    parser.add_argument("--allow-unproved", action="store_true",
+                        help="run P's core and shield without their proof certificates")
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args()
+    every = args.steps // args.points
+    if every < 2 or every * args.points != args.steps or every % 2:
+        parser.error("--steps must be an even multiple of 2 x --points")
+    import torch
+
+    torch.set_num_threads(1)
+    eval_seeds = range(EVAL_SEED, EVAL_SEED + args.episodes)
+    started = time.perf_counter()
+    runs: list[dict[str, list[Point]]] = []
+    for seed in range(args.seeds):  # the seeds done so far written after each one
+        runs.append(run_seed(seed, args.steps, every, eval_seeds, not args.allow_unproved))
+        lines = write(args.out, runs, args, time.perf_counter() - started)
+        print(f"after seed {seed}:", *lines, sep="\n", flush=True)
+    print(f"wall {time.perf_counter() - started:.0f} s; wrote {args.out}")
+
+
+def write(out: Path, runs: Sequence[Mapping[str, Sequence[Point]]], args: argparse.Namespace,
+          wall: float) -> list[str]:
+    """The figure and results.json over `runs`; the report's lines."""
+    means = {m: mean_curve([r[m] for r in runs]) for m in METHODS}
+    lines = report(means, args.threshold, args.steps)
+    out.mkdir(parents=True, exist_ok=True)
+    plot(out / "sample_efficiency.png", means, args.threshold,
+         f"four-way intersection, left turn S.s -> S.w: {len(runs)} seed(s), "
+         f"{args.episodes} held-out episodes a point")
+    (out / "results.json").write_text(json.dumps(
+        {"steps": args.steps, "seeds": len(runs), "episodes": args.episodes,
+         "threshold": args.threshold, "wall_s": wall,
+         "runs": [{m: [asdict(p) for p in r[m]] for m in METHODS} for r in runs],
+         "report": lines}, indent=1) + "\n")
+    return lines
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,92 @@
+"""Fig. 2a's baselines on the four-way intersection task: the task ends as it says (the
+program's run reaches the goal, a car steered off the road fails), h-DQN's meta-actions
+run the real options and its clock counts their env steps, and the benchmark runs end to
+end at a tiny size (real envs, real SB3 training)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hprl.agents.baselines import hdqn, triggered
+from hprl.agents.baselines.task import FAILURE_PENALTY, SUCCESS_BONUS, TASK, IntersectionTask
+from hprl.agents.campaign import start
+from hprl.agents.control import Control
+from hprl.agents.models import load_model
+from hprl.agents.program.driver import Policy
+from hprl.agents.town.chains import learner_policy
+
+ROOT = Path(__file__).resolve().parent.parent
+SEED = 5000
+
+
+@pytest.fixture(scope="module")
+def shipped() -> dict[str, Policy]:
+    return {name: learner_policy(load_model(name, "dqn"), name, "dqn")
+            for name in triggered.TASK_OPTIONS}
+
+
+def test_the_programs_controls_reach_the_goal_and_steering_off_the_road_fails(
+        shipped: dict[str, Policy]) -> None:
+    program = triggered.program_for(ROOT / "specs" / "driving.ltl", ROOT / "proofs", False,
+                                    shipped)
+    program.record = True
+    tracker = triggered.play(program, SEED)
+    assert tracker.success and tracker.total > SUCCESS_BONUS, tracker
+    # the same controls through the task env's own steps, from the same world
+    env = IntersectionTask()
+    env.reset(seed=SEED)
+    rows = program.run(*start(TASK, SEED), SEED).trace
+    for row in rows:
+        _, terminated, truncated = env.advance(
+            Control(throttle=row["throttle"], brake=row["brake"], steer=row["steer"]))
+        if terminated or truncated:
+            break
+    assert env.info()["success"] and env.tracker.end == "goal"
+    assert env.tracker.steps == len(rows)
+    env.reset(seed=SEED)
+    hard_left = int(np.argmin([c.steer for c in env.actions]))
+    for _ in range(50):
+        _, reward, terminated, truncated, info = env.step(np.int64(hard_left))
+        if terminated or truncated:
+            break
+    assert terminated and info["end"] == "off road" and not info["success"]
+    assert reward < -FAILURE_PENALTY / 2
+
+
+def test_meta_actions_run_the_options_and_the_clock_counts_their_env_steps(
+        shipped: dict[str, Policy]) -> None:
+    env = hdqn.MetaEnv(shipped)
+    env.reset(seed=SEED)
+    before = env.task.world.ego.position.copy()
+    _, _, terminated, _, info = env.step(np.int64(hdqn.META_ACTIONS.index("drive_straight")))
+    world = env.task.world
+    assert not terminated and info["env_steps"] > 1
+    assert world.goal_reached() or world.program_takes_over()  # the option's own end
+    assert np.linalg.norm(world.ego.position - before) > 5.0
+    _, _, _, _, info = env.step(np.int64(hdqn.META_ACTIONS.index(hdqn.HOLD)))
+    assert info["env_steps"] == hdqn.HOLD_STEPS
+    assert env.tracker.steps == env.env_steps
+    model, snapshots = hdqn.train_hdqn(shipped, 300, 0, 100)
+    meta_env = model.get_env()
+    assert meta_env is not None
+    ran = meta_env.get_attr("env_steps")[0]
+    assert model.num_timesteps == ran >= 300
+    assert [steps for steps, _ in snapshots.taken] == [100, 200, 300]
+
+
+def test_the_benchmark_runs_end_to_end(tmp_path: Path) -> None:
+    subprocess.run([sys.executable, str(ROOT / "benchmarks" / "sample_efficiency.py"),
+                    "--steps", "400", "--points", "2", "--episodes", "1", "--seeds", "1",
+                    "--allow-unproved", "--out", str(tmp_path)], check=True, timeout=600)
+    assert (tmp_path / "sample_efficiency.png").stat().st_size > 10_000
+    results = json.loads((tmp_path / "results.json").read_text())
+    (run,) = results["runs"]
+    assert {m: [p["steps"] for p in run[m]] for m in run} == {
+        m: [200, 400] for m in ("program", "flat", "hdqn")}
+    assert any(line.startswith("  program/flat: ") for line in results["report"])
