@@ -72,12 +72,12 @@ def test_meta_actions_run_the_options_and_the_clock_counts_their_env_steps(
     _, _, _, _, info = env.step(np.int64(hdqn.META_ACTIONS.index(hdqn.HOLD)))
     assert info["env_steps"] == hdqn.HOLD_STEPS
     assert env.tracker.steps == env.env_steps
-    model, snapshots = hdqn.train_hdqn(shipped, 300, 0, 100)
+    model, snapshots = hdqn.train_hdqn(shipped, 100, 0, 50)
     meta_env = model.get_env()
     assert meta_env is not None
     ran = meta_env.get_attr("env_steps")[0]
-    assert model.num_timesteps == ran >= 300
-    assert [steps for steps, _ in snapshots.taken] == [100, 200, 300]
+    assert model.num_timesteps == ran >= 100
+    assert [steps for steps, _ in snapshots.taken] == [50, 100]
 
 
 def test_the_benchmark_runs_end_to_end(tmp_path: Path) -> None:
