@@ -110,7 +110,7 @@ def plot(path: Path, means: Mapping[str, Sequence[Point]], threshold: float,
     ax_r.set_ylabel("mean return")
     ax_s.set_ylabel("task success [%]")
     ax_s.set_xlabel("environment steps")
-    ax_r.set_title(title)
+    fig.suptitle(title)
     ax_s.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

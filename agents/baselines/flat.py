@@ -4,12 +4,17 @@ rule too (stop for red, go on green)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from stable_baselines3 import DQN
 
 from hprl.agents.baselines.curves import Snapshots
 from hprl.agents.baselines.task import IntersectionTask, Tracker
 from hprl.agents.training import hyperparams
+
+if TYPE_CHECKING:
+    from hprl.agents.baselines.hdqn import MetaEnv
 
 
 def train_flat(budget: int, seed: int, every: int) -> tuple[DQN, Snapshots]:
@@ -21,7 +26,7 @@ def train_flat(budget: int, seed: int, every: int) -> tuple[DQN, Snapshots]:
     return model, snapshots
 
 
-def play(model: DQN, env: IntersectionTask, seed: int) -> Tracker:
+def play(model: DQN, env: IntersectionTask | MetaEnv, seed: int) -> Tracker:
     """One greedy task episode of `model` on `env` (or `hdqn.MetaEnv`): its tracker."""
     obs, _ = env.reset(seed=seed)
     done = False
