@@ -90,3 +90,18 @@ def test_the_benchmark_runs_end_to_end(tmp_path: Path) -> None:
     assert {m: [p["steps"] for p in run[m]] for m in run} == {
         m: [200, 400] for m in ("program", "flat", "hdqn")}
     assert any(line.startswith("  program/flat: ") for line in results["report"])
+
+
+def test_the_task_observation_reads_the_lane_state_in_its_order() -> None:
+    """The flat DQN's observation holds, rescaled, the lateral offset, the heading error
+    and the speed where its docstring puts them (a kick off the lane moves the first two,
+    not the speed's entry)."""
+    task = IntersectionTask()
+    task.reset(seed=SEED)
+    ego = task.world.ego
+    ego.position = ego.position + np.array([0.0, 1.5])  # off the lane centre
+    ego.heading += 0.3
+    obs = task.observe()
+    lat, heading_error, speed = task.world.handover_state(ego.lane_index)
+    raw = (obs + 1) / 2 * (task.HIGH - task.LOW) + task.LOW
+    assert np.allclose(raw[1:4], [lat, heading_error, speed], atol=1e-4), raw

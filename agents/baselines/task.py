@@ -153,7 +153,7 @@ class IntersectionTask(gym.Env[np.ndarray, np.int64]):
 
     def observe(self) -> np.ndarray:
         env = self.world
-        _, lat, d_angle = env.handover_state(env.ego.lane_index)
+        lat, d_angle, _ = env.handover_state(env.ego.lane_index)
         raw = np.array([remaining(env), lat, d_angle, env.ego.speed,
                         route_lead_gap(env.road, env.ego), env.distance_to_stop_line(),
                         LIGHT_CODE[env.signals.state_for(env.ego.lane_index)]])
