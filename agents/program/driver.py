@@ -35,7 +35,6 @@ from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.agents.town.perception import TownPerception
 from hprl.agents.town.routes import RouteError
-from hprl.agents.world import lane_state
 from hprl.ltl.spec import Spec
 from hprl.monitors import SpecMonitor, Verdict
 from hprl.shield import Shield
@@ -175,12 +174,11 @@ class Program:
         where drive_straight hands the ego back."""
         name, core = drive.task(), self.core
         if name not in LANE_CHANGES:  # a lane change is off its lane by design
-            _, lat, heading_error = lane_state(
-                drive.env.road.network.get_lane(drive.env.ego.lane_index), drive.env.ego)
+            lat, heading_error, speed = drive.env.handover_state(drive.env.ego.lane_index)
             drive.recovering = (not recovered(lat, heading_error) if drive.recovering
                                 else needs_recovery(heading_error))
             if drive.recovering:
-                return recovery_control(lat, heading_error, drive.env.ego.speed)
+                return recovery_control(lat, heading_error, speed)
         proposal = as_control(self.policies[name](drive.env, drive.obs))
         st, o = self.watch.state, self.watch.observation(seen)
         c = self.watch.module.Control(proposal.throttle, proposal.brake, proposal.steer)
