@@ -11,21 +11,11 @@ import sys
 import numpy as np
 import pytest
 from highway_env.road.road import Road
+from town_roads import traffic_road
 
 from hprl.agents.town.density import Spawner
 from hprl.agents.town.stats import traffic_stats
 from hprl.agents.town.world import TownRoad
-
-
-def _run(indexed: bool, vehicles: int, frames: int, seed: int) -> TownRoad:
-    road = TownRoad(np_random=np.random.default_rng(seed), indexed=indexed)
-    road.spawner = Spawner(road, vehicles)
-    road.spawner.populate()
-    for _ in range(frames):
-        road.act()
-        road.step(1 / 15)
-        road.signals.update(1 / 15)
-    return road
 
 
 def _state(road: TownRoad) -> np.ndarray:
@@ -37,7 +27,7 @@ def test_the_index_gives_highway_envs_trajectories(seed: int) -> None:
     """Same seed, same traffic: with our fast paths and with highway-env's own searches
     and IDM act every car ends bit for bit where it ends (leaders, ties and collisions
     alike)."""
-    indexed, stock = _run(True, 60, 150, seed), _run(False, 60, 150, seed)
+    indexed, stock = traffic_road(60, 150, seed), traffic_road(60, 150, seed, indexed=False)
     assert len(indexed.vehicles) == len(stock.vehicles) > 40
     assert np.array_equal(_state(indexed), _state(stock))
 
@@ -45,7 +35,7 @@ def test_the_index_gives_highway_envs_trajectories(seed: int) -> None:
 def test_the_leader_search_agrees_with_highway_envs_on_every_lane() -> None:
     """Differential: every car, every lane of its segment and the next, a give-way line on
     the road, at many instants: the grid's (front, rear) are highway-env's, by identity."""
-    road = _run(True, 80, 0, 11)
+    road = traffic_road(80, 0, 11)
     line = road.give_way_line(("U.s.app", "U.s.stop", 0))
     road.objects.append(line)
     checked = 0
@@ -85,8 +75,8 @@ def test_the_spawner_places_and_keeps_the_density() -> None:
 
 
 def test_the_same_seed_gives_the_same_traffic() -> None:
-    assert np.array_equal(_state(_run(True, 30, 30, 5)), _state(_run(True, 30, 30, 5)))
-    assert not np.array_equal(_state(_run(True, 30, 30, 5)), _state(_run(True, 30, 30, 6)))
+    assert np.array_equal(_state(traffic_road(30, 30, 5)), _state(traffic_road(30, 30, 5)))
+    assert not np.array_equal(_state(traffic_road(30, 30, 5)), _state(traffic_road(30, 30, 6)))
 
 
 @pytest.mark.parametrize("seed", [0, 1])

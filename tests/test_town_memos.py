@@ -7,26 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from highway_env.vehicle.kinematics import Vehicle
+from town_roads import traffic_road
 
-from hprl.agents.town.density import Spawner
 from hprl.agents.town.tracking import fit
 from hprl.agents.town.traffic import by_lane
-from hprl.agents.town.world import TownRoad
-
-
-def _road(frames: int) -> TownRoad:
-    road = TownRoad(np_random=np.random.default_rng(4))
-    road.spawner = Spawner(road, 80)
-    road.spawner.populate()
-    for _ in range(frames):
-        road.act()
-        road.step(1 / 15)
-        road.signals.update(1 / 15)
-    return road
 
 
 def test_direction_and_velocity_are_highway_envs_and_follow_the_car() -> None:
-    road = _road(0)
+    road = traffic_road(80, 0, 4)
     checked = 0
     for _ in range(30):
         for car in road.vehicles:
@@ -49,7 +37,7 @@ def test_direction_and_velocity_are_highway_envs_and_follow_the_car() -> None:
 
 
 def test_the_lane_fit_is_highway_envs_distance_with_heading() -> None:
-    road = _road(30)
+    road = traffic_road(80, 30, 4)
     rng = np.random.default_rng(0)
     checked = 0
     for car in road.vehicles:
@@ -70,7 +58,7 @@ def test_the_lane_fit_is_highway_envs_distance_with_heading() -> None:
 
 
 def test_vehicles_by_lane_in_road_order() -> None:
-    road = _road(15)
+    road = traffic_road(80, 15, 4)
     lanes = by_lane(road)
     assert sum(map(len, lanes.values())) == len(road.vehicles)
     for index, cars in lanes.items():
