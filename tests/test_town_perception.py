@@ -253,6 +253,29 @@ def test_a_car_running_its_red_is_a_rival_that_goes_first() -> None:
     assert runner.lane_index[0] == "S.e.exit"
 
 
+def test_a_runner_past_its_line_still_goes_before_an_ego_in_the_box() -> None:
+    """The ego has entered the box on its green (front past the line) when the runner is
+    seen: the runner goes first until it has left the box. Once its front was past its
+    line its own light read green and the ego, in the box first, went first: it drove
+    into the runner's path (3 of 50 shielded DQN red_light_runner episodes collided)."""
+    road = TownRoad(signal_start=S_S_GREEN)
+    ego = on_approach(road, TownEgo, "S.s", "S.n", to_stop=-1.0)
+    ego.on_state_update()
+    runner = on_approach(road, TownRedLightRunner, "S.w", "U.e", to_stop=30.0, speed=10.0)
+    assert "S" in ego.entered
+    held = []
+    while runner.lane_index[0] != "S.e.exit":
+        held.append(signals(road, ego)["in_junction"])
+        road.act()
+        ego.speed = 0.0
+        road.step(1 / 15)
+        road.signals.update(1 / 15)
+        assert len(held) < 10 * 15
+    assert "S" in runner.ran_red and "S" not in ego.ran_red
+    first = held.index(True)
+    assert all(held[first:]), f"released {held[first:].count(False)} frames early"
+
+
 def test_traffic_approaching_its_red_is_never_taken_for_a_runner() -> None:
     road = TownRoad(signal_start=S_S_GREEN)
     for entry, start in (("S.w", 0.0), ("S.n", 20.0)):

@@ -1,7 +1,9 @@
 """Town traffic: over 170 s (two signal cycles) IDM cars on routes from every entry obey
 the lights at S, do not collide (queues spill back across lane ends), and all leave the map
 at their exits; the leader search across lane ends survives an env reset; no car reverses;
-four cars arriving together at U never deadlock; no car blocks a junction box. Giving way
+four cars arriving together at U never deadlock; no car blocks a junction box; a turning
+car follows its leader on the exit lane; a car over its line at red clears the box; the
+taper's zipper. Giving way
 is tested on its own in test_town_signals."""
 
 from __future__ import annotations
@@ -9,9 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hprl.agents.rewards import spec_const
 from hprl.agents.town.env import TownEnv
+from hprl.agents.town.perception import route_lead_gap
 from hprl.agents.town.traffic import GiveWayTraffic
-from hprl.agents.town.world import TownRoad, TownTraffic, short_of_line
+from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, short_of_line
 from hprl.agents.world import StopLine
 
 
@@ -188,3 +192,61 @@ def test_permissive_lefts_queued_on_both_sides_go_through() -> None:
     else:
         pytest.fail("still at S after a green: " + ", ".join(
             f"{c.lane_index} at {c.speed:.1f} m/s" for c in cars))
+
+
+def test_a_turning_car_follows_the_one_that_drives_off_on_its_exit() -> None:
+    """A car at the line turning left into the link, the car ahead of it 34 m into its
+    exit lane, driving away: highway-env measured that leader in the turning car's
+    approach frame, where a car moving west stays ~10 m ahead of one facing north, and
+    the turning car stood in the box for good (seen at 120 cars: the whole of U held)."""
+    road = TownRoad()
+    r = road.planner.between("U.n", "S.n")
+    leg = next(i for i, lane in enumerate(r) if lane in road.town.by_approach)
+    approach = road.network.get_lane(r[leg])
+    car = road.add(GiveWayTraffic, r, approach.length - 0.8, 0.0, leg=leg, target_speed=8.0)
+    ahead = road.add(TownTraffic, r, 34.0, 7.5, leg=leg + 2, target_speed=7.5)
+    assert road.neighbour_vehicles(car, r[leg + 1])[0] is ahead
+    assert 45.0 < car.lane_distance_to(ahead) < 55.0  # along the route
+    _frames(road, 4.0)
+    assert not car.crashed and car.speed > 3.0 and car.lane_index == r[leg + 2]
+
+
+def test_a_car_caught_over_its_line_by_a_red_clears_the_box() -> None:
+    """A car whose front is past the stop line when its light turns red goes on: the
+    line still lies ahead of the car's centre, and it stood in the box until its next
+    green, holding up the movements it crosses (it entered first: they wait for it)."""
+    road = TownRoad()
+    light = next(x for x in road.signals.lights if x.state(0.0) == "red")
+    r = next(road.planner.between(e, x) for e in road.town.entries for x in road.town.exits
+             if e != x and light.lane_index in road.planner.between(e, x))
+    leg = r.index(light.lane_index)
+    lane = road.network.get_lane(light.lane_index)
+    car = road.add(GiveWayTraffic, r, short_of_line(lane, -1.0), 0.0, leg=leg,
+                   target_speed=8.0)
+    car.on_state_update()
+    assert car.to_stop_line() < 0.0 and light.stop_line in road.objects
+    _frames(road, 3.0)
+    assert light.state(road.signals.time) == "red" and not car.crashed
+    assert car.lane_index != light.lane_index and car.speed > 2.0
+
+
+def test_in_the_taper_a_stream_lets_in_the_car_that_came_first() -> None:
+    """The zipper: the ego stands at the start of the taper's right lane; the cars that
+    come onto the left lane after it stop short of where the lanes meet, and the ego's
+    lead is no longer the meeting point. Without the rule the stream drove past and the
+    ego read each car as a lead at the merge, 11 m ahead, for as long as the stream lasted
+    (seen at 120 cars: 2 minutes)."""
+    road = TownRoad()
+    taper = ("L.b", "U.w.app", 1)
+    merge = road.town.merges[taper]
+    exit_ = road.town.exits["U.e"]
+    ego = road.add(TownEgo, road.planner.route(taper, exit_), 2.0, 0.0)
+    stream = [road.add(TownTraffic, road.planner.route(("L.a", "L.b", 0), exit_), s, 8.0,
+                       target_speed=8.0) for s in (60.0, 75.0, 90.0, 105.0)]
+    _frames(road, 12.0)
+    s_of = {id(c): road.network.get_lane(c.lane_index).local_coordinates(c.position)[0]
+            for c in stream}
+    first = stream[-1]
+    assert first.lane_index == merge.partner and not any(c.crashed for c in stream)
+    assert first.speed < 0.5 and s_of[id(first)] + first.LENGTH / 2 < merge.conflict_s
+    assert route_lead_gap(road, ego) > spec_const("SAFE_GAP_LON")

@@ -15,7 +15,7 @@ from hprl.agents.control import MAX_BRAKE_DECEL
 from hprl.agents.perception import CAP, Signals, moving_away, side_neighbour, target_gap
 from hprl.agents.town.priority import junction_signals, own_light
 from hprl.agents.town.tracking import next_on_route
-from hprl.agents.town.world import TownEgo, TownRoad
+from hprl.agents.town.world import TownEgo, TownRoad, merges_first
 from hprl.agents.world import StopLine
 
 
@@ -42,11 +42,12 @@ def in_oncoming_lane(road: TownRoad, ego: TownEgo) -> bool:
 def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
     """(bumper gap [m], speed [m/s]) of the nearest vehicle or obstacle ahead along the
     route (stop lines excluded), (CAP, 0) if none within CAP: vehicles count on the lane
-    they track, obstacles where they lie (at rest). In a taper a vehicle ahead on the
-    other lane counts too, but only from where the lanes meet (`Merge.conflict_s`): one
-    beside the ego at the taper's start is no lead yet, and the ego may stop short of
-    the merge behind it. Passing on the two-way segment (`in_oncoming_lane`), oncoming
-    vehicles ahead count too: they are in the lane the ego's body is in."""
+    they track, obstacles where they lie (at rest). In a taper a vehicle on the other
+    lane that goes before the ego there (`merges_first`, the zipper) counts too, ahead
+    of the ego or not, but only from where the lanes meet (`Merge.conflict_s`): the ego
+    stops short of the merge for it; one that waits for the ego is no lead. Passing on
+    the two-way segment (`in_oncoming_lane`), oncoming vehicles ahead count too: they
+    are in the lane the ego's body is in."""
     nearest, offset = (CAP, 0.0), 0.0
     s_ego = road.network.get_lane(ego.lane_index).local_coordinates(ego.position)[0]
     for index in lanes_ahead(ego):
@@ -56,17 +57,17 @@ def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
         present += [o for o in road.objects
                     if not isinstance(o, StopLine) and lane.on_lane(o.position, margin=0.5)]
         ahead = [(other, -CAP) for other in present]
-        if merge is not None:  # in the ego's way from where the lanes meet on
-            meet = float(offset + merge.conflict_s - s_ego - ego.LENGTH / 2)
-            ahead += [(v, meet) for v in road.vehicles
-                      if v is not ego and v.lane_index == merge.partner]
         if index == ego.lane_index and in_oncoming_lane(road, ego):
             ahead += [(v, -CAP) for v in road.vehicles
                       if v is not ego and v.lane_index in road.town.oncoming[index]]
+        if merge is not None:  # in the ego's way from where the lanes meet on
+            meet = float(offset + merge.conflict_s - s_ego - ego.LENGTH / 2)
+            ahead += [(v, meet) for v in road.vehicles
+                      if v.lane_index == merge.partner and merges_first(road, v, ego)]
         for other, least in ahead:
             s = offset + lane.local_coordinates(other.position)[0]
             gap = max(float(s - s_ego - (ego.LENGTH + other.LENGTH) / 2), least)
-            if s > s_ego and gap < nearest[0]:
+            if (s > s_ego or least > -CAP) and gap < nearest[0]:
                 nearest = gap, float(other.speed)
         offset += float(lane.length)
         if offset - s_ego > CAP:

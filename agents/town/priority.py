@@ -4,9 +4,11 @@
 or a connector) and so is another vehicle whose movement conflicts with the ego's and who
 may move: a vehicle held at its red light is not a rival, but one that is running its red
 (`runs_red`: it could stop short of the line only by braking harder than RUNNING_DECEL) is,
-and it goes first, since it will not give way. Who goes first is one order over
-all vehicles at the junction, so waiting never goes round in a circle (four cars arriving
-together at an unsignalised junction would otherwise each wait for the next): the one
+and it goes first, since it will not give way, also in the box it entered at red
+(`RouteFollowing.ran_red`), where its own light no longer governs it. Who goes first is
+one order over all vehicles at the junction, so waiting never goes round in a circle
+(four cars arriving together at an unsignalised junction would otherwise each wait for
+the next): the one
 that entered the junction box first (its front bumper crossed the stop line); else the
 one that arrived first (front bumper within
 `RouteFollowing.ARRIVAL` of its stop line); else the one nearer, along its path, to its
@@ -153,6 +155,9 @@ def rivals(road: TownRoad, ego: RouteFollowing) -> list[tuple[RouteFollowing, bo
         if own_light(road, other) == "red":
             if runs_red(road, other):
                 found.append((other, False))
+            continue
+        if junction.name in other.ran_red:  # past its line, its light no longer says
+            found.append((other, False))
             continue
         found.append((other, goes_first(road, junction, ego, movement, other,
                                         their_movement)))

@@ -37,20 +37,23 @@ class GiveWayTraffic(TownTraffic):
     EXIT_ROOM = TownTraffic.LENGTH + TownTraffic.DISTANCE_WANTED
 
     def act(self, action: dict[str, float] | str | None = None) -> None:
-        line = self._give_way_line()
-        if line is None:
-            super().act(action)
-            return
-        self.road.objects.append(line)
+        objects = self.road.objects
+        if self.to_stop_line() <= 0.0:
+            # past its line (or not before one) it goes on: a light that turned while
+            # its front crossed no longer holds it (its line still lies ahead of the
+            # car's centre), it clears the box it has entered, first, as its rivals see
+            light = self.road.signals.light_for(self.lane_index)
+            if light is not None and light.stop_line in objects:
+                self.road.objects = [o for o in objects if o is not light.stop_line]
+        elif (line := self._give_way_line()) is not None:
+            self.road.objects = [*objects, line]
         try:
             super().act(action)
         finally:
-            self.road.objects.remove(line)
+            self.road.objects = objects
 
     def _give_way_line(self) -> StopLine | None:
-        """The stop line to wait at now, or None (not before a junction, or its turn)."""
-        if self.to_stop_line() <= 0.0:
-            return None  # past the line (or not before one): go on
+        """The stop line to wait at now, short of its line, or None (its turn)."""
         in_junction, priority_ego, priority_other = junction_signals(self.road, self)
         if not (in_junction and priority_other > priority_ego) and self._exit_has_room():
             return None

@@ -4,6 +4,7 @@ that follow routes (lane tracking by `tracking.track`, junction entry times reco
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from functools import cache
 from typing import TYPE_CHECKING, Any, TypeVar, cast
@@ -21,7 +22,7 @@ from hprl.agents.town.map import Town, build_town
 from hprl.agents.town.routes import Planner, Route
 from hprl.agents.town.signals import PLANS, PROTECTED, SignalPlan, opposing, plan_signals
 from hprl.agents.town.spatial import Grid
-from hprl.agents.town.tracking import track
+from hprl.agents.town.tracking import next_on_route, track
 from hprl.agents.world import EgoVehicle, SignalController, StopLine, Traffic, lane_pose
 
 if TYPE_CHECKING:
@@ -35,6 +36,28 @@ def short_of_line(approach: AbstractLane, gap: float) -> float:
     """s on `approach` of a car's centre with its front bumper `gap` m short of the stop
     line (where drive_straight hands over, a turn starts, a red light stops it)."""
     return float(approach.length - StopLine.LENGTH - Vehicle.LENGTH / 2 - gap)
+
+
+def merges_first(road: TownRoad, vehicle: RouteFollowing, other: RouteFollowing) -> bool:
+    """Whether `vehicle` goes before `other` where their lanes of the link's taper meet:
+    one order over the two lanes, so nobody waits in a circle. Once a vehicle's front is
+    past where the lanes meet (`Merge.conflict_s`) it has gone: before any vehicle not
+    yet there, and in road order among those there. Before that, the one that came onto
+    its taper lane first goes first (a vehicle not yet on the taper comes last), ties to
+    the lower lane id: the zipper, which lets a car standing on one lane in ahead of the
+    stream on the other."""
+    def key(v: RouteFollowing) -> tuple[bool, float, int]:
+        merge = road.town.merges.get(v.lane_index)
+        if merge is None:
+            return False, math.inf, 0
+        s = float(v.lane.local_coordinates(v.position)[0])
+        gone = s + v.LENGTH / 2 >= merge.conflict_s
+        return gone, -s if gone else v.on_lane_since, int(v.lane_index[2])
+
+    (gone, a, lane), (other_gone, b, other_lane) = key(vehicle), key(other)
+    if gone != other_gone:
+        return gone
+    return (a, lane) < (b, other_lane)
 
 
 class TownModel:
@@ -136,11 +159,43 @@ class TownRoad(Road):
         a vehicle or object is on gives its s; the nearest ahead and behind win, ties to
         the later one ahead and the earlier one behind), with the vehicles on the searched
         lanes taken from the grid once a frame; objects, which change during `act`, are
-        read as they are."""
+        read as they are. A car in the link's taper also waits for the vehicles ahead
+        of it on the other lane (`_zipper`)."""
         lane_index = lane_index or vehicle.lane_index
         if not self.indexed or not lane_index:
-            return cast(tuple[RoadObject | None, RoadObject | None],
-                        super().neighbour_vehicles(vehicle, lane_index))
+            front, rear = super().neighbour_vehicles(vehicle, lane_index)
+        else:
+            front, rear = self._indexed_neighbours(vehicle, lane_index)
+        if isinstance(vehicle, TownTraffic) and lane_index == vehicle.lane_index:
+            front = self._zipper(vehicle, front)
+        return front, rear
+
+    def _zipper(self, car: TownTraffic, front: RoadObject | None) -> RoadObject | None:
+        """The leader of a car in the link's taper by the zipper rule (`merges_first`):
+        the nearest of what is ahead of it on its lane and the next lane of its route,
+        and the vehicles on the other lane that go before it, counted from where the
+        lanes meet (`lane_distance_to`). highway-env's search goes by position, so near
+        the tip it also returns a car of the other lane that waits for this one: both
+        would wait. Without the rule a dense stream on one lane never lets a car
+        standing on the other one in."""
+        merge = self.town.merges.get(car.lane_index)
+        if merge is None:
+            return front
+        s = car.lane.local_coordinates(car.position)[0]
+        own = {car.lane_index, next_on_route(car.route_plan, car.leg)}
+        found: list[RoadObject] = [] if front is None else [front]
+        if isinstance(front, RouteFollowing) and front.lane_index == merge.partner:
+            found = [o for o in self.objects if car.lane.on_lane(o.position)
+                     and car.lane.local_coordinates(o.position)[0] > s]
+            found += [v for v in self.vehicles if v.lane_index in own and v is not car
+                      and car.lane_distance_to(v) > 0]
+        found += [v for v in self.vehicles if v.lane_index == merge.partner
+                  and merges_first(self, v, car)]
+        return min(found, key=car.lane_distance_to, default=None)
+
+    def _indexed_neighbours(self, vehicle: Vehicle, lane_index: LaneIndex
+                            ) -> tuple[RoadObject | None, RoadObject | None]:
+        """highway-env's search on the grid's candidates."""
         grid = self._fresh_grid()
         connected = self.neighbour_vehicles_connected_lanes
         s = self.network.get_lane(lane_index).local_coordinates(vehicle.position)[0]
@@ -231,8 +286,12 @@ class RouteFollowing(Vehicle):
         #: stop line / its front bumper first crossed the line into the box
         self.arrived_at: dict[str, float] = {}
         self.entered: dict[str, float] = {}
+        #: junctions it entered with its light red: it ran the red (`priority.rivals`)
+        self.ran_red: set[str] = set()
         self.lane_index = route[leg]
         self.lane = self.road.network.get_lane(self.lane_index)
+        #: world time [s] it came onto the lane it is on (the order in a taper: `merges_first`)
+        self.on_lane_since = float(self.road.signals.time)
 
     def arrived(self) -> bool:
         """On the route's last lane, within a car length of its end."""
@@ -250,17 +309,23 @@ class RouteFollowing(Vehicle):
             self.lane.local_coordinates(self.position)[0])
 
     def on_state_update(self) -> None:
+        before = self.lane_index
         self.lane_index, self.leg = track(self.road.network, self.route_plan, self.leg,
                                           self.lane_index, self.position, self.heading)
         self.lane = self.road.network.get_lane(self.lane_index)
         now, town = self.road.signals.time, self.road.town
+        if self.lane_index != before:
+            self.on_lane_since = float(now)
         inside = town.by_connector.get(self.lane_index)
         junction = inside[0] if inside is not None else town.by_approach.get(self.lane_index)
         if junction is None:
             return
         to_line = self.to_stop_line()  # inf on a connector
-        if inside is not None or to_line <= 0.0:  # the box begins at the stop line
-            self.entered.setdefault(junction.name, now)
+        if (inside is not None or to_line <= 0.0) and junction.name not in self.entered:
+            self.entered[junction.name] = now  # the box begins at the stop line
+            approach = self.lane_index if inside is None else inside[1].approach
+            if self.road.signals.state_for(approach) == "red":
+                self.ran_red.add(junction.name)
         if inside is not None or to_line <= self.ARRIVAL:
             self.arrived_at.setdefault(junction.name, now)
 
@@ -273,6 +338,37 @@ class TownTraffic(QuickIDM, RouteFollowing, Traffic):
     """IDM traffic on a route (steers along the route's lanes, segment by segment). In the
     link's taper highway-env's leader search goes by position, so a car follows the one
     ahead on the lane it merges with (tests/test_town_traffic.py)."""
+
+    #: lanes of the route ahead of its own that `lane_distance_to` measures along: the
+    #: leader search looks one lane past the lane it searches, the next one's included
+    ROUTE_AHEAD = 2
+
+    def lane_distance_to(self, other: RoadObject, lane: AbstractLane | None = None) -> float:
+        """highway-env's signed distance to `other` along this car's lane (centre to
+        centre), but along the route for an object on one of the next ROUTE_AHEAD lanes
+        of its route, and from where the lanes meet for a vehicle on the lane its lane
+        merges with (`TownRoad._zipper`). In its own lane's frame a car that drives off on
+        the exit lane of a turn moves across the frame and reads as standing a few metres
+        ahead: IDM, which gets it as the leader from the connector's search, would wait
+        behind it for good."""
+        if lane is not None or other is None or other.lane_index == self.lane_index:
+            return cast(float, super().lane_distance_to(other, lane))
+        s = float(self.lane.local_coordinates(self.position)[0])
+        merge = self.road.town.merges.get(self.lane_index)
+        if merge is not None and other.lane_index == merge.partner:
+            return max(cast(float, super().lane_distance_to(other)),
+                       merge.conflict_s - s + other.LENGTH / 2)
+        offset, leg = float(self.lane.length) - s, self.leg
+        for _ in range(self.ROUTE_AHEAD):
+            index = next_on_route(self.route_plan, leg)
+            if index is None:
+                break
+            ahead = self.road.network.get_lane(index)
+            if other.lane_index == index:
+                return offset + float(ahead.local_coordinates(other.position)[0])
+            offset += float(ahead.length)
+            leg = self.route_plan.index(index, leg)
+        return cast(float, super().lane_distance_to(other))
 
     def follow(self, route: Route, leg: int = 0) -> None:
         super().follow(route, leg)
