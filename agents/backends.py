@@ -7,6 +7,7 @@ runs them. Tasks must be picklable (module functions, or partials of them).
 from __future__ import annotations
 
 import logging
+import socket
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from typing import Any, Protocol, TypeVar
@@ -39,12 +40,34 @@ def local(workers: int = 1) -> Backend:
     return each
 
 
+#: s a cluster address must take a connection in before a run starts (ours)
+CONNECT_TIMEOUT = 5.0
+
+
+def check_address(address: str | None) -> None:
+    """Raise ValueError for an address that is not auto, HOST:PORT or ray://HOST:PORT, and
+    ConnectionError when nothing takes a connection there: `ray.init` would retry for
+    about two minutes first."""
+    if address is None or address == "auto":
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not (sep and host and port.isdigit()):
+        raise ValueError(f"{address!r}: expected auto, HOST:PORT or ray://HOST:PORT")
+    try:
+        socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT).close()
+    except OSError as err:
+        raise ConnectionError(f"{address}: nothing takes a connection at {host}:{port} "
+                              f"({err})") from None
+
+
 def ray_cluster(address: str | None = None) -> Backend:
     """Each item a Ray task (one CPU) on the cluster this process has joined, else on
     `address` (`ray.init`'s: None starts a local cluster for the run). The nodes need hprl
-    installed and the setup's files at the same paths. Raises ModuleNotFoundError here,
-    not mid-run, when Ray is not installed."""
+    installed and the setup's files at the same paths. Raises here, not mid-run,
+    ModuleNotFoundError when Ray is not installed and `check_address`'s errors."""
     import ray
+
+    check_address(address)
 
     def each(task: Callable[[T], R], items: Sequence[T], /) -> Iterator[tuple[int, R]]:
         started = not ray.is_initialized()

@@ -85,7 +85,7 @@ def run(
 
 def _backend(name: str, workers: int, ray_address: str | None) -> Backend:
     """`--backend`'s, or a one-line error (exit 2): an unknown name, an address without
-    ray, ray not installed."""
+    ray, ray not installed, an address that is malformed or takes no connection."""
     from hprl.agents import backends
 
     if name == "local" and ray_address is None:
@@ -98,6 +98,8 @@ def _backend(name: str, workers: int, ray_address: str | None) -> Backend:
         return backends.ray_cluster(ray_address)
     except ModuleNotFoundError as err:
         raise _fail(f"--backend ray needs Ray ({err}): pip install ray") from None
+    except (ValueError, ConnectionError) as err:
+        raise _fail(f"--ray-address {err}") from None
 
 
 def campaign_rows(names: list[str], seeds: int, first_seed: int, backend: Backend,

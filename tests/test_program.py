@@ -8,6 +8,7 @@ import dataclasses
 import itertools
 import json
 import shutil
+import socket
 import subprocess
 import sys
 import warnings
@@ -139,6 +140,13 @@ def test_every_scenario_starts_and_states_what_it_exercises() -> None:
         assert mission.tasks, scn.name
 
 
+def free_port() -> int:
+    """A local TCP port nothing listens on (bound, then released)."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
 def test_hprl_run_refuses_what_it_cannot_run(tmp_path: Path) -> None:
     def run(*args: str) -> subprocess.CompletedProcess[str]:
         return subprocess.run([HPRL, "run", *args], capture_output=True, text=True,
@@ -152,7 +160,11 @@ def test_hprl_run_refuses_what_it_cannot_run(tmp_path: Path) -> None:
                           (["--proofs", str(tmp_path / "none")], "cannot read"),
                           (["--first-seed", "-1"], "out of range"),
                           (["--backend", "dask"], "unknown backend 'dask'"),
-                          (["--ray-address", "auto"], "--ray-address goes with --backend ray")):
+                          (["--ray-address", "auto"], "--ray-address goes with --backend ray"),
+                          (["--backend", "ray", "--ray-address", "nohost"],
+                           "expected auto, HOST:PORT or ray://HOST:PORT"),
+                          (["--backend", "ray", "--ray-address", f"127.0.0.1:{free_port()}"],
+                           "nothing takes a connection at 127.0.0.1:")):
         out = run(*args)
         assert out.returncode == 2, (args, out.stderr)
         assert message in out.stderr and "Traceback" not in out.stderr, out.stderr

@@ -387,5 +387,7 @@ def test_certificate_problem_of_a_module_without_contracts(tmp_path: Path) -> No
         "there is no proof to certify")
     shutil.copy(DATA / "control.py", tmp_path / "control.py")
     assert certificate_problem(tmp_path / "control.py") == (
-        f"{tmp_path / '__proofs__' / 'control.json'}: no such file (run `hprl-verify "
-        f"{tmp_path / 'control.py'}`)")
+        f"{tmp_path / '__proofs__' / 'control.json'}: no such file: `hprl-verify "
+        f"{tmp_path / 'control.py'}` has not proved this module (it writes the certificate "
+        "only when every obligation is proved, and a failed proof removes it)")
+    assert certificate_problem(tmp_path / "gone.py") == f"{tmp_path / 'gone.py'}: no such file"

@@ -66,12 +66,15 @@ def certificate_problem(module: str | os.PathLike[str], allow_trusted: bool = Fa
     try:
         cert = json.loads(path.read_text())
         source = module.read_bytes()
-    except FileNotFoundError as err:
-        if Path(err.filename) == path and module.is_file() and not annotated(
-                module.read_bytes()):  # hprl-verify would refuse it: say why instead
+    except FileNotFoundError:
+        if not module.is_file():
+            return f"{module}: no such file"
+        if not annotated(module.read_bytes()):  # hprl-verify would refuse it: say why
             return (f"{module}: not a Nagini-annotated module (it does not import "
                     "nagini_contracts), so there is no proof to certify")
-        return f"{err.filename}: no such file (run `hprl-verify {module}`)"
+        return (f"{path}: no such file: `hprl-verify {module}` has not proved this module "
+                "(it writes the certificate only when every obligation is proved, and a "
+                "failed proof removes it)")
     except (OSError, ValueError) as err:
         return f"{path}: unreadable certificate: {err}"
     if not isinstance(cert, dict) or cert.get("format") != CERTIFICATE_FORMAT:
