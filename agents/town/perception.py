@@ -10,23 +10,19 @@ junction (`near_junction`).
 from __future__ import annotations
 
 from highway_env.road.road import LaneIndex
+from highway_env.vehicle.objects import RoadObject
 
 from hprl.agents.control import MAX_BRAKE_DECEL
 from hprl.agents.perception import CAP, Signals, moving_away, side_neighbour, target_gap
 from hprl.agents.town.priority import junction_signals, own_light
-from hprl.agents.town.tracking import next_on_route
+from hprl.agents.town.tracking import lanes_after
 from hprl.agents.town.world import TownEgo, TownRoad, merges_first
 from hprl.agents.world import StopLine
 
 
 def lanes_ahead(ego: TownEgo) -> list[LaneIndex]:
     """The ego's lane, then the route's lanes on the following road segments."""
-    lanes, route = [ego.lane_index], ego.route_plan
-    leg = ego.leg
-    while (ahead := next_on_route(route, leg)) is not None:
-        lanes.append(ahead)
-        leg = route.index(ahead, leg)
-    return lanes
+    return [ego.lane_index, *lanes_after(ego.route_plan, ego.leg)]
 
 
 def in_oncoming_lane(road: TownRoad, ego: TownEgo) -> bool:
@@ -56,9 +52,10 @@ def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
         present = [v for v in road.vehicles if v is not ego and v.lane_index == index]
         present += [o for o in road.objects
                     if not isinstance(o, StopLine) and lane.on_lane(o.position, margin=0.5)]
-        ahead = [(other, -CAP) for other in present]
+        # (vehicle or obstacle, least gap it is read at, None: counted only when ahead)
+        ahead: list[tuple[RoadObject, float | None]] = [(other, None) for other in present]
         if index == ego.lane_index and in_oncoming_lane(road, ego):
-            ahead += [(v, -CAP) for v in road.vehicles
+            ahead += [(v, None) for v in road.vehicles
                       if v is not ego and v.lane_index in road.town.oncoming[index]]
         if merge is not None:  # in the ego's way from where the lanes meet on
             meet = float(offset + merge.conflict_s - s_ego - ego.LENGTH / 2)
@@ -66,8 +63,12 @@ def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
                       if v.lane_index == merge.partner and merges_first(road, v, ego)]
         for other, least in ahead:
             s = offset + lane.local_coordinates(other.position)[0]
-            gap = max(float(s - s_ego - (ego.LENGTH + other.LENGTH) / 2), least)
-            if (s > s_ego or least > -CAP) and gap < nearest[0]:
+            gap = float(s - s_ego - (ego.LENGTH + other.LENGTH) / 2)
+            if least is not None:
+                gap = max(gap, least)
+            elif s <= s_ego:
+                continue
+            if gap < nearest[0]:
                 nearest = gap, float(other.speed)
         offset += float(lane.length)
         if offset - s_ego > CAP:

@@ -11,6 +11,7 @@ so it counts as stuck.
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -18,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from hprl.agents.town.density import Spawner
-from hprl.agents.town.tracking import next_on_route
+from hprl.agents.town.tracking import lanes_after
 from hprl.agents.town.traffic import GiveWayTraffic
 from hprl.agents.town.world import RouteFollowing, TownRoad
 
@@ -56,19 +57,17 @@ STUCK_REPORT = 20.0
 def _leader(road: TownRoad, car: RouteFollowing,
             by_lane: dict[Any, list[tuple[float, RouteFollowing]]]) -> RouteFollowing | None:
     """The nearest car ahead along `car`'s route within QUEUE_GAP (bumper to bumper)."""
-    lane_index, leg, offset = car.lane_index, car.leg, 0.0
+    offset = 0.0
     s_car = float(car.lane.local_coordinates(car.position)[0])
-    while offset - s_car < QUEUE_GAP + car.LENGTH:
+    for lane_index in itertools.chain([car.lane_index], lanes_after(car.route_plan, car.leg)):
+        if offset - s_car >= QUEUE_GAP + car.LENGTH:
+            return None
         ahead = [(s + offset, v) for s, v in by_lane.get(lane_index, ())
                  if v is not car and s + offset > s_car]
         if ahead:
             s, v = min(ahead, key=lambda item: item[0])
             return v if s - s_car - car.LENGTH <= QUEUE_GAP else None
         offset += float(road.network.get_lane(lane_index).length)
-        nxt = next_on_route(car.route_plan, leg)
-        if nxt is None:
-            return None
-        lane_index, leg = nxt, car.route_plan.index(nxt, leg)
     return None
 
 

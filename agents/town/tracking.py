@@ -11,6 +11,8 @@ way (more than 90° off the vehicle) are never taken.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex, RoadNetwork
@@ -22,6 +24,14 @@ def next_on_route(route: Route, leg: int) -> LaneIndex | None:
     """The first route lane after `route[leg]` on another road segment."""
     segment = route[leg][:2]
     return next((lane for lane in route[leg + 1:] if lane[:2] != segment), None)
+
+
+def lanes_after(route: Route, leg: int) -> Iterator[LaneIndex]:
+    """The route's lanes after `route[leg]`, one per following road segment, in order
+    (`next_on_route` again and again)."""
+    while (ahead := next_on_route(route, leg)) is not None:
+        yield ahead
+        leg = route.index(ahead, leg)
 
 
 #: highway-env's weight of the heading error in `AbstractLane.distance_with_heading`

@@ -4,6 +4,7 @@ that follow routes (lane tracking by `tracking.track`, junction entry times reco
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from functools import cache
@@ -22,7 +23,7 @@ from hprl.agents.town.map import Town, build_town
 from hprl.agents.town.routes import Planner, Route
 from hprl.agents.town.signals import PLANS, PROTECTED, SignalPlan, opposing, plan_signals
 from hprl.agents.town.spatial import Grid
-from hprl.agents.town.tracking import next_on_route, track
+from hprl.agents.town.tracking import lanes_after, next_on_route, track
 from hprl.agents.world import EgoVehicle, SignalController, StopLine, Traffic, lane_pose
 
 if TYPE_CHECKING:
@@ -358,16 +359,12 @@ class TownTraffic(QuickIDM, RouteFollowing, Traffic):
         if merge is not None and other.lane_index == merge.partner:
             return max(cast(float, super().lane_distance_to(other)),
                        merge.conflict_s - s + other.LENGTH / 2)
-        offset, leg = float(self.lane.length) - s, self.leg
-        for _ in range(self.ROUTE_AHEAD):
-            index = next_on_route(self.route_plan, leg)
-            if index is None:
-                break
+        offset = float(self.lane.length) - s
+        for index in itertools.islice(lanes_after(self.route_plan, self.leg), self.ROUTE_AHEAD):
             ahead = self.road.network.get_lane(index)
             if other.lane_index == index:
                 return offset + float(ahead.local_coordinates(other.position)[0])
             offset += float(ahead.length)
-            leg = self.route_plan.index(index, leg)
         return cast(float, super().lane_distance_to(other))
 
     def follow(self, route: Route, leg: int = 0) -> None:
