@@ -20,6 +20,7 @@ import pytest
 
 from hprl.agents import backends, campaign
 from hprl.agents.program.core import ProgramError, load_core
+from hprl.agents.program.driver import MAX_TIME, QUEUE_CYCLES, time_limit
 from hprl.agents.program.mission import JUNCTION_OPTIONS, plan
 from hprl.agents.scenarios import BOUNDARY, SCENARIOS
 from hprl.agents.town.options import FOLLOWERS
@@ -55,6 +56,18 @@ def test_missions_follow_the_options_handover_graph() -> None:
     assert missions == len(BOUNDARY) * (len(BOUNDARY) - 1)
     via = plan(road.planner, "S.w", "U.e", via=("L.a", "L.b", 1))
     assert "change_right_lane" in via.tasks and ("L.a", "L.b", 1) in via.route
+
+
+def test_a_routes_time_limit_covers_the_queues_at_its_lights() -> None:
+    """A fixed 240 s ended routes that moved with the queue on S's east approach (seed
+    40018 reaches its goal at 327 s); a route without lights keeps MAX_TIME."""
+    env, _, through_s = campaign.start(SCENARIOS["route"], 40018)
+    cycles = [light.phase.cycle for lane in through_s.route
+              if (light := env.road.signals.light_for(lane)) is not None]
+    assert len(cycles) == 1 and time_limit(env.road, through_s.route) > 327.0
+    assert time_limit(env.road, through_s.route) == MAX_TIME + QUEUE_CYCLES * cycles[0]
+    u_only = plan(env.road.planner, "U.e", "U.n")
+    assert time_limit(env.road, u_only.route) == MAX_TIME
 
 
 @pytest.fixture(scope="module")

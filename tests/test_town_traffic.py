@@ -250,3 +250,36 @@ def test_in_the_taper_a_stream_lets_in_the_car_that_came_first() -> None:
     assert first.lane_index == merge.partner and not any(c.crashed for c in stream)
     assert first.speed < 0.5 and s_of[id(first)] + first.LENGTH / 2 < merge.conflict_s
     assert route_lead_gap(road, ego) > spec_const("SAFE_GAP_LON")
+
+
+def test_every_car_an_option_env_places_gives_way() -> None:
+    """The leads and target-lane cars the option envs place are rule-abiding traffic like
+    the density's: a lead that ignored priority at U drove into a car crossing in front
+    of it, and the wreck held the junction for good (route seed 40030)."""
+    from hprl.agents.town.learning import TOWN_OPTIONS
+    from hprl.agents.town.traffic import TownRedLightRunner
+    placed = 0
+    for option in TOWN_OPTIONS.values():
+        env = option()
+        for seed in range(8):
+            env.reset(seed=seed)
+            others = [v for v in env.road.vehicles if v is not env.ego]
+            placed += len(others)
+            assert all(isinstance(v, GiveWayTraffic | TownRedLightRunner) for v in others), \
+                (option.NAME, seed, [type(v).__name__ for v in others])
+        env.close()
+    assert placed > 0
+
+
+def test_a_route_start_lead_gives_way_at_u() -> None:
+    """Route seed 40030 through the campaign's start, the ego held at its start: the lead
+    that drive_straight placed reaches U while a car from the west, which arrived first,
+    crosses; it must wait (it used to go, and the two stood wrecked in the box)."""
+    from hprl.agents.campaign import start
+    from hprl.agents.control import EMERGENCY_STOP
+    from hprl.agents.scenarios import scenario
+    env, _, _ = start(scenario("route"), 40030)
+    for _ in range(25 * int(env.config["policy_frequency"])):
+        env.step(EMERGENCY_STOP)
+        crashed = [(type(v).__name__, v.lane_index) for v in env.road.vehicles if v.crashed]
+        assert not crashed, crashed

@@ -34,15 +34,21 @@ from hprl.agents.town.learning import TOWN_OPTIONS
 from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
 from hprl.agents.town.perception import TownPerception
-from hprl.agents.town.routes import RouteError
+from hprl.agents.town.routes import Route, RouteError
+from hprl.agents.town.world import TownRoad
 from hprl.ltl.spec import Spec
 from hprl.monitors import SpecMonitor, Verdict
 from hprl.shield import Shield
 
 Policy = Callable[[TownOptionEnv, np.ndarray], np.ndarray]
-#: s a mission may take before it counts as not completed (ours: the longest route's
-#: driving time, about 60 s, plus two full reds and a held lane change)
+#: s a mission may take before it counts as not completed, besides queues at lights
+#: (ours: the longest route's driving time, about 60 s, plus two full reds and a held
+#: lane change)
 MAX_TIME = 240.0
+#: cycles of its light a queue on a signalised approach of the route adds to MAX_TIME
+#: (ours: at 40 cars the queue on S's east approach, green 15 s of its 84 s cycle, held
+#: routes through it for up to 340 s: seeds 40018-40095 of the route task)
+QUEUE_CYCLES = 3
 #: m past drive_straight's handover point within which the ego counts as at the line
 AT_LINE_SLACK = 0.5
 #: m/s under which the ego held behind a lead counts as blocked by it (ours)
@@ -50,6 +56,15 @@ BLOCKED_SPEED = 0.5
 #: m of the target lane a lane change around a blocking lead needs ahead of the ego (ours:
 #: about twice the longest the trained options took, 11.6 m over 39 such changes)
 LANE_CHANGE_ROOM = 25.0
+
+
+def time_limit(road: TownRoad, route: Route) -> float:
+    """The world time [s] a mission along `route` may take: MAX_TIME, and QUEUE_CYCLES of
+    each light on the route (a fixed cap shorter than a queue's discharge fails routes
+    that are moving with their queue)."""
+    lights = (road.signals.light_for(lane) for lane in route)
+    return MAX_TIME + sum(QUEUE_CYCLES * light.phase.cycle for light in lights
+                          if light is not None)
 
 
 @dataclass
@@ -131,11 +146,14 @@ class Program:
         self.policies, self.shielded, self.record = policies, shielded, record
 
     def run(self, env: TownOptionEnv, obs: np.ndarray, mission: Mission, seed: int,
-            max_time: float = MAX_TIME,
+            max_time: float | None = None,
             observe: Callable[[TownOptionEnv], object] | None = None) -> Outcome:
         """Drive `mission` from `env` (reset at the mission's start, its first option),
-        for at most `max_time` s of world time; `observe` sees the option env in force
-        after each policy step (the world the next option takes over: `Film` renders it)."""
+        for at most `max_time` s of world time (None: `time_limit`); `observe` sees the
+        option env in force after each policy step (the world the next option takes over:
+        `Film` renders it)."""
+        if max_time is None:
+            max_time = time_limit(env.road, mission.route)
         out, drive = Outcome(), _Drive(env, obs, mission.tasks, self.core.APPROACH)
         self.watch.reset()
         monitor = SpecMonitor(self.spec)

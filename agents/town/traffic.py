@@ -70,8 +70,8 @@ class GiveWayTraffic(TownTraffic):
                    if v is not self)
 
 
-class BrakingTraffic(TownTraffic):
-    """`TownTraffic` that slows to `brake_to` m/s from world time `brake_at` s (IDM brakes
+class BrakingTraffic(GiveWayTraffic):
+    """`GiveWayTraffic` that slows to `brake_to` m/s from world time `brake_at` s (IDM brakes
     at up to its ACC_MAX, 6 m/s²) until `release_at` s, then drives on at the speed it
     had: a lead the ego cannot follow blindly, but not one that blocks the road for good."""
 

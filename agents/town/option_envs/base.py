@@ -19,7 +19,8 @@ from hprl.agents.control import EMERGENCY_STOP, Control
 from hprl.agents.town.env import TownEnv
 from hprl.agents.town.options import OPTIONS, OptionSets
 from hprl.agents.town.routes import Route
-from hprl.agents.town.world import TownEgo, TownRoad, TownTraffic, town_model
+from hprl.agents.town.traffic import GiveWayTraffic
+from hprl.agents.town.world import TownEgo, TownRoad, town_model
 from hprl.agents.world import lane_state
 
 
@@ -77,8 +78,10 @@ class TownOptionEnv(TownEnv):
         self._aim()
 
     def _add_lead(self, route: Route, leg: int, s: float, speed: float) -> None:
-        """The lead placed at the start, at `s` on `route[leg]`."""
-        self.road.add(TownTraffic, route, s, speed, leg=leg, target_speed=speed)
+        """The lead placed at the start, at `s` on `route[leg]`: rule-abiding like all
+        traffic (a lead that ignored priority at U would drive into the cars giving way
+        there)."""
+        self.road.add(GiveWayTraffic, route, s, speed, leg=leg, target_speed=speed)
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:

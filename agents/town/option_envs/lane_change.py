@@ -14,7 +14,7 @@ from hprl.agents.table1 import TABLE1
 from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.town.option_envs.drive_straight import LANE_CHANGE_AT
 from hprl.agents.town.routes import Route
-from hprl.agents.town.world import TownTraffic
+from hprl.agents.town.traffic import GiveWayTraffic
 from hprl.agents.world import wrap_angle
 
 #: m ahead on the target lane centre of the way-point δx_t measures to (the paper's)
@@ -126,7 +126,7 @@ class _TownLaneChange(TownOptionEnv):
         route = self.road.planner.route(self.goal_lane, self.ego.route_plan[-1])
         for s in (centre - free / 2 - length / 2, centre + free / 2 + length / 2):
             if 0.0 <= s < target.length:
-                self.road.add(TownTraffic, route, s, speed, target_speed=speed)
+                self.road.add(GiveWayTraffic, route, s, speed, target_speed=speed)
 
     def changing_to(self) -> LaneIndex | None:
         return None if self.ego.lane_index == self.goal_lane else self.goal_lane
