@@ -7,9 +7,6 @@ of the spec and which agents it exercises are stated beside it, as Table 2 does 
 agents follow from the mission: `mission.tasks_of`). Placement is randomised from the
 episode's seed: the ego starts anywhere on its first lane (drive_straight's start
 distribution), and each range `[lo, hi]` in an event is drawn per episode.
-
-Passing with oncoming traffic on U's two-way arm is not here: the town has the oncoming
-lane and its perception, but no option that passes.
 """
 
 from __future__ import annotations
@@ -93,6 +90,16 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
              ("lon_distance", "lane_clearance", "lat_distance"), leg=4,
              events=({"kind": "lead_brakes", "gap": [10.0, 20.0], "at": [0.5, 1.5],
                       "brake_to": 0.1, "hold": 60.0, "speed": [6.0, 10.0]},)),
+    Scenario("passing", "passing with oncoming traffic on U's two-way east arm: a car "
+             "stops 30-45 m ahead of the ego; blocked for t_eps, the program waits for a "
+             "gap in the oncoming traffic, passes it on the oncoming lane and changes back",
+             ("U.s", "U.e"), ("lon_distance", "lane_clearance", "lat_distance"), leg=3,
+             start_s=(0.0, 20.0),
+             events=({"kind": "obstacle_ahead", "ahead": [30.0, 45.0], "at": [1.0, 2.0]},
+                     {"kind": "vehicle", "route": ["U.e", "U.s"], "junction": "U",
+                      "to_line": [100.0, 190.0], "speed": [7.0, 9.0], "at": 0.0},
+                     {"kind": "vehicle", "route": ["U.e", "U.n"], "junction": "U",
+                      "to_line": 190.0, "speed": [7.0, 9.0], "at": [6.0, 12.0]})),
     Scenario("red_light_runner", "a crossing vehicle runs its red at S while the ego "
              "goes straight through on green", ("S.s", "S.n"),
              ("junction_priority", "red_light"), leg=1,

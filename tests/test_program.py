@@ -14,14 +14,17 @@ import sys
 import warnings
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 import pytest
 
 from hprl.agents import backends, campaign
+from hprl.agents.perception import CAP
 from hprl.agents.program.core import ProgramError, load_core
 from hprl.agents.program.driver import MAX_TIME, QUEUE_CYCLES, time_limit
 from hprl.agents.program.mission import JUNCTION_OPTIONS, plan
+from hprl.agents.rewards import spec_const
 from hprl.agents.scenarios import BOUNDARY, SCENARIOS
 from hprl.agents.town.options import FOLLOWERS
 from hprl.agents.town.routes import RouteError
@@ -256,6 +259,43 @@ def test_the_unprotected_left_turn_waits_for_the_oncoming_car() -> None:
         assert out.success and len(oncoming) == 1, (seed, out.end, oncoming)
         assert env.ego.arrived_at["S"] < oncoming[0].arrived_at["S"]  # the ego was first
         assert oncoming[0].entered["S"] < env.ego.entered["S"]  # yet it went second
+
+
+@pytest.mark.parametrize("algo", ["dqn", "ddpg"])
+def test_the_program_passes_on_the_oncoming_lane_in_a_gap(algo: str) -> None:
+    """passing: held behind the stopped car, the program lets oncoming cars go by, then
+    passes through the passing lane and changes back; while the ego's body is in the
+    oncoming lane no oncoming car comes within SAFE_GAP_LON of it."""
+    from hprl.agents.town.perception import facing
+
+    scn = SCENARIOS["passing"]
+    _, make = campaign.prepare(SETUP, algo)
+    waited = 0
+    (lane, base), = TownRoad().town.passing.items()  # the same map in every episode
+    geometry = TownRoad().town.lane(lane)
+    for seed in (40_000, 40_001, 40_002):
+        env, obs, mission = campaign.start(scn, seed)
+        road, ego = env.road, env.ego
+        seen: dict[str, Any] = {"passed": set(), "gaps": [], "on_passing_lane": False}
+
+        def observe(_: object, road: TownRoad = road, ego: Any = ego,
+                    seen: dict[str, Any] = seen) -> None:
+            s_ego = geometry.local_coordinates(ego.position)[0]
+            oncoming = [v for v in road.vehicles if v.lane_index in road.town.oncoming[base]]
+            ahead = [geometry.local_coordinates(v.position)[0] - s_ego - ego.LENGTH
+                     for v in oncoming]
+            if facing(road, ego):
+                seen["gaps"] += [gap for gap in ahead if gap > -ego.LENGTH]
+            seen["on_passing_lane"] |= ego.lane_index == lane
+            if not seen["on_passing_lane"]:
+                seen["passed"] |= {v for v, gap in zip(oncoming, ahead, strict=True)
+                                   if gap < -ego.LENGTH}
+
+        out = make(True).run(env, obs, mission, seed, observe=observe)
+        assert out.success and seen["on_passing_lane"], (seed, out.end)
+        assert min(seen["gaps"], default=CAP) >= spec_const("SAFE_GAP_LON"), seed
+        waited += bool(seen["passed"])
+    assert waited  # at least one start let an oncoming car by first
 
 
 def test_the_sudden_obstacle_appears_on_the_link_with_room_to_pass() -> None:

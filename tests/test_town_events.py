@@ -130,3 +130,23 @@ def test_a_lead_brakes_and_an_obstacle_appears_ahead_of_the_ego() -> None:
     for _ in range(10):  # 4 s: the lead has braked to a stop
         env.step(np.array([0.0, 0.0]))
     assert leads[0].speed < 0.5
+
+
+def test_an_obstacle_that_appears_ahead_never_lands_on_a_car() -> None:
+    """drive_straight's start may put a lead ahead of the ego; an obstacle appearing
+    30-45 m ahead was placed on it (passing seeds 3 and 17: the car crashed into it and
+    the wreck held the oncoming lane). Scenarios whose events place what the ego meets
+    start without a car ahead of it on its lane."""
+    from hprl.agents.campaign import start
+    from hprl.agents.control import EMERGENCY_STOP
+    from hprl.agents.scenarios import scenario
+
+    for name, seed in (("passing", 3), ("passing", 17), ("obstacle_sudden", 3)):
+        env, _, _ = start(scenario(name), seed)
+        lane = env.road.network.get_lane(env.ego.lane_index)
+        s_ego = lane.local_coordinates(env.ego.position)[0]
+        assert not [v for v in env.road.vehicles if v.lane_index == env.ego.lane_index
+                    and lane.local_coordinates(v.position)[0] > s_ego], (name, seed)
+        for _ in range(15):  # 3 s: the obstacle is out
+            env.step(EMERGENCY_STOP)
+        assert not [v for v in env.road.vehicles if v.crashed], (name, seed)

@@ -3,6 +3,8 @@ segments, routes between all boundary points, and the renderer."""
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import subprocess
 import sys
 from itertools import pairwise
@@ -11,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hprl.agents.program.mission import tasks_of
 from hprl.agents.town.env import TownEnv
 from hprl.agents.town.map import build_town
 from hprl.agents.town.routes import Planner, RouteError, lane_graph
@@ -56,8 +59,10 @@ def test_routes_join_every_entry_to_every_other_exit_continuously() -> None:
 def test_one_way_segment_has_lane_changes_and_two_way_segment_runs_both_ways() -> None:
     graph = lane_graph(TOWN.network)
     changes = {(a, e.to) for a, edges in graph.items() for e in edges if e.lane_change}
+    passing, east_lane = next(iter(TOWN.passing.items()))
     assert changes == {(("L.a", "L.b", 0), ("L.a", "L.b", 1)),
-                       (("L.a", "L.b", 1), ("L.a", "L.b", 0))}
+                       (("L.a", "L.b", 1), ("L.a", "L.b", 0)),
+                       (east_lane, passing), (passing, east_lane)}
     east, west = TOWN.lane(TOWN.exits["U.e"]), TOWN.lane(("U.e.src", "U.e.app", 0))
     assert east.length >= 150 and west.length >= 150
     for s in (0.0, 75.0, 150.0):
@@ -65,6 +70,26 @@ def test_one_way_segment_has_lane_changes_and_two_way_segment_runs_both_ways() -
         assert abs(lat) == pytest.approx(4.0)  # adjacent lanes...
         assert abs(wrap_angle(float(west.heading_at(s_w) - east.heading_at(s)))) == (
             pytest.approx(np.pi))  # ...of opposite direction
+
+
+def test_the_passing_lane_lies_over_the_oncoming_lane_and_no_route_takes_it() -> None:
+    """Eastbound over the westbound lane, left of the lane it passes on; a route takes it
+    only when planned through it (a pass: out to the left, back to the right)."""
+    (passing, east_lane), = TOWN.passing.items()
+    lane, west = TOWN.lane(passing), TOWN.lane(("U.e.src", "U.e.app", 0))
+    for s in (0.0, 100.0, lane.length):
+        s_w, lat = west.local_coordinates(lane.position(s, 0.0))
+        assert lat == pytest.approx(0.0, abs=1e-9)
+        assert abs(wrap_angle(float(west.heading_at(s_w) - lane.heading_at(s)))) == (
+            pytest.approx(np.pi))
+    assert TOWN.side(east_lane, passing) == -1 and TOWN.side(passing, east_lane) == 1
+    assert TOWN.side(("L.a", "L.b", 0), ("L.a", "L.b", 1)) == 1  # ids say right there
+    for entry, exit_ in itertools.product(TOWN.entries, TOWN.exits):
+        with contextlib.suppress(RouteError):  # no U-turns
+            assert passing not in PLANNER.between(entry, exit_)
+    around = PLANNER.route(east_lane, passing) + PLANNER.route(passing, east_lane)[1:]
+    assert tasks_of(TOWN, around) == ("drive_straight", "change_left_lane", "drive_straight",
+                                      "change_right_lane", "drive_straight")
 
 
 def test_planner_changes_lane_only_when_the_goal_needs_it() -> None:

@@ -72,9 +72,10 @@ def test_tracking_never_takes_the_opposite_lane_while_passing() -> None:
         ego.heading = -0.2
         ego.on_state_update()
         assert ego.lane_index == r[east]
-    # the whole-network search would take the oncoming lane it now sits on
+    # the whole-network search would take the passing lane laid over the oncoming lane it
+    # now sits on, which its route does not go on: a drift is no pass
     closest = road.network.get_closest_lane_index(ego.position, ego.heading)
-    assert closest[:2] == ("U.e.src", "U.e.app")
+    assert closest in road.town.passing
 
 
 def test_light_is_the_own_approach_light_until_the_stop_line() -> None:

@@ -33,6 +33,7 @@ from hprl.agents.rewards import spec_const
 from hprl.agents.town.learning import TOWN_OPTIONS
 from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
+from hprl.agents.town.passing import CHANGE_LENGTH, return_s
 from hprl.agents.town.perception import TownPerception
 from hprl.agents.town.routes import Route, RouteError
 from hprl.agents.town.world import TownRoad
@@ -273,17 +274,21 @@ class Program:
     def _around(env: TownOptionEnv) -> LaneIndex | None:
         """The neighbouring lane of the ego's road segment the route can go on from, to
         change into around a lead that blocks it, with `LANE_CHANGE_ROOM` of it left
-        ahead of the ego (None where there is none: the ego waits behind the lead; a lane
-        change begun near the segment's end ran past it, off the road)."""
-        planner, network = env.road.planner, env.road.network
-        for edge in planner.graph[env.ego.lane_index]:
+        ahead of the ego, and on a passing lane that much past where the pass returns
+        (None where there is none: the ego waits behind the lead; a lane change begun near
+        the segment's end ran past it, off the road)."""
+        road, ego = env.road, env.ego
+        for edge in road.planner.graph[ego.lane_index]:
             if not edge.lane_change:
                 continue
-            target = network.get_lane(edge.to)
-            if target.length - target.local_coordinates(env.ego.position)[0] < LANE_CHANGE_ROOM:
+            target = road.network.get_lane(edge.to)
+            start = float(target.local_coordinates(ego.position)[0])
+            if edge.to in road.town.passing:
+                start = return_s(road, ego, road.town.passing[edge.to]) + CHANGE_LENGTH
+            if target.length - start < LANE_CHANGE_ROOM:
                 continue
             try:
-                planner.route(edge.to, env.ego.route_plan[-1])
+                road.planner.route(edge.to, ego.route_plan[-1])
             except RouteError:
                 continue
             return edge.to

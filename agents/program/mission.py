@@ -43,8 +43,8 @@ def manoeuvre_at(town: Town, route: Route, i: int) -> str | None:
     nxt = route[i + 1]
     if nxt in town.by_connector:
         return AT_JUNCTION[town.by_connector[nxt][1].turn]
-    if nxt[:2] == route[i][:2]:  # same road segment: a lane change (lane 0 is leftmost)
-        return "change_left_lane" if nxt[2] < route[i][2] else "change_right_lane"
+    if nxt[:2] == route[i][:2]:  # same road segment: a lane change
+        return "change_left_lane" if town.side(route[i], nxt) < 0 else "change_right_lane"
     return None
 
 

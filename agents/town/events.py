@@ -9,11 +9,11 @@ do to the ego beyond traffic.
   ego sees it from afar; later: it appears in the ego's path mid-run).
 - `ObstacleAhead` (obstacle ahead without prior action): the same obstacle appearing at
   `at` s `ahead` m in front of the ego along its route, wherever the ego then is.
-- `VehicleAt` (the junction scenarios): a car on route (entry, exit), `to_line` m short of
-  its approach's stop line at `speed`, that gives way by the town's rules or, with
-  `runs_red`, runs its red; placed at `at` s, or once the ego is within `ego_within` m of
-  its own stop line and its light is not red (so it meets the ego at the junction as the
-  ego goes, wherever the ego started).
+- `VehicleAt` (the junction scenarios, passing's oncoming cars): a car on route (entry,
+  exit), `to_line` m short of its approach's stop line along its route at `speed`, that
+  gives way by the town's rules or, with `runs_red`, runs its red; placed at `at` s, or
+  once the ego is within `ego_within` m of its own stop line and its light is not red (so
+  it meets the ego at the junction as the ego goes, wherever the ego started).
 - `LeadBrakes` (lead vehicle sudden braking): a car `gap` m ahead of the ego on its route
   at `speed` (default the ego's) that brakes to `brake_to` × its speed at `at` s, for
   `hold` s.
@@ -137,10 +137,22 @@ class Schedule:
                 road.network.get_lane(event.lane)
             elif isinstance(event, VehicleAt):
                 self._approach(event)
+        if any(isinstance(e, ObstacleAhead | LeadBrakes) for e in self.pending):
+            self._clear_ahead()  # what the ego meets is the scenario's, not a random lead
         for event in [e for e in self.pending if isinstance(e, LeadBrakes)]:
             self.pending.remove(event)
             self._add_braking_lead(event)
         self.apply()
+
+    def _clear_ahead(self) -> None:
+        """No vehicle ahead of the ego on its lane (an obstacle appearing ahead of the ego
+        was placed on a lead drive_straight's start had put there: the two crashed)."""
+        ego = self.ego
+        lane = self.road.network.get_lane(ego.lane_index)
+        s_ego = float(lane.local_coordinates(ego.position)[0])
+        self.road.vehicles = [v for v in self.road.vehicles if v is ego
+                              or v.lane_index != ego.lane_index
+                              or float(lane.local_coordinates(v.position)[0]) < s_ego]
 
     def _due(self, event: Event, now: float) -> bool:
         """Its time has come; a vehicle that meets the ego waits until the ego is near
@@ -179,12 +191,15 @@ class Schedule:
                          f"to junction {event.junction}")
 
     def _add_vehicle(self, event: VehicleAt) -> None:
-        """On its route's approach lane, `to_line` m short of the stop line."""
+        """`to_line` m short of its approach's stop line along its route (on a lane before
+        the approach if the approach is shorter; at the route's start if that is too)."""
         route, leg = self._approach(event)
-        lane = self.road.network.get_lane(route[leg])
+        s = short_of_line(self.road.network.get_lane(route[leg]), event.to_line)
+        while s < 0.0 and leg > 0:
+            leg -= 1
+            s += float(self.road.network.get_lane(route[leg]).length)
         cls = TownRedLightRunner if event.runs_red else GiveWayTraffic
-        self.road.add(cls, route, short_of_line(lane, event.to_line), event.speed, leg=leg,
-                      target_speed=event.speed)
+        self.road.add(cls, route, max(s, 0.0), event.speed, leg=leg, target_speed=event.speed)
 
     def _add_obstacle_ahead(self, event: ObstacleAhead) -> None:
         """`ahead` m past the ego's front bumper along its route (none past its end)."""
@@ -201,17 +216,14 @@ class Schedule:
             s -= float(lane.length)
 
     def _add_braking_lead(self, event: LeadBrakes) -> None:
-        """`gap` m ahead of the ego on its lane (none if the lane ends first), in place of
-        any car ahead of the ego there: the scenario's lead is the one that brakes."""
+        """`gap` m ahead of the ego on its lane (none if the lane ends first), where the
+        start cleared any car ahead of the ego: the scenario's lead is the one that
+        brakes."""
         ego = self.ego
         lane = self.road.network.get_lane(ego.lane_index)
-        s_ego = float(lane.local_coordinates(ego.position)[0])
-        s = s_ego + event.gap + ego.LENGTH
+        s = float(lane.local_coordinates(ego.position)[0]) + event.gap + ego.LENGTH
         if s >= lane.length:
             return
-        self.road.vehicles = [v for v in self.road.vehicles if v is ego
-                              or v.lane_index != ego.lane_index
-                              or float(lane.local_coordinates(v.position)[0]) < s_ego]
         speed = float(ego.speed) if event.speed is None else event.speed
         self.road.add(BrakingTraffic, self.road.planner.route(ego.lane_index,
                                                               ego.route_plan[-1]),

@@ -15,7 +15,10 @@ S.w -S- link -------- U - two-way segment - U.e
 - The link S→U is a one-way two-lane carriageway (`L.a`→`L.b`, 120 m) for lane changes; its
   right lane then tapers into the left one over 30 m before U's approach. U→S is one lane.
 - U's east arm is a 200 m two-way segment, one lane each way with a broken centre line,
-  for passing with oncoming traffic.
+  for passing with oncoming traffic: its eastbound segment has a second lane, the passing
+  lane, laid over the oncoming lane in the eastbound direction (no markings of its own).
+  It is the target of the lane change into the oncoming lane and back; routes take it
+  only around something that blocks the ego (it costs two lane changes), never traffic.
 - The other five arms end at the map boundary: the entry and exit points.
 
 Each junction arm has a 50 m approach lane ending at the stop line (the only lane a light
@@ -121,6 +124,8 @@ class Town:
     #: lane -> the lanes of the other direction beside it on its left, where passing on
     #: the oncoming lane is allowed (U's two-way east arm, broken centre line)
     oncoming: dict[LaneIndex, tuple[LaneIndex, ...]] = field(default_factory=dict)
+    #: passing lane -> the lane it passes on (its right neighbour, which it returns to)
+    passing: dict[LaneIndex, LaneIndex] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.by_connector = {m.connector: (j, m) for j in self.junctions.values()
@@ -137,6 +142,12 @@ class Town:
 
     def lane(self, index: LaneIndex) -> AbstractLane:
         return self.network.get_lane(index)
+
+    def side(self, lane: LaneIndex, to: LaneIndex) -> int:
+        """Which side of `lane` the parallel lane `to` lies on: +1 right, -1 left, 0 the
+        same lane (lane ids do not say: the passing lane is left of lane 0)."""
+        lateral = self.lane(lane).local_coordinates(self.lane(to).position(0.0, 0.0))[1]
+        return int(np.sign(round(float(lateral), 6)))
 
 
 def _rotation(k: int) -> np.ndarray:
@@ -238,4 +249,8 @@ def build_town() -> Town:
     # U's east arm: one lane each way, passing allowed on the oncoming lane.
     east, west = exits["U.e"], (entries["U.e"], ("U.e.app", "U.e.stop", 0))
     oncoming = {east: west, **{lane: (east,) for lane in west}}
-    return Town(net, junctions, entries, exits, oncoming)
+    lane = net.get_lane(east)  # the passing lane: one lane width to its left (lateral -)
+    _straight(net, east[0], east[1], lane.position(0.0, -WIDTH),
+              lane.position(lane.length, -WIDTH), (_N, _N))
+    passing = {(east[0], east[1], 1): east}
+    return Town(net, junctions, entries, exits, oncoming, passing)

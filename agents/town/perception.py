@@ -14,6 +14,7 @@ from highway_env.vehicle.objects import RoadObject
 
 from hprl.agents.control import MAX_BRAKE_DECEL
 from hprl.agents.perception import CAP, Signals, moving_away, side_neighbour, target_gap
+from hprl.agents.town.passing import oncoming_clearance
 from hprl.agents.town.priority import junction_signals, own_light
 from hprl.agents.town.tracking import lanes_after
 from hprl.agents.town.world import TownEgo, TownRoad, merges_first
@@ -23,6 +24,25 @@ from hprl.agents.world import StopLine
 def lanes_ahead(ego: TownEgo) -> list[LaneIndex]:
     """The ego's lane, then the route's lanes on the following road segments."""
     return [ego.lane_index, *lanes_after(ego.route_plan, ego.leg)]
+
+
+def facing(road: TownRoad, ego: TownEgo) -> tuple[LaneIndex, ...]:
+    """The oncoming lanes whose vehicles are in the ego's way: all of them on the
+    passing lane, and where the ego's body reaches into the oncoming lane
+    (`in_oncoming_lane`)."""
+    if ego.lane_index in road.town.passing:
+        return road.town.oncoming[road.town.passing[ego.lane_index]]
+    return road.town.oncoming[ego.lane_index] if in_oncoming_lane(road, ego) else ()
+
+
+def clearance(road: TownRoad, ego: TownEgo, lane: LaneIndex) -> float:
+    """`target_gap` of a lane change into `lane`: its free length around the ego, or on a
+    passing lane the length the oncoming traffic leaves free for the whole pass
+    (`passing.oncoming_clearance`)."""
+    if lane in road.town.passing:
+        return oncoming_clearance(road, ego, lane)
+    return target_gap(ego, road.network.get_lane(lane),
+                      [v for v in road.vehicles if v is not ego])
 
 
 def in_oncoming_lane(road: TownRoad, ego: TownEgo) -> bool:
@@ -42,8 +62,8 @@ def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
     lane that goes before the ego there (`merges_first`, the zipper) counts too, ahead
     of the ego or not, but only from where the lanes meet (`Merge.conflict_s`): the ego
     stops short of the merge for it; one that waits for the ego is no lead. Passing on
-    the two-way segment (`in_oncoming_lane`), oncoming vehicles ahead count too: they
-    are in the lane the ego's body is in."""
+    the two-way segment (`facing`), oncoming vehicles ahead count too: they are in the
+    lane the ego's body is in."""
     nearest, offset = (CAP, 0.0), 0.0
     s_ego = road.network.get_lane(ego.lane_index).local_coordinates(ego.position)[0]
     for index in lanes_ahead(ego):
@@ -54,9 +74,8 @@ def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
                     if not isinstance(o, StopLine) and lane.on_lane(o.position, margin=0.5)]
         # (vehicle or obstacle, least gap it is read at, None: counted only when ahead)
         ahead: list[tuple[RoadObject, float | None]] = [(other, None) for other in present]
-        if index == ego.lane_index and in_oncoming_lane(road, ego):
-            ahead += [(v, None) for v in road.vehicles
-                      if v is not ego and v.lane_index in road.town.oncoming[index]]
+        if index == ego.lane_index and (lanes := facing(road, ego)):
+            ahead += [(v, None) for v in road.vehicles if v.lane_index in lanes]
         if merge is not None:  # in the ego's way from where the lanes meet on
             meet = float(offset + merge.conflict_s - s_ego - ego.LENGTH / 2)
             ahead += [(v, meet) for v in road.vehicles
@@ -123,12 +142,11 @@ class TownPerception:
             "lat_gap": CAP if neighbour is None else neighbour[0],
             "lane_change": lane_change,
             "lane_change_away": target_lane is not None and moving_away(
-                int(target_lane[2]) - int(ego.lane_index[2]), neighbour),
+                road.town.side(ego.lane_index, target_lane), neighbour),
             "in_junction": in_junction,
             "priority_ego": priority_ego,
             "priority_other": priority_other,
-            "target_gap": (CAP if target_lane is None else
-                           target_gap(ego, road.network.get_lane(target_lane), others)),
+            "target_gap": CAP if target_lane is None else clearance(road, ego, target_lane),
             "throttle": float(ego.control.throttle),
             "brake": float(ego.control.brake),
             "steer": float(ego.control.steer),

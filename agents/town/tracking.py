@@ -11,7 +11,7 @@ way (more than 90° off the vehicle) are never taken.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 
 import numpy as np
 from highway_env.road.lane import AbstractLane
@@ -51,10 +51,15 @@ def fit(lane: AbstractLane, position: np.ndarray, heading: float) -> float | Non
 
 
 def track(network: RoadNetwork, route: Route, leg: int, current: LaneIndex,
-          position: np.ndarray, heading: float) -> tuple[LaneIndex, int]:
-    """(lane the vehicle is on, index of the route lane reached so far)."""
+          position: np.ndarray, heading: float,
+          routed_only: Collection[LaneIndex] = ()) -> tuple[LaneIndex, int]:
+    """(lane the vehicle is on, index of the route lane reached so far); a lane of
+    `routed_only` (the passing lane) is a candidate only where the route goes on it: a car
+    that drifts into the oncoming lane stays on its own lane, off its centre."""
     _from, _to, _ = current
     candidates = [(_from, _to, i) for i in range(len(network.graph[_from][_to]))]
+    candidates = [c for c in candidates
+                  if c == current or c not in routed_only or c in route[leg:]]
     ahead = next_on_route(route, leg)
     if ahead is not None:
         candidates.append(ahead)

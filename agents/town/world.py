@@ -312,7 +312,8 @@ class RouteFollowing(Vehicle):
     def on_state_update(self) -> None:
         before = self.lane_index
         self.lane_index, self.leg = track(self.road.network, self.route_plan, self.leg,
-                                          self.lane_index, self.position, self.heading)
+                                          self.lane_index, self.position, self.heading,
+                                          self.road.town.passing)
         self.lane = self.road.network.get_lane(self.lane_index)
         now, town = self.road.signals.time, self.road.town
         if self.lane_index != before:

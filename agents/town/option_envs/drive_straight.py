@@ -21,6 +21,7 @@ from hprl.agents.rewards import spec_const, straight_terms
 from hprl.agents.table1 import TABLE1
 from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.town.options import FOLLOWERS, OPTIONS
+from hprl.agents.town.passing import return_s
 from hprl.agents.town.perception import route_lead, route_lead_gap
 from hprl.agents.town.priority import own_light
 from hprl.agents.town.routes import Route
@@ -190,11 +191,14 @@ class TownDriveStraight(TownOptionEnv):
 
     def _goal(self, route: Route, leg: int) -> tuple[LaneIndex, float]:
         """The next handover point: before the next stop line, or where the next lane
-        change starts, or the end of the route."""
+        change starts (on a passing lane: past what it passes, `passing.return_s`), or
+        the end of the route."""
         for i in range(leg, len(route)):
             lane = self.road.network.get_lane(route[i])
             if route[i] in self.road.town.by_approach:
                 return route[i], short_of_line(lane, self.HANDOVER_BEFORE)
+            if route[i] in self.road.town.passing:
+                return route[i], return_s(self.road, self.ego, self.road.town.passing[route[i]])
             if i + 1 < len(route) and route[i + 1][:2] == route[i][:2]:
                 return route[i], LANE_CHANGE_AT
         last = self.road.network.get_lane(route[-1])

@@ -8,11 +8,11 @@ import numpy as np
 from highway_env.road.road import LaneIndex
 
 from hprl.agents.control import EMERGENCY_STOP, Control
-from hprl.agents.perception import target_gap
 from hprl.agents.rewards import lane_change_terms, spec_const
 from hprl.agents.table1 import TABLE1
 from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.town.option_envs.drive_straight import LANE_CHANGE_AT
+from hprl.agents.town.perception import clearance
 from hprl.agents.town.routes import Route
 from hprl.agents.town.traffic import GiveWayTraffic
 from hprl.agents.world import wrap_angle
@@ -135,9 +135,7 @@ class _TownLaneChange(TownOptionEnv):
         """Property 5 in the loop: the target gap is below C_EPS before the ego is in."""
         if self.ego.lane_index == self.goal_lane:
             return False
-        others = [v for v in self.road.vehicles if v is not self.ego]
-        return target_gap(self.ego, self.road.network.get_lane(self.goal_lane),
-                          others) < spec_const("C_EPS")
+        return clearance(self.road, self.ego, self.goal_lane) < spec_const("C_EPS")
 
     def _simulate(self, action: np.ndarray | Control | None = None) -> None:
         if action is not None and self.shield_holds():

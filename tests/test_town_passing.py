@@ -1,0 +1,91 @@
+"""Passing on U's two-way arm: where the pass returns, and the oncoming clearance the
+lane change into the passing lane reads as `target_gap` (`town/passing.py`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from highway_env.vehicle.objects import Obstacle
+
+from hprl.agents.perception import CAP
+from hprl.agents.town import passing
+from hprl.agents.town.perception import clearance
+from hprl.agents.town.traffic import GiveWayTraffic
+from hprl.agents.town.world import TownEgo, TownRoad
+
+OBSTACLE_S = 60.0  # m along the east arm
+
+
+def scene(oncoming_s: float | None, speed: float = 8.0) -> tuple[TownRoad, TownEgo]:
+    """The ego at rest on the east arm 15 m (bumper gap) behind a stopped car, and one
+    oncoming car `oncoming_s` m along the arm (its s on the passing lane) at `speed`."""
+    road = TownRoad()
+    route = road.planner.between("U.s", "U.e")
+    east = road.town.exits["U.e"]
+    lane = road.network.get_lane(east)
+    ego = road.add(TownEgo, route, OBSTACLE_S - 15.0 - TownEgo.LENGTH, 0.0,
+                   leg=route.index(east))
+    road.objects.append(Obstacle(road, lane.position(OBSTACLE_S, 0.0), 0.0))
+    if oncoming_s is not None:
+        west = road.planner.between("U.e", "U.s")
+        first = road.network.get_lane(west[0])  # the feed lane, then the approach
+        along = lane.length - oncoming_s  # from the arm's far end, westbound
+        leg, s = (0, along) if along < first.length else (1, along - first.length)
+        road.add(GiveWayTraffic, west, s, speed, leg=leg, target_speed=speed)
+    return road, ego
+
+
+def passing_lane(road: TownRoad) -> tuple[str, str, int]:
+    return next(iter(road.town.passing))
+
+
+def test_the_pass_returns_past_what_blocks_the_ego() -> None:
+    road, ego = scene(None)
+    base = road.town.passing[passing_lane(road)]
+    back = passing.return_s(road, ego, base)
+    assert back == pytest.approx(OBSTACLE_S + Obstacle.LENGTH / 2 + passing.RETURN_MARGIN
+                                 + ego.LENGTH / 2)
+    assert clearance(road, ego, passing_lane(road)) == CAP  # nothing oncoming
+
+
+@pytest.mark.parametrize("speed", [0.0, 4.0, 7.0])
+def test_the_clearance_stays_level_while_the_ego_keeps_the_planned_pace(speed: float) -> None:
+    """A pass begun with clearance keeps it: with the ego on the planned pace (from rest,
+    PASS_ACCEL up to PASS_SPEED) and the oncoming car at its speed, the reading does not
+    change until the ego is back; stopped, the ego loses it at the car's speed."""
+    road, ego = scene(190.0, speed)
+    lane = passing_lane(road)
+    base = road.network.get_lane(road.town.passing[lane])
+    car = next(v for v in road.vehicles if v is not ego)
+    start = clearance(road, ego, lane)
+    assert 0.0 < start < CAP
+    s0, car0 = base.local_coordinates(ego.position)[0], car.position.copy()
+    back = passing.return_s(road, ego, road.town.passing[lane])
+    for t in np.arange(0.2, 12.0, 0.2):
+        v = min(passing.PASS_SPEED, passing.PASS_ACCEL * t)
+        t_acc = passing.PASS_SPEED / passing.PASS_ACCEL
+        s = (0.5 * passing.PASS_ACCEL * t * t if t <= t_acc else
+             0.5 * passing.PASS_SPEED * t_acc + passing.PASS_SPEED * (t - t_acc))
+        if s0 + s >= back:
+            break
+        ego.position, ego.speed = base.position(s0 + s, -2.0), v  # half-way out
+        car.position = car0 + np.array([-speed * t, 0.0])
+        assert clearance(road, ego, lane) == pytest.approx(start, abs=1e-6), t
+    else:
+        pytest.fail("the ego never reached the return point")
+    ego.position, ego.speed = base.position(s0, 0.0), 0.0  # held: the car comes on
+    car.position = car0 + np.array([-speed * 1.0, 0.0])
+    assert clearance(road, ego, lane) == pytest.approx(max(start - speed * 1.0, 0.0))
+
+
+def test_the_clearance_shrinks_with_the_oncoming_car_nearer_or_faster() -> None:
+    readings = {(s, v): clearance(*(lambda r, e: (r, e, passing_lane(r)))(*scene(s, v)))
+                for s in (120.0, 160.0, 190.0) for v in (6.0, 9.0)}
+    for v in (6.0, 9.0):
+        assert readings[(120.0, v)] <= readings[(160.0, v)] <= readings[(190.0, v)]
+    for s in (120.0, 160.0, 190.0):
+        assert readings[(s, 9.0)] <= readings[(s, 6.0)]
+    assert readings[(120.0, 9.0)] == 0.0  # 120 m is not enough at 9 m/s
+    alongside = clearance(*(lambda r, e: (r, e, passing_lane(r)))(
+        *scene(OBSTACLE_S - 15.0 - TownEgo.LENGTH)))
+    assert alongside == 0.0
