@@ -271,14 +271,17 @@ def test_every_car_an_option_env_places_gives_way() -> None:
     assert placed > 0
 
 
-def test_a_route_start_lead_gives_way_at_u() -> None:
-    """Route seed 40030 through the campaign's start, the ego held at its start: the lead
-    that drive_straight placed reaches U while a car from the west, which arrived first,
-    crosses; it must wait (it used to go, and the two stood wrecked in the box)."""
+@pytest.mark.parametrize("seed", [40006, 40030])
+def test_a_route_starts_without_a_traffic_crash(seed: int) -> None:
+    """Route starts through the campaign's, the ego held where it starts: the lead that
+    drive_straight placed must wait at U for a car from the west that arrived first (seed
+    40030: it went, and the two stood wrecked in the box), and the traffic must not be
+    spawned at rest just ahead of it (seed 40006: it ran into such a car at 12 m/s, and
+    the wreck held U's north approach)."""
     from hprl.agents.campaign import start
     from hprl.agents.control import EMERGENCY_STOP
     from hprl.agents.scenarios import scenario
-    env, _, _ = start(scenario("route"), 40030)
+    env, _, _ = start(scenario("route"), seed)
     for _ in range(25 * int(env.config["policy_frequency"])):
         env.step(EMERGENCY_STOP)
         crashed = [(type(v).__name__, v.lane_index) for v in env.road.vehicles if v.crashed]

@@ -49,7 +49,7 @@ class Spawner:
     so a seeded road gives the same traffic."""
 
     def __init__(self, road: TownRoad, count: int, around: Sequence[Vehicle] = ()) -> None:
-        """`around`: vehicles no car is placed within AROUND m of (the ego)."""
+        """`around`: vehicles no car is placed within AROUND m of (the ego, its lead)."""
         if count < 0:
             raise ValueError(f"vehicles must be >= 0, not {count}")
         self.road, self.count = road, count

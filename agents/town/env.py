@@ -77,12 +77,14 @@ class TownEnv(AbstractEnv):
 
     def _reset(self) -> None:
         """The start (`_build`), then `config["vehicles"]` traffic cars, none close to the
-        ego, and the scenario's `config["events"]` (`events.parse_events`) scheduled."""
+        ego or to a lead the start placed (a car spawned at rest a few metres ahead of a
+        lead at 12 m/s was run into), and the scenario's `config["events"]`
+        (`events.parse_events`) scheduled."""
         self.red_light_crossings = 0
         self._build()
         count = int(self.config["vehicles"])
         if count:
-            self.road.spawner = Spawner(self.road, count, around=[self.ego])
+            self.road.spawner = Spawner(self.road, count, around=list(self.road.vehicles))
             self.road.spawner.populate()
         self.schedule = Schedule(self.road, self.ego, parse_events(self.config["events"]))
 
