@@ -12,6 +12,7 @@ or on how many workers it has.
 
 from __future__ import annotations
 
+import csv
 import itertools
 import json
 import time
@@ -258,15 +259,17 @@ def render(rows: Sequence[Row], shield: str) -> list[str]:
 
 def write_outputs(out: Path, spec: Spec, results: Sequence[EpisodeResult],
                   rows: Sequence[Row], shield: str) -> list[Path]:
-    """results.json, a Parquet trace per episode (the spec's signals and the controls
-    sent, one row per policy step: `hprl-ltl monitor` reads it), a GIF per filmed
-    episode and campaign.png."""
+    """results.json, episodes.csv (what ended each episode: which seeds failed, and
+    how), a Parquet trace per episode (the spec's signals and the controls sent, one row
+    per policy step: `hprl-ltl monitor` reads it), a GIF per filmed episode and
+    campaign.png."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     out.mkdir(parents=True, exist_ok=True)
     results_json = json.dumps([{**r.as_dict(), "shield": shield} for r in rows], indent=1)
-    written = [_replace(out / "results.json", lambda tmp: tmp.write_text(results_json))]
+    written = [_replace(out / "results.json", lambda tmp: tmp.write_text(results_json)),
+               _replace(out / "episodes.csv", partial(_episodes_csv, results))]
     columns = [*spec.observations, *spec.controls]
     for r in results:
         j = r.job
@@ -281,6 +284,18 @@ def write_outputs(out: Path, spec: Spec, results: Sequence[EpisodeResult],
             written.append(_replace(path, partial(Path.write_bytes, data=r.gif)))
     written.append(_plot(out / "campaign.png", rows))
     return written
+
+
+def _episodes_csv(results: Sequence[EpisodeResult], path: Path) -> None:
+    """One line per episode: its job, what ended it, world time and distance driven."""
+    with path.open("w", newline="", encoding="utf-8") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(["scenario", "algo", "shielded", "seed", "end", "time_s",
+                         "distance_m", "tasks_done"])
+        for r in results:
+            o = r.outcome
+            writer.writerow([r.job.scenario, r.job.algo, r.job.shielded, r.job.seed, o.end,
+                             f"{o.time:.1f}", f"{o.distance:.1f}", o.tasks_done])
 
 
 def _replace(path: Path, write: Callable[[Path], object]) -> Path:

@@ -4,6 +4,7 @@ runs never violate the spec, with traces that `hprl-ltl monitor` re-checks alike
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import itertools
 import json
@@ -143,6 +144,10 @@ def test_shielded_runs_never_violate_the_spec_and_traces_recheck_alike(
             result.outcome.verdicts)
     assert json.loads((tmp_path / "results.json").read_text())[0]["scenario"] == (
         "red_light_runner")
+    with (tmp_path / "episodes.csv").open(encoding="utf-8") as stream:
+        episodes = list(csv.DictReader(stream))
+    assert [(e["scenario"], int(e["seed"]), e["end"]) for e in episodes] == [
+        (r.job.scenario, r.job.seed, r.outcome.end) for r in results]
     # the same seeds in one process: the same episodes
     again = campaign.run(SETUP, todo[:2], backends.local(1))
     assert [r.outcome.steps for r in again] == [r.outcome.steps for r in results[:2]]
