@@ -303,6 +303,21 @@ def test_the_program_passes_on_the_oncoming_lane_in_a_gap(algo: str) -> None:
     assert waited  # at least one start let an oncoming car by first
 
 
+def test_no_lane_change_begins_closer_to_the_lead_than_the_options_can_clear() -> None:
+    """passing seed 40015: stopped 6.0 m behind the car, under the 6.5 m the lane changes
+    were trained to clear, the DQN's change clipped its corner; the program waits."""
+    result = campaign.run_episode(SETUP, campaign.Job("passing", "dqn", True, 40_015))
+    assert result.outcome.end == "time limit" and result.outcome.tasks_done == 0
+
+
+@pytest.mark.parametrize("seed", [40_001, 40_030])
+def test_a_car_in_the_box_clears_it_before_a_red_light_runner(seed: int) -> None:
+    """red_light_runner: drive_straight's lead, in the box when the runner comes, waited
+    there for it (the runner goes first) while the runner braked behind it, for good."""
+    result = campaign.run_episode(SETUP, campaign.Job("red_light_runner", "dqn", True, seed))
+    assert result.succeeded, result.outcome.end
+
+
 def test_the_sudden_obstacle_appears_on_the_link_with_room_to_pass() -> None:
     """obstacle_sudden says "30-45 m ahead of the ego on the link": with the ego started
     anywhere on the link, two in three obstacles landed past its end or within its last

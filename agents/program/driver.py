@@ -33,8 +33,9 @@ from hprl.agents.rewards import spec_const
 from hprl.agents.town.learning import TOWN_OPTIONS
 from hprl.agents.town.option_envs.base import TownOptionEnv
 from hprl.agents.town.option_envs.drive_straight import TownDriveStraight
+from hprl.agents.town.option_envs.lane_change import TownChangeLeftLane
 from hprl.agents.town.passing import CHANGE_LENGTH, return_s
-from hprl.agents.town.perception import TownPerception
+from hprl.agents.town.perception import TownPerception, route_lead_gap
 from hprl.agents.town.routes import Route, RouteError
 from hprl.agents.town.world import TownRoad
 from hprl.ltl.spec import Spec
@@ -57,6 +58,10 @@ BLOCKED_SPEED = 0.5
 #: m of the target lane a lane change around a blocking lead needs ahead of the ego (ours:
 #: about twice the longest the trained options took, 11.6 m over 39 such changes)
 LANE_CHANGE_ROOM = 25.0
+#: m of bumper gap to the lead a lane change around it begins with at least: the tightest
+#: the lane-change options were trained to clear (passing seed 40015: stopped 6.0 m behind
+#: the car, the DQN's change clipped its corner)
+CLEAR_LEAD = TownChangeLeftLane.TIGHT_GAP[0]
 
 
 def time_limit(road: TownRoad, route: Route) -> float:
@@ -275,9 +280,12 @@ class Program:
         """The neighbouring lane of the ego's road segment the route can go on from, to
         change into around a lead that blocks it, with `LANE_CHANGE_ROOM` of it left
         ahead of the ego, and on a passing lane that much past where the pass returns
-        (None where there is none: the ego waits behind the lead; a lane change begun near
-        the segment's end ran past it, off the road)."""
+        (None where there is none, or where the lead is closer than CLEAR_LEAD: the ego
+        waits behind the lead; a lane change begun near the segment's end ran past it,
+        off the road)."""
         road, ego = env.road, env.ego
+        if route_lead_gap(road, ego) < CLEAR_LEAD:
+            return None
         for edge in road.planner.graph[ego.lane_index]:
             if not edge.lane_change:
                 continue

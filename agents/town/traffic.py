@@ -9,12 +9,13 @@ junction box does not stop (it entered first, so it has priority over later entr
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from highway_env.road.road import LaneIndex
 from highway_env.vehicle.kinematics import Vehicle
 
-from hprl.agents.town.priority import junction_signals, movement_ahead
+from hprl.agents.town.priority import junction_signals, movement_ahead, rivals
 from hprl.agents.town.world import TownRoad, TownTraffic
 from hprl.agents.world import RedLightRunner, StopLine
 
@@ -53,7 +54,17 @@ class GiveWayTraffic(TownTraffic):
             self.road.objects = objects
 
     def _give_way_line(self) -> StopLine | None:
-        """The stop line to wait at now, short of its line, or None (its turn)."""
+        """The stop line to wait at now, short of its line, or None (its turn). In the box
+        it waits only for a rival that goes first and entered the box before it: a later
+        one (a red-light runner goes first) brakes behind it, and had it waited there the
+        two stood in the box for good (red_light_runner seed 40001)."""
+        if self.lane_index in self.road.town.by_connector:
+            junction = self.road.town.by_connector[self.lane_index][0].name
+            mine = self.entered.get(junction, math.inf)
+            if all(first or other.entered.get(junction, math.inf) >= mine
+                   for other, first in rivals(self.road, self)):
+                return None
+            return self.road.give_way_line(self.lane_index)
         in_junction, priority_ego, priority_other = junction_signals(self.road, self)
         if not (in_junction and priority_other > priority_ego) and self._exit_has_room():
             return None
