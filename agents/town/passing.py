@@ -40,7 +40,7 @@ PASS_SPEED = 5.0  # m/s
 REACH = 20.0
 
 
-def _on_lane(road: TownRoad, lane: LaneIndex, ego: TownEgo) -> list[RoadObject]:
+def on_lane(road: TownRoad, lane: LaneIndex, ego: TownEgo) -> list[RoadObject]:
     """Vehicles tracked on `lane` and obstacles lying on it, the ego left out."""
     geometry = road.network.get_lane(lane)
     found: list[RoadObject] = [v for v in road.vehicles if v is not ego and v.lane_index == lane]
@@ -59,7 +59,7 @@ def return_s(road: TownRoad, ego: TownEgo, base: LaneIndex) -> float:
     rear, front = s_ego - ego.LENGTH / 2, s_ego + ego.LENGTH / 2
     spans = sorted((float(lane.local_coordinates(o.position)[0]) - o.LENGTH / 2,
                     float(lane.local_coordinates(o.position)[0]) + o.LENGTH / 2)
-                   for o in _on_lane(road, base, ego))
+                   for o in on_lane(road, base, ego))
     end = None
     for start, stop in spans:
         if stop + RETURN_MARGIN <= rear:

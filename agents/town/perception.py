@@ -14,11 +14,10 @@ from highway_env.vehicle.objects import RoadObject
 
 from hprl.agents.control import MAX_BRAKE_DECEL
 from hprl.agents.perception import CAP, Signals, moving_away, side_neighbour, target_gap
-from hprl.agents.town.passing import oncoming_clearance
+from hprl.agents.town.passing import on_lane, oncoming_clearance
 from hprl.agents.town.priority import junction_signals, own_light
 from hprl.agents.town.tracking import lanes_after
 from hprl.agents.town.world import TownEgo, TownRoad, merges_first
-from hprl.agents.world import StopLine
 
 
 def lanes_ahead(ego: TownEgo) -> list[LaneIndex]:
@@ -69,9 +68,7 @@ def route_lead(road: TownRoad, ego: TownEgo) -> tuple[float, float]:
     for index in lanes_ahead(ego):
         lane = road.network.get_lane(index)
         merge = road.town.merges.get(index)  # the other lane of a taper
-        present = [v for v in road.vehicles if v is not ego and v.lane_index == index]
-        present += [o for o in road.objects
-                    if not isinstance(o, StopLine) and lane.on_lane(o.position, margin=0.5)]
+        present = on_lane(road, index, ego)
         # (vehicle or obstacle, least gap it is read at, None: counted only when ahead)
         ahead: list[tuple[RoadObject, float | None]] = [(other, None) for other in present]
         if index == ego.lane_index and (lanes := facing(road, ego)):
