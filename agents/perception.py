@@ -49,6 +49,20 @@ def moving_away(lane_offset: int, neighbour: tuple[float, float] | None) -> bool
     return bool(neighbour is None or np.sign(lane_offset) != np.sign(neighbour[1]))
 
 
+#: m off its lane's centre towards the side neighbour beyond which keeping its lane moves
+#: the ego away from it (ours: half of SAFE_GAP_LAT)
+RECENTRE = 0.5
+
+
+def returning(offset: float, neighbour: tuple[float, float] | None) -> bool:
+    """Whether the ego, `offset` m off its lane's centre (+ = right), is off it towards the
+    side neighbour by more than RECENTRE, so that keeping its lane moves it away: the
+    manoeuvre L_e/v names (property 3) once a turn or a slip has left it there, which a
+    stop beside the neighbour would never end."""
+    return bool(neighbour is not None and abs(offset) > RECENTRE
+                and np.sign(offset) == np.sign(neighbour[1]))
+
+
 def target_gap(ego: Vehicle, lane: AbstractLane, others: Iterable[Vehicle]) -> float:
     """Free length of the target `lane` around the ego: rear car's front bumper to the
     front car's rear bumper (CAP if open, 0 with a car alongside)."""

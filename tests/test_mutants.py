@@ -43,8 +43,8 @@ def test_mutant_edits_are_the_ones_described() -> None:
     assert "return (o.dist_lead > 15.0)" in flip.source and flip.method == "atom_2"
     shift = by[("shift-threshold", "atom_2: 15.0 -> 15.5")]
     assert "return (o.dist_lead >= 15.5)" in shift.source
-    repair = by[("repair-constant", "r2 field 1: 1.0 -> 1.5")]
-    assert "r2 = Control(0.0, 1.5, 0.0)" in repair.source
+    repair = by[("repair-constant", "r1 field 1: 1.0 -> 1.5")]
+    assert "r1 = Control(0.0, 1.5, 0.0)" in repair.source
     drop = by[("drop-override", "delete the branch returning r0")]
     assert "if met(s, o, r0):" not in drop.source and "r0 = Control" in drop.source
     assert drop.method == "repair" and repair.method == "repair"

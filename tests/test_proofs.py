@@ -37,7 +37,7 @@ def test_shipped_proofs_hold_and_a_weakened_shield_is_refused(tmp_path: Path) ->
     assert "    Ensures(Result().control.k == proposed.k)\n" in interacting.source
     (other / "interacting_shield.py").write_text(interacting.source, encoding="utf-8")
     source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
-    weak = source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
+    weak = source.replace("= Control(0.0, 1.0, 0.0)\n", "= Control(0.0, 0.9, 0.0)\n")
     assert weak != source
     (bad / "driving_shield.py").write_text(weak, encoding="utf-8")
     own = tmp_path / "tmp"  # this run's TMPDIR: another verifier on the machine has its own
@@ -78,7 +78,7 @@ def test_bmc_passes_the_shipped_shield_and_finds_the_weakened_one(tmp_path: Path
     bad.mkdir()
     source = (PROVED / "driving_shield.py").read_text(encoding="utf-8")
     (bad / "driving_shield.py").write_text(
-        source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)"),
+        source.replace("= Control(0.0, 1.0, 0.0)\n", "= Control(0.0, 0.9, 0.0)\n"),
         encoding="utf-8")
     unenforceable = tmp_path / "never_red.ltl"
     unenforceable.write_text("signal light : enum {red, green}\ncontrol brake : float\n"

@@ -39,8 +39,9 @@ def test_synthesis_of_the_shipped_spec() -> None:
     game = shield.game
     assert game.initial in game.winning
     assert game.ctrl.atoms == ("e_stop", "e_stop_lat", "e_stop_lon")
-    # e_stop is e_stop_lon && e_stop_lat: 4 of the 8 control letters can happen
-    assert len(game.ctrl.letters) == 4 and len(game.obs.letters) == 2 ** 8
+    # e_stop_lat is steer == 0 && e_stop_lon, e_stop is e_stop_lon && e_stop_lat: 3 of the
+    # 8 control letters can happen (none, e_stop_lon alone, all three)
+    assert len(game.ctrl.letters) == 3 and len(game.obs.letters) == 2 ** 8
     assert game.ctrl.witness[0b111] == {"brake": 1.0, "throttle": 0.0, "steer": 0.0}
 
 
@@ -62,11 +63,26 @@ def test_red_light_stops_the_car_until_green() -> None:
     assert d.control == GO
 
 
-def test_lateral_repair_changes_only_the_steering() -> None:
+def test_lateral_repair_stops_the_car_with_the_wheels_straight() -> None:
     shield = fresh()
     shield.step(CALM, GO)
     d = shield.step({**CALM, "lat_gap": 0.5}, GO)  # a neighbour closer than 1 m
-    assert d.control == {**GO, "steer": 0.0} and d.interventions == ("lat_distance",)
+    assert d.control == STOP and d.interventions == ("lat_distance",)
+
+
+def test_a_repair_changes_only_the_controls_an_obligation_constrains() -> None:
+    """With the paper's e_stop_lat (steer == 0 alone) the lateral repair keeps the
+    proposed throttle and brake; the longitudinal one keeps the proposed steer."""
+    text = DRIVING.read_text().replace("prop e_stop_lat := steer == 0.0 && e_stop_lon",
+                                       "prop e_stop_lat := steer == 0.0")
+    steer_only = Shield.from_spec(parse_spec(text, file="d.ltl"))
+    for shield, seen, sent in (
+            (Shield(steer_only.spec, steer_only.game, steer_only.source),
+             {"lat_gap": 0.5}, {**GO, "steer": 0.0}),
+            (fresh(), {"dist_lead": 5.0}, {**GO, "throttle": 0.0, "brake": 1.0})):
+        shield.reset()
+        shield.step(CALM, GO)
+        assert shield.step({**CALM, **seen}, GO).control == sent
 
 
 def test_dataclass_controls_keep_their_type() -> None:
@@ -211,11 +227,11 @@ def test_repair_values_are_inside_the_declared_ranges() -> None:
 
 @pytest.mark.parametrize("line,message", [
     ("safe red_light : brake = 1.0, throttle = 0.0, steer = 0.0", "= Control(0.0, 1.0, 0.0)"),
-    ("safe lat_distance : steer = 0.0", "= Control(proposed.throttle, proposed.brake, 0.0)"),
+    ("safe lon_distance : brake = 1.0, throttle = 0.0", "= Control(0.0, 1.0, proposed.steer)"),
     ("safe red_light : brake = 0.9, throttle = 0.0, steer = 0.0",
      "d.ltl:LINE: safe red_light: brake = 0.9, throttle = 0.0, steer = 0.0 can leave e_stop "
      "false, which red_light forbids in its monitor state 1 when T_red"),
-    ("safe lat_distance : steer = 0.1", "safe lat_distance: steer = 0.1 can leave e_stop_lat "
+    ("safe lat_distance : steer = 0.0", "safe lat_distance: steer = 0.0 can leave e_stop_lat "
      "false, which lat_distance forbids in its monitor state 1 when not D_lat and not L_ev"),
     ("safe lon_distance : brake = 1.0, throttle = 0.0, steer = 0.0",
      "safe lon_distance: sets steer, which no obligation of lon_distance constrains"),
@@ -276,7 +292,7 @@ def test_bmc_finds_no_violation_of_the_formulas_and_catches_a_weakened_stop() ->
     from hprl.shield.bmc import bmc
 
     assert bmc(SPEC, SHIELD.game.properties, SHIELD.source, k=8) is None
-    weak = SHIELD.source.replace("r2 = Control(0.0, 1.0, 0.0)", "r2 = Control(0.0, 0.9, 0.0)")
+    weak = SHIELD.source.replace("= Control(0.0, 1.0, 0.0)\n", "= Control(0.0, 0.9, 0.0)\n")
     assert weak != SHIELD.source
     cex = bmc(SPEC, SHIELD.game.properties, weak, k=8)
     # every property whose obligation the full stop serves can break; z3 names one

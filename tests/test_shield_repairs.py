@@ -107,5 +107,4 @@ def test_every_candidate_of_the_shipped_repair_changes_what_is_sent() -> None:
 
     spec = load_spec(Path(__file__).resolve().parents[1] / "specs" / "driving.ltl")
     assert repairs(spec, solve(spec)) == [
-        {"steer": 0.0}, {"brake": 1.0, "throttle": 0.0},
-        {"brake": 1.0, "throttle": 0.0, "steer": 0.0}]
+        {"brake": 1.0, "throttle": 0.0}, {"brake": 1.0, "throttle": 0.0, "steer": 0.0}]

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from hprl.agents.perception import CAP, SIGNAL_TYPES
+from hprl.agents.rewards import spec_const
 from hprl.agents.town.env import TownEnv
 from hprl.agents.town.perception import TownPerception
 from hprl.agents.town.priority import runs_red
@@ -317,3 +318,27 @@ def test_the_oncoming_lane_is_on_the_road_on_the_two_way_segment_only() -> None:
                            (r[0], -4.5, True)):
         env.place(env.ego, lane, 20.0, lat=lat)
         assert env.is_off_road() is off, (lane, lat)
+
+
+@pytest.mark.parametrize("ego_lateral,car_lateral,away", [
+    (-1.2, 0.0, True),  # off centre towards the car: keeping its lane moves it away
+    (-0.4, -0.8, False),  # barely off centre (under RECENTRE): no manoeuvre to speak of
+    (0.0, -1.2, False),  # the car is the one off centre: keeping its lane moves nowhere
+])
+def test_keeping_its_lane_from_off_centre_is_moving_away_from_the_neighbour(
+        ego_lateral: float, car_lateral: float, away: bool) -> None:
+    """Route seed 40025: a right turn at S ended 1.2 m off its exit lane's centre, towards
+    the queue on the approach beside it. L_e/v holds while no lane change is in progress
+    only if the ego is off its lane's centre towards the neighbour (more than RECENTRE),
+    so that property 3 does not hold it stopped there for good, nor otherwise."""
+    road = TownRoad()
+    out, back = route(road, "S.s", "U.e"), route(road, "U.s", "S.s")
+    exit_, queue = ("S.e.exit", "L.a", 0), ("S.e.app", "S.e.stop", 0)
+    ego = road.add(TownEgo, out, 6.0, 0.0, leg=out.index(exit_))
+    car = road.add(TownTraffic, back, 0.0, 0.0, leg=back.index(queue))
+    lane, other = road.network.get_lane(exit_), road.network.get_lane(queue)
+    ego.position = lane.position(6.0, ego_lateral)
+    car.position = other.position(float(other.local_coordinates(ego.position)[0]), car_lateral)
+    values = signals(road, ego)
+    assert values["lat_gap"] < spec_const("SAFE_GAP_LAT")  # D_lat fails: property 3 binds
+    assert values["lane_change_away"] is away

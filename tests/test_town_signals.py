@@ -7,7 +7,7 @@ from itertools import combinations
 
 import numpy as np
 
-from hprl.agents.town.conflicts import CONFLICT_DISTANCE, junction_conflicts
+from hprl.agents.town.conflicts import CONFLICT_DISTANCE, LEFT_TURN_CUT, junction_conflicts
 from hprl.agents.town.map import JUNCTION_SPEED, Movement, build_town
 from hprl.agents.town.signals import PROTECTED, approach_conflicts
 from hprl.agents.town.traffic import GiveWayTraffic
@@ -17,9 +17,19 @@ from hprl.agents.world import StopLine
 TOWN = build_town()
 
 
-def _polyline(movement: Movement) -> np.ndarray:
+def _polyline(movement: Movement, lateral: float = 0.0) -> np.ndarray:
     lane = TOWN.lane(movement.connector)
-    return np.array([lane.position(s, 0.0) for s in np.linspace(0, lane.length, 200)])
+    return np.array([lane.position(s, lateral) for s in np.linspace(0, lane.length, 200)])
+
+
+def _outline(movement: Movement) -> np.ndarray:
+    """The closed boundary of the strip the movement's cars can touch: its path (the centre
+    line; for a left turn, the band to LEFT_TURN_CUT inside it) widened by half the
+    conflict distance on each side."""
+    margin = CONFLICT_DISTANCE / 2
+    inside = LEFT_TURN_CUT if movement.turn == "left" else 0.0
+    outer, inner = _polyline(movement, margin), _polyline(movement, -inside - margin)
+    return np.concatenate([outer, inner[::-1], outer[:1]])
 
 
 def _segments_cross(p: np.ndarray, q: np.ndarray) -> bool:
@@ -36,7 +46,8 @@ def _segments_cross(p: np.ndarray, q: np.ndarray) -> bool:
 
 def test_conflict_matrix_is_crossings_and_merges() -> None:
     """Independent of the matrix's distance test: two movements from different approaches
-    conflict exactly when their paths cross or they merge into one exit."""
+    conflict exactly when they merge into one exit or the strips their cars can touch
+    (`_outline`) cross."""
     for junction in TOWN.junctions.values():
         matrix = junction_conflicts(TOWN, junction)
         for a in junction.movements:
@@ -44,12 +55,23 @@ def test_conflict_matrix_is_crossings_and_merges() -> None:
                 if a.approach == b.approach:
                     assert (a.connector, b.connector) not in matrix
                     continue
-                expected = a.exit == b.exit or _segments_cross(_polyline(a), _polyline(b))
+                expected = a.exit == b.exit or _segments_cross(_outline(a), _outline(b))
                 assert ((a.connector, b.connector) in matrix) == expected, (a.turn, b.turn)
-                if expected:  # clear by more than the conflict distance otherwise
-                    continue
-                gaps = np.linalg.norm(_polyline(a)[:, None] - _polyline(b)[None], axis=2)
-                assert gaps.min() > CONFLICT_DISTANCE
+
+
+def test_a_left_turn_conflicts_with_the_right_turn_its_corner_cut_reaches() -> None:
+    """Route seeds 40008 and 40019: a left turn at U ran 1.2-1.6 m inside its centre line
+    into a car turning right from the next approach clockwise, 4.0 m from it centre to
+    centre, which the centre lines alone do not count as a conflict."""
+    for junction in TOWN.junctions.values():
+        matrix = junction_conflicts(TOWN, junction)
+        for left in (m for m in junction.movements if m.turn == "left"):
+            end = _polyline(left)[-1]
+            beside = [m for m in junction.movements if m.turn == "right"
+                      and np.linalg.norm(_polyline(m)[0] - end) < 4.5]
+            assert len(beside) == 1, left
+            assert (left.connector, beside[0].connector) in matrix
+            assert (beside[0].connector, left.connector) in matrix
 
 
 def test_every_instant_of_the_cycle_is_conflict_free_with_all_red_clearance() -> None:

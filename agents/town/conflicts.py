@@ -1,61 +1,59 @@
 """Which movements through a junction conflict, computed from lane geometry.
 
-Two movements from different approaches conflict where their centre lines come closer than
-`CONFLICT_DISTANCE` anywhere in the junction: crossing paths and merges into one exit both
-do. Movements from one approach share its lane (they queue, they do not conflict). The
-conflict zone starts, on each connector, at its first point that close to the other one:
-the paper's r1 ∩ r2, used for the "nearer the conflict point goes first" rule.
+Each movement sweeps a path: its connector's centre line, and for a left turn the band
+from the centre line to `LEFT_TURN_CUT` inside it, since no left turn the options may
+drive keeps to its centre line (`benchmarks/left_turn_cut.py`). Two movements from
+different approaches conflict where their paths come closer than `CONFLICT_DISTANCE`
+anywhere in the junction: crossing paths, merges into one exit, and a left turn cutting
+its corner across the lane a right turn from the next approach runs into all do.
+Movements from one approach share its lane (they queue, they do not conflict).
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 from highway_env.road.lane import AbstractLane
 from highway_env.road.road import LaneIndex
 
-from hprl.agents.town.map import Junction, Town
+from hprl.agents.town.map import Junction, Movement, Town
 
 #: Centre-line distance under which two cars' bodies can touch (ours): a car is 2 m wide,
 #: so side by side at 2.5 m they clear by only 0.5 m.
 CONFLICT_DISTANCE = 2.5  # m
-SAMPLE_STEP = 0.25  # m along each connector
+#: How far inside its centre line a left turn may run (ours): Table 1's least steer, the
+#: widest path there is, runs 1.65-2.99 m inside from the start range of the turns (front
+#: bumper 0-2 m short of the line), `benchmarks/left_turn_cut.py`.
+LEFT_TURN_CUT = 3.0  # m
+SAMPLE_STEP = 0.25  # m along each connector and across a left turn's band
+
+Conflicts = frozenset[tuple[LaneIndex, LaneIndex]]
 
 
-@dataclass(frozen=True)
-class Conflict:
-    """Where the conflict zone starts on each of the two connectors [m along the lane]."""
+def path_offsets(movement: Movement) -> np.ndarray:
+    """Lateral offsets [m] from its centre line that the movement's path spans (negative:
+    left, the inside of a left turn)."""
+    if movement.turn != "left":
+        return np.zeros(1)
+    return -np.linspace(0.0, LEFT_TURN_CUT, round(LEFT_TURN_CUT / SAMPLE_STEP) + 1)
 
-    s_first: float
-    s_second: float
 
-
-def _samples(lane: AbstractLane) -> tuple[np.ndarray, np.ndarray]:
+def path_points(lane: AbstractLane, offsets: np.ndarray) -> np.ndarray:
+    """Points covering a path: every offset at every sampled s along the connector."""
     s = np.linspace(0.0, lane.length, max(int(lane.length / SAMPLE_STEP), 2) + 1)
-    return s, np.array([lane.position(x, 0.0) for x in s])
+    return np.array([lane.position(x, d) for x in s for d in offsets])
 
 
-def conflict_between(first: AbstractLane, second: AbstractLane) -> Conflict | None:
-    """The conflict zone of two connector lanes, or None if they keep clear."""
-    s1, p1 = _samples(first)
-    s2, p2 = _samples(second)
-    close = np.linalg.norm(p1[:, None, :] - p2[None, :, :], axis=2) < CONFLICT_DISTANCE
-    if not close.any():
-        return None
-    return Conflict(float(s1[np.argmax(close.any(axis=1))]),
-                    float(s2[np.argmax(close.any(axis=0))]))
+def paths_conflict(first: np.ndarray, second: np.ndarray) -> bool:
+    """Whether two paths (`path_points`) come closer than `CONFLICT_DISTANCE`."""
+    gaps = np.linalg.norm(first[:, None, :] - second[None, :, :], axis=2)
+    return bool((gaps < CONFLICT_DISTANCE).any())
 
 
-def junction_conflicts(town: Town, junction: Junction
-                       ) -> dict[tuple[LaneIndex, LaneIndex], Conflict]:
+def junction_conflicts(town: Town, junction: Junction) -> Conflicts:
     """Every ordered pair of conflicting connectors of `junction` (the conflict matrix)."""
-    matrix = {}
-    for a in junction.movements:
-        for b in junction.movements:
-            if a.approach == b.approach:
-                continue
-            zone = conflict_between(town.lane(a.connector), town.lane(b.connector))
-            if zone is not None:
-                matrix[(a.connector, b.connector)] = zone
-    return matrix
+    paths = {m.connector: path_points(town.lane(m.connector), path_offsets(m))
+             for m in junction.movements}
+    return frozenset((a.connector, b.connector)
+                     for a in junction.movements for b in junction.movements
+                     if a.approach != b.approach
+                     and paths_conflict(paths[a.connector], paths[b.connector]))

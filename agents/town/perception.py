@@ -13,7 +13,7 @@ from highway_env.road.road import LaneIndex
 from highway_env.vehicle.objects import RoadObject
 
 from hprl.agents.control import MAX_BRAKE_DECEL
-from hprl.agents.perception import CAP, Signals, moving_away, side_neighbour, target_gap
+from hprl.agents.perception import CAP, Signals, moving_away, returning, side_neighbour, target_gap
 from hprl.agents.town.passing import on_lane, oncoming_clearance
 from hprl.agents.town.priority import junction_signals, own_light
 from hprl.agents.town.tracking import lanes_after
@@ -128,7 +128,8 @@ class TownPerception:
         """`target_lane`: the lane of the lane change in progress (None when none is)."""
         road, ego = self.road, self.ego
         others = [v for v in road.vehicles if v is not ego]
-        neighbour = side_neighbour(ego, road.network.get_lane(ego.lane_index), others)
+        lane = road.network.get_lane(ego.lane_index)
+        neighbour = side_neighbour(ego, lane, others)
         lane_change = target_lane is not None
         in_junction, priority_ego, priority_other = (
             junction_signals(road, ego) if near_junction(ego) else (False, 0, 0))
@@ -138,7 +139,8 @@ class TownPerception:
             "dist_lead": route_lead_gap(road, ego),
             "lat_gap": CAP if neighbour is None else neighbour[0],
             "lane_change": lane_change,
-            "lane_change_away": target_lane is not None and moving_away(
+            "lane_change_away": returning(float(lane.local_coordinates(ego.position)[1]),
+                                          neighbour) if target_lane is None else moving_away(
                 road.town.side(ego.lane_index, target_lane), neighbour),
             "in_junction": in_junction,
             "priority_ego": priority_ego,

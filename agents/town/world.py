@@ -17,7 +17,7 @@ from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import RoadObject
 
 from hprl.agents.town.collisions import collision_pairs
-from hprl.agents.town.conflicts import Conflict, junction_conflicts
+from hprl.agents.town.conflicts import Conflicts, junction_conflicts
 from hprl.agents.town.idm import QuickIDM
 from hprl.agents.town.map import Town, build_town
 from hprl.agents.town.routes import Planner, Route
@@ -70,14 +70,14 @@ class TownModel:
     def __init__(self, town: Town) -> None:
         self.town = town
         self.planner = Planner(town)
-        self.conflicts: dict[tuple[LaneIndex, LaneIndex], Conflict] = {}
+        self.conflicts: Conflicts = frozenset()
         #: plan kind (`signals.PLANS`) -> junction -> its signal plan
         self.plans: dict[str, dict[str, SignalPlan]] = {kind: {} for kind in PLANS}
         #: approach pairs that face each other at a signalised junction (permissive lefts)
         self.opposing: set[frozenset[LaneIndex]] = set()
         for name, junction in town.junctions.items():
             matrix = junction_conflicts(town, junction)
-            self.conflicts.update(matrix)
+            self.conflicts |= matrix
             if junction.signalised:
                 for kind in PLANS:
                     self.plans[kind][name] = plan_signals(junction, matrix, kind)
