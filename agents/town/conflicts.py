@@ -5,7 +5,7 @@ from the centre line to `LEFT_TURN_CUT` inside it, since no left turn the option
 drive keeps to its centre line (`benchmarks/left_turn_cut.py`). Two movements from
 different approaches conflict where their paths come closer than `CONFLICT_DISTANCE`
 anywhere in the junction: crossing paths, merges into one exit, and a left turn cutting
-its corner across the lane a right turn from the next approach runs into all do.
+its corner into the right turn that starts beside its end all do.
 Movements from one approach share its lane (they queue, they do not conflict).
 """
 
