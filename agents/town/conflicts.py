@@ -44,9 +44,14 @@ def path_points(lane: AbstractLane, offsets: np.ndarray) -> np.ndarray:
 
 
 def paths_conflict(first: np.ndarray, second: np.ndarray) -> bool:
-    """Whether two paths (`path_points`) come closer than `CONFLICT_DISTANCE`."""
-    gaps = np.linalg.norm(first[:, None, :] - second[None, :, :], axis=2)
-    return bool((gaps < CONFLICT_DISTANCE).any())
+    """Whether two paths (`path_points`) come closer than `CONFLICT_DISTANCE`. Squared
+    distances as |a|² + |b|² - 2 a·b, one matrix product (a left turn's band has ~1,000
+    points, and an (n, m, 2) array of differences is ten times slower), taken about the
+    paths' common centre so that the sum loses no precision."""
+    centre = np.vstack((first, second)).mean(axis=0)
+    a, b = first - centre, second - centre
+    squared = (a * a).sum(axis=1)[:, None] + (b * b).sum(axis=1)[None, :] - 2.0 * a @ b.T
+    return bool((squared < CONFLICT_DISTANCE**2).any())
 
 
 def junction_conflicts(town: Town, junction: Junction) -> Conflicts:

@@ -14,15 +14,14 @@ green and IDM traffic stops there.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from dataclasses import dataclass
 
 from highway_env.road.road import LaneIndex
 
+from hprl.agents.town.conflicts import Conflicts
 from hprl.agents.town.map import Junction
 from hprl.agents.world import Phase, TrafficLight
 
-Conflicts = Iterable[tuple[LaneIndex, LaneIndex]]
 #: the signal plans a junction can run: every turn protected, or permissive left turns
 PROTECTED, PERMISSIVE = "protected", "permissive"
 PLANS = (PROTECTED, PERMISSIVE)
@@ -60,10 +59,9 @@ class SignalPlan:
 
 def opposing(junction: Junction, conflicts: Conflicts) -> set[frozenset[LaneIndex]]:
     """Pairs of approaches whose straight movements do not cross: they face each other."""
-    crossing = set(conflicts)
     straight = {m.approach: m.connector for m in junction.movements if m.turn == "straight"}
     return {frozenset((a, b)) for a in straight for b in straight
-            if a != b and (straight[a], straight[b]) not in crossing}
+            if a != b and (straight[a], straight[b]) not in conflicts}
 
 
 def plan_signals(junction: Junction, conflicts: Conflicts, kind: str = PROTECTED,
@@ -72,7 +70,6 @@ def plan_signals(junction: Junction, conflicts: Conflicts, kind: str = PROTECTED
     (`PROTECTED`), or with opposing approaches together (`PERMISSIVE`)."""
     if kind not in PLANS:
         raise ValueError(f"unknown signal plan {kind!r}; expected one of: {', '.join(PLANS)}")
-    conflicts = list(conflicts)
     clash = approach_conflicts(junction, conflicts)
     if kind == PERMISSIVE:
         clash -= opposing(junction, conflicts)
