@@ -91,10 +91,23 @@ def demo(
     rows = run_cli.campaign_rows(list(DEMO_SCENARIOS), episodes, run_cli.DEFAULT_FIRST_SEED,
                                  backends.local(workers=2), algos=None, proofs=proofs,
                                  allow_unproved=allow_unproved, out=None, as_json=False)
-    shielded = [r for r in rows if r.shielded]
+    name, algo, seed = SHIELD_DECIDES
+    typer.echo(f"== 5. where the shield changes the outcome: {name}, {algo}, seed {seed}, "
+               "shielded and not")
+    decided = run_cli.campaign_rows([name], 1, seed, backends.local(workers=2), algos=[algo],
+                                    proofs=proofs, allow_unproved=allow_unproved, out=None,
+                                    as_json=False)
+    for row in decided:
+        end = ("collided" if row.collisions else "crossed a red" if row.red_light_crossings
+               else "reached the goal" if row.success_rate else "did not reach the goal")
+        acts = ", ".join(f"{p} {n}" for p, n in sorted(row.interventions.items()))
+        typer.echo(f"  {'shielded' if row.shielded else 'unshielded'}: {end}" + (
+            f"; the shield changed {sum(row.interventions.values())} controls ({acts})"
+            if row.shielded else ""))
+    shielded = [r for r in rows + decided if r.shielded]
     bad = sum(sum(r.violations.values()) for r in shielded)
     acted = sum(sum(r.interventions.values()) for r in shielded)
-    caught = sum(sum(r.violations.values()) for r in rows if not r.shielded)
+    caught = sum(sum(r.violations.values()) for r in rows + decided if not r.shielded)
     verdict = ("NOT as proved" if bad else "as expected; the text ran unproved"
                if allow_unproved else "as proved")
     typer.echo(f"== summary: the spec checked, its monitors and shield generated, the example "
@@ -107,6 +120,10 @@ def demo(
 #: What the demo's campaign shows: the shield preventing a red-light runner's crash, a
 #: lead's sudden braking, and a route through traffic
 DEMO_SCENARIOS = ("red_light_runner", "lead_braking", "route")
+#: A mission whose outcome the shield changes with the shipped models (docs/results.md,
+#: the route task): unshielded, DDPG brakes too late for the rival that goes first at U
+#: and collides in its turn; shielded, property 4 stops it on the approach
+SHIELD_DECIDES = ("route", "ddpg", 40_062)
 
 
 # `hprl train` / `hprl eval` live with the agents (hprl.agents.cli imports nothing heavy)

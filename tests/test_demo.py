@@ -32,6 +32,10 @@ def test_demo_runs_the_campaign_on_the_proved_core_and_shield(tmp_path: Path) ->
     assert res.exit_code == 0, res.output
     sections = res.output.split("== ")
     assert [s.split(".")[0] for s in sections[1:5]] == ["1", "2", "3", "4"]
+    five = next(i for i, s in enumerate(sections) if s.startswith("5. where the shield "))
+    decided = sections[five + 1]  # its table and the two outcomes
+    assert "  unshielded: collided" in decided, decided  # the shipped models, unshielded
+    assert "  shielded: reached the goal; the shield changed" in decided, decided
     for name in DEMO_SCENARIOS:
         table = next(s for s in sections if s.startswith(f"{name}:"))
         for algo in ("dqn", "ddpg"):
