@@ -246,7 +246,8 @@ def town_stats(
         "--json", metavar="", help="Print one JSON object")] = False,
 ) -> None:
     """Run the town's traffic alone and report what the density bars read: CPU ms per
-    policy step, traffic crashes, the lowest speed, cars standing still but behind a red."""
+    policy step, traffic crashes, the lowest speed, cars standing still but behind a red,
+    and what the junctions carry (cars into each box an hour: where the town saturates)."""
     _check_seeds("--seed", seed)
     if vehicles < 0 or steps < 1:
         raise _fail(f"--vehicles must be >= 0 and --steps >= 1, not {vehicles} and {steps}")
@@ -261,4 +262,5 @@ def town_stats(
                f"{stats.traffic_crashes} crashes, lowest speed {stats.min_speed:.2f} m/s, "
                f"{stats.red_crossings} red lights crossed, {stats.stuck} cars standing "
                f"{STUCK_REPORT:.0f} s or more not behind a red (longest "
-               f"{stats.longest_stuck_s:.1f} s)")
+               f"{stats.longest_stuck_s:.1f} s); cars into each junction an hour: "
+               + ", ".join(f"{name} {flow:.0f}" for name, flow in stats.junction_flow.items()))

@@ -14,7 +14,7 @@ from highway_env.road.road import Road
 from town_roads import traffic_road
 
 from hprl.agents.town.density import Spawner
-from hprl.agents.town.stats import traffic_stats
+from hprl.agents.town.stats import FRAME_RATE, FRAMES_PER_STEP, traffic_stats
 from hprl.agents.town.world import TownRoad
 
 
@@ -92,12 +92,37 @@ def test_120_vehicles_behave(seed: int) -> None:
     assert stats.longest_stuck_s < 30.0
 
 
+def test_a_junctions_flow_is_the_cars_that_entered_its_box() -> None:
+    """Differential: the same seeded traffic, counted another way, by cars whose lane
+    becomes one of the junction's connectors; a car past its line but not yet on the
+    connector when the run ends is the only difference (at most one an approach)."""
+    steps, seed = 450, 4
+    stats = traffic_stats(40, steps, seed)
+    road = traffic_road(40, 0, seed)
+    lane = {id(v): v.lane_index for v in road.vehicles}
+    into = dict.fromkeys(road.town.junctions, 0)
+    for _ in range(steps * FRAMES_PER_STEP):
+        road.act()
+        road.step(1 / FRAME_RATE)
+        road.signals.update(1 / FRAME_RATE)
+        for v in road.vehicles:
+            if v.lane_index != lane.get(id(v)) and v.lane_index in road.town.by_connector:
+                into[road.town.by_connector[v.lane_index][0].name] += 1
+            lane[id(v)] = v.lane_index
+    hours = steps * FRAMES_PER_STEP / FRAME_RATE / 3600
+    for name, junction in road.town.junctions.items():
+        counted = stats.junction_flow[name] * hours
+        assert into[name] > 10, into
+        assert into[name] <= round(counted) <= into[name] + len(junction.approaches), name
+
+
 def test_town_stats_prints_one_json_object() -> None:
     out = subprocess.run([sys.executable, "-m", "hprl.cli", "town-stats", "--vehicles", "10",
                           "--steps", "20", "--seed", "1", "--json"],
                          capture_output=True, text=True, check=True).stdout
     stats = json.loads(out)
-    assert {"vehicles", "ms_per_step", "traffic_crashes", "min_speed", "stuck"} <= set(stats)
+    assert {"vehicles", "ms_per_step", "traffic_crashes", "min_speed", "stuck",
+            "junction_flow"} <= set(stats)
     assert stats["vehicles"] == 10 and stats["steps"] == 20
 
 

@@ -6,7 +6,8 @@ read (`hprl town-stats`, `benchmarks/bench_density.py`). A car is stuck while it
 still (under STILL m/s) for any reason but a red light: at the head of a queue at a red
 or yellow stop line, or in a queue whose head is (the chain of standing leaders along
 the routes ends there). A queue that runs round in a circle (gridlock) ends at no light,
-so it counts as stuck.
+so it counts as stuck. A junction's flow is the cars an hour whose front crossed one of its
+stop lines: what it carries at that density, which stops growing once it saturates.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ class TrafficStats:
     stuck: int  # cars that stood still >= STUCK_REPORT s, not behind a red
     longest_stuck_s: float  # the longest such standstill of any car [s]
     red_crossings: int  # cars whose front crossed a stop line at red
+    #: junction -> cars an hour whose front crossed one of its stop lines into the box
+    junction_flow: dict[str, float]
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -109,6 +112,7 @@ def traffic_stats(vehicles: int, steps: int, seed: int, indexed: bool = True) ->
     stuck: set[int] = set()
     crashed: set[int] = set()
     counts, min_speed, red_crossings = [], float("inf"), 0
+    entered = dict.fromkeys(road.town.junctions, 0)
     cpu = 0.0
     for _ in range(steps):
         for _ in range(FRAMES_PER_STEP):
@@ -125,9 +129,12 @@ def traffic_stats(vehicles: int, steps: int, seed: int, indexed: bool = True) ->
                 min_speed = min(min_speed, float(v.speed))
                 if v.crashed:
                     crashed.add(id(v))
+                if not before.get(id(v), 0.0) > 0.0 >= v.to_stop_line():
+                    continue
+                if (junction := road.town.by_approach.get(v.lane_index)) is not None:
+                    entered[junction.name] += 1
                 light = road.signals.light_for(v.lane_index)
-                if (light is not None and before.get(id(v), 0.0) > 0.0 >= v.to_stop_line()
-                        and light.state(road.signals.time) == "red"):
+                if light is not None and light.state(road.signals.time) == "red":
                     red_crossings += 1
         held = behind_red(road)
         for v in road.vehicles:
@@ -142,4 +149,6 @@ def traffic_stats(vehicles: int, steps: int, seed: int, indexed: bool = True) ->
     return TrafficStats(vehicles, steps, seed, indexed, float(np.mean(counts)) if counts else 0.0,
                         1000.0 * cpu / max(steps, 1), len(crashed),
                         0.0 if min_speed == float("inf") else min_speed, len(stuck),
-                        round(longest, 3), red_crossings)
+                        round(longest, 3), red_crossings,
+                        {name: 3600.0 * n / (steps * FRAMES_PER_STEP * dt)
+                         for name, n in entered.items()})
