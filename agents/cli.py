@@ -242,6 +242,9 @@ def town_stats(
     seed: Annotated[int, typer.Option(help="Seed of the traffic")] = 0,
     stock: Annotated[bool, typer.Option(
         "--stock", metavar="", help="highway-env's own searches and IDM act, not ours")] = False,
+    signal_plan: Annotated[str, typer.Option(
+        help="The signalised junction's plan: protected (every turn protected) or "
+             "permissive (opposing approaches green together)")] = "protected",
     as_json: Annotated[bool, typer.Option(
         "--json", metavar="", help="Print one JSON object")] = False,
 ) -> None:
@@ -251,9 +254,12 @@ def town_stats(
     _check_seeds("--seed", seed)
     if vehicles < 0 or steps < 1:
         raise _fail(f"--vehicles must be >= 0 and --steps >= 1, not {vehicles} and {steps}")
+    from hprl.agents.town.signals import PLANS
     from hprl.agents.town.stats import STUCK_REPORT, traffic_stats
 
-    stats = traffic_stats(vehicles, steps, seed, indexed=not stock)
+    if signal_plan not in PLANS:
+        raise _fail(f"--signal-plan must be one of {', '.join(PLANS)}, not {signal_plan!r}")
+    stats = traffic_stats(vehicles, steps, seed, indexed=not stock, signal_plan=signal_plan)
     if as_json:
         typer.echo(json.dumps(stats.to_json()))
         return

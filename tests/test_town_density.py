@@ -14,6 +14,7 @@ from highway_env.road.road import Road
 from town_roads import traffic_road
 
 from hprl.agents.town.density import Spawner
+from hprl.agents.town.signals import PERMISSIVE, PROTECTED
 from hprl.agents.town.stats import FRAME_RATE, FRAMES_PER_STEP, traffic_stats
 from hprl.agents.town.world import TownRoad
 
@@ -116,17 +117,26 @@ def test_a_junctions_flow_is_the_cars_that_entered_its_box() -> None:
         assert into[name] <= round(counted) <= into[name] + len(junction.approaches), name
 
 
+def test_the_permissive_plan_lets_more_cars_through_s_below_saturation() -> None:
+    """The plan reaches the road: opposing approaches green together carry more than
+    one approach at a time, at a density the town carries (20 cars)."""
+    protected, permissive = (traffic_stats(20, 600, 0, signal_plan=plan).junction_flow["S"]
+                             for plan in (PROTECTED, PERMISSIVE))
+    assert permissive > 1.1 * protected
+
+
 def test_town_stats_prints_one_json_object() -> None:
     out = subprocess.run([sys.executable, "-m", "hprl.cli", "town-stats", "--vehicles", "10",
                           "--steps", "20", "--seed", "1", "--json"],
                          capture_output=True, text=True, check=True).stdout
     stats = json.loads(out)
     assert {"vehicles", "ms_per_step", "traffic_crashes", "min_speed", "stuck",
-            "junction_flow"} <= set(stats)
+            "junction_flow", "signal_plan"} <= set(stats)
     assert stats["vehicles"] == 10 and stats["steps"] == 20
 
 
-@pytest.mark.parametrize("args", [["--vehicles", "-1"], ["--steps", "0"], ["--seed", "-3"]])
+@pytest.mark.parametrize("args", [["--vehicles", "-1"], ["--steps", "0"], ["--seed", "-3"],
+                                  ["--signal-plan", "green"]])
 def test_town_stats_refuses_bad_numbers_in_one_line(args: list[str]) -> None:
     done = subprocess.run([sys.executable, "-m", "hprl.cli", "town-stats", *args],
                           capture_output=True, text=True)

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from hprl.agents.town.density import Spawner
+from hprl.agents.town.signals import PROTECTED
 from hprl.agents.town.tracking import lanes_after
 from hprl.agents.town.traffic import GiveWayTraffic
 from hprl.agents.town.world import RouteFollowing, TownRoad
@@ -48,6 +49,7 @@ class TrafficStats:
     red_crossings: int  # cars whose front crossed a stop line at red
     #: junction -> cars an hour whose front crossed one of its stop lines into the box
     junction_flow: dict[str, float]
+    signal_plan: str  # the signalised junction's (`signals.PLANS`)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -101,9 +103,12 @@ def behind_red(road: TownRoad) -> set[int]:
     return {id(v) for v in cars if is_held(v, set())}
 
 
-def traffic_stats(vehicles: int, steps: int, seed: int, indexed: bool = True) -> TrafficStats:
-    """Run the town with `vehicles` cars for `steps` policy steps from `seed`."""
-    road = TownRoad(np_random=np.random.default_rng(seed), indexed=indexed)
+def traffic_stats(vehicles: int, steps: int, seed: int, indexed: bool = True,
+                  signal_plan: str = PROTECTED) -> TrafficStats:
+    """Run the town with `vehicles` cars for `steps` policy steps from `seed`, its
+    signalised junction on `signal_plan` (`signals.PLANS`)."""
+    road = TownRoad(np_random=np.random.default_rng(seed), indexed=indexed,
+                    signal_plan=signal_plan)
     road.spawner = Spawner(road, vehicles)
     road.spawner.populate()
     dt = 1.0 / FRAME_RATE
@@ -151,4 +156,4 @@ def traffic_stats(vehicles: int, steps: int, seed: int, indexed: bool = True) ->
                         0.0 if min_speed == float("inf") else min_speed, len(stuck),
                         round(longest, 3), red_crossings,
                         {name: 3600.0 * n / (steps * FRAMES_PER_STEP * dt)
-                         for name, n in entered.items()})
+                         for name, n in entered.items()}, signal_plan)
