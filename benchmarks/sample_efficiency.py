@@ -9,7 +9,8 @@ nothing else); the flat DQN's its own; h-DQN's the low-level steps its meta-cont
 options ran, not counting the training of the shipped options it triggers, a count that
 favours it. Every point is scored greedily on the same held-out task seeds.
 
-Run: .venv/bin/python benchmarks/sample_efficiency.py --steps 40000 --seeds 2 --out DIR
+Run: .venv/bin/python benchmarks/sample_efficiency.py --steps 40000 --seeds 2 --workers 2 --out DIR
+(--workers: one (seed, method) job a process, each single-threaded).
 """
 
 from __future__ import annotations
@@ -18,8 +19,10 @@ import argparse
 import json
 import time
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict
 from functools import partial
+from multiprocessing import get_context
 from pathlib import Path
 
 import matplotlib
@@ -40,31 +43,30 @@ EVAL_SEED = 5000  # ours: docs/agents.md's validation seeds, never a training se
 POINTS = 10  # ours: scored points per curve
 
 
-def run_seed(seed: int, budget: int, every: int, eval_seeds: Sequence[int],
-             require_proof: bool) -> dict[str, list[Point]]:
-    """The three methods' curves for training seed `seed`."""
+def run_method(method: str, seed: int, budget: int, every: int, eval_seeds: Sequence[int],
+               require_proof: bool) -> list[Point]:
+    """`method`'s curve for training seed `seed` (one job: the jobs share nothing)."""
+    import torch
+
     from hprl.agents.models import load_model
     from hprl.agents.town.chains import learner_policy
 
-    spec, proofs = ROOT / "specs" / "driving.ltl", ROOT / "proofs"
-    out: dict[str, list[Point]] = {}
-    options = triggered.train_options(budget, seed, every)
-    program = triggered.program_for(spec, proofs, require_proof, {
-        name: learner_policy(model, name, "dqn") for name, (model, _) in options.items()})
-    out["program"] = triggered.curve(options, program, eval_seeds)
-    print(f"seed {seed}: program {out['program'][-1]}", flush=True)
-    model, snaps = flat.train_flat(budget, seed, every)
-    task = IntersectionTask()
-    out["flat"] = curve(snaps, model.policy.load_state_dict,
-                        partial(flat.play, model, task), eval_seeds)
-    print(f"seed {seed}: flat {out['flat'][-1]}", flush=True)
+    torch.set_num_threads(1)  # a job a core
+    if method == "program":
+        options = triggered.train_options(budget, seed, every)
+        program = triggered.program_for(
+            ROOT / "specs" / "driving.ltl", ROOT / "proofs", require_proof,
+            {name: learner_policy(model, name, "dqn") for name, (model, _) in options.items()})
+        return triggered.curve(options, program, eval_seeds)
+    if method == "flat":
+        model, snaps = flat.train_flat(budget, seed, every)
+        return curve(snaps, model.policy.load_state_dict,
+                     partial(flat.play, model, IntersectionTask()), eval_seeds)
     shipped = {name: learner_policy(load_model(name, "dqn"), name, "dqn")
                for name in triggered.TASK_OPTIONS}
     meta, snaps = hdqn.train_hdqn(shipped, budget, seed, every)
-    env = hdqn.MetaEnv(shipped)
-    out["hdqn"] = curve(snaps, meta.policy.load_state_dict,
-                        partial(flat.play, meta, env), eval_seeds)
-    return out
+    return curve(snaps, meta.policy.load_state_dict,
+                 partial(flat.play, meta, hdqn.MetaEnv(shipped)), eval_seeds)
 
 
 def mean_curve(runs: Sequence[Sequence[Point]]) -> list[Point]:
@@ -126,6 +128,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes a point")
     parser.add_argument("--points", type=int, default=POINTS, help="scored points a curve")
     parser.add_argument("--threshold", type=float, default=THRESHOLD)
+    parser.add_argument("--workers", type=int, default=1,
+                        help="processes, one (seed, method) job each at a time")
     parser.add_argument("--allow-unproved", action="store_true",
                         help="run P's core and shield without their proof certificates")
     parser.add_argument("--out", type=Path, required=True)
@@ -133,16 +137,25 @@ def main() -> None:
     every = args.steps // args.points
     if every < 2 or every * args.points != args.steps or every % 2:
         parser.error("--steps must be an even multiple of 2 x --points")
-    import torch
-
-    torch.set_num_threads(1)
+    if args.workers < 1:
+        parser.error("--workers must be at least 1")
     eval_seeds = range(EVAL_SEED, EVAL_SEED + args.episodes)
+    jobs = [(m, seed) for seed in range(args.seeds) for m in METHODS]
     started = time.perf_counter()
-    runs: list[dict[str, list[Point]]] = []
-    for seed in range(args.seeds):  # the seeds done so far written after each one
-        runs.append(run_seed(seed, args.steps, every, eval_seeds, not args.allow_unproved))
-        lines = write(args.out, runs, args, time.perf_counter() - started)
-        print(f"after seed {seed}:", *lines, sep="\n", flush=True)
+    curves: dict[tuple[str, int], list[Point]] = {}
+    with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
+        running = {pool.submit(run_method, m, seed, args.steps, every, eval_seeds,
+                               not args.allow_unproved): (m, seed) for m, seed in jobs}
+        for done in as_completed(running):
+            m, seed = running[done]
+            curves[m, seed] = done.result()
+            print(f"seed {seed}: {m} {curves[m, seed][-1]}", flush=True)
+            if all((m, seed) in curves for m in METHODS):  # a seed done: write all done
+                finished = [s for s in range(args.seeds)
+                            if all((m, s) in curves for m in METHODS)]
+                runs = [{m: curves[m, s] for m in METHODS} for s in finished]
+                lines = write(args.out, runs, args, time.perf_counter() - started)
+                print(f"after seeds {finished}:", *lines, sep="\n", flush=True)
     print(f"wall {time.perf_counter() - started:.0f} s; wrote {args.out}")
 
 
