@@ -366,14 +366,15 @@ def test_huge_nesting_is_one_located_error() -> None:
 
 def test_checking_is_linear_in_the_number_of_properties() -> None:
     """20,000 properties check in seconds: 10 times the properties, about 10 times the time
-    (it was quadratic: the file was re-split and re-lexed for every statement)."""
+    (it was quadratic: the file was re-split and re-lexed for every statement). CPU time
+    of this process, so that other work on the machine does not move the ratio."""
 
     def seconds(n: int) -> float:
         text = HEADER + "".join(f"# doc {i}\nproperty p{i} : G(flag -> X speed > {i}.5)\n"
                                 for i in range(n))
-        start = time.perf_counter()
+        start = time.process_time()
         spec = parse_spec(text)
-        elapsed = time.perf_counter() - start
+        elapsed = time.process_time() - start
         assert len(spec.properties) == n and spec.properties[f"p{n - 1}"].doc == f"doc {n - 1}"
         return elapsed
 

@@ -80,19 +80,20 @@ def test_monitor_api() -> None:
 
 
 def test_compile_times() -> None:
+    """In this process's CPU time: what else runs on the machine does not count."""
     spec = load_spec(DRIVING)
     from hprl.monitors import build_automaton
 
     for prop in spec.properties.values():
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         build_automaton(prop.formula)
-        assert time.perf_counter() - t0 < 0.5, prop.name  # bar is 100 ms; CI is noisy
+        assert time.process_time() - t0 < 0.5, prop.name  # bar is 100 ms; CI is noisy
     ps = [f"p{i}" for i in range(12)]
     big = parse_formula(f"G(({' & '.join(ps[:5])} & X {ps[5]}) -> "
                         f"X(({ps[6]} | {ps[7]}) Rbar ({' & '.join(ps[8:])})))")
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     auto = build_automaton(big)
-    assert len(auto.atoms) == 12 and time.perf_counter() - t0 < 15
+    assert len(auto.atoms) == 12 and time.process_time() - t0 < 15
 
 
 ROW = dict(light="green", speed=3.0, dist_lead=30.0, lat_gap=2.0, lane_change=False,
