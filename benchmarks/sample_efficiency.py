@@ -81,6 +81,18 @@ def steps_to_success(points: Sequence[Point], threshold: float) -> int | None:
     return next((p.steps for p in points if p.success_rate >= threshold), None)
 
 
+def steps_to_held_success(points: Sequence[Point], threshold: float) -> int | None:
+    """The first point from which every later point has success >= threshold (None: the
+    last point is below it): a noisy curve that touches the threshold once has not learnt
+    the task."""
+    held = None
+    for p in reversed(points):
+        if p.success_rate < threshold:
+            break
+        held = p.steps
+    return held
+
+
 def report(means: Mapping[str, Sequence[Point]], threshold: float, budget: int) -> list[str]:
     """Steps to success per method and the program's ratios to the baselines."""
     reached = {m: steps_to_success(means[m], threshold) for m in METHODS}
@@ -97,6 +109,10 @@ def report(means: Mapping[str, Sequence[Point]], threshold: float, budget: int) 
         else:
             ratio = f"{ours / theirs:.2f}"
         lines.append(f"  program/{m}: {ratio}")
+    held = {m: steps_to_held_success(means[m], threshold) for m in METHODS}
+    lines.append(f"steps from which the mean success stays >= {threshold:.0%}:")
+    lines += [f"  {m:<8} {held[m] if held[m] is not None else 'not held at the last point'}"
+              for m in METHODS]
     return lines
 
 
@@ -123,7 +139,7 @@ def plot(path: Path, means: Mapping[str, Sequence[Point]], threshold: float,
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steps", type=int, required=True, help="env steps per method")
+    parser.add_argument("--steps", type=int, help="env steps per method")
     parser.add_argument("--seeds", type=int, default=1, help="training seeds 0..K-1")
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes a point")
     parser.add_argument("--points", type=int, default=POINTS, help="scored points a curve")
@@ -133,7 +149,14 @@ def main() -> None:
     parser.add_argument("--allow-unproved", action="store_true",
                         help="run P's core and shield without their proof certificates")
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--replot", action="store_true",
+                        help="no training: the figure and report again from OUT/results.json")
     args = parser.parse_args()
+    if args.replot:
+        replot(parser, args)
+        return
+    if args.steps is None:
+        parser.error("--steps is required (or --replot)")
     every = args.steps // args.points
     if every < 2 or every * args.points != args.steps or every % 2:
         parser.error("--steps must be an even multiple of 2 x --points")
@@ -157,6 +180,20 @@ def main() -> None:
                 lines = write(args.out, runs, args, time.perf_counter() - started)
                 print(f"after seeds {finished}:", *lines, sep="\n", flush=True)
     print(f"wall {time.perf_counter() - started:.0f} s; wrote {args.out}")
+
+
+def replot(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """The figure and report of a finished (or partial) run, from its results.json."""
+    path = args.out / "results.json"
+    try:
+        saved = json.loads(path.read_text())
+        runs = [{m: [Point(**p) for p in run[m]] for m in METHODS} for run in saved["runs"]]
+        args.steps, args.episodes = saved["steps"], saved["episodes"]
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        parser.error(f"{path}: not a results file of this benchmark ({err})")
+    if not runs:
+        parser.error(f"{path}: no finished seed")
+    print(*write(args.out, runs, args, saved["wall_s"]), sep="\n")
 
 
 def write(out: Path, runs: Sequence[Mapping[str, Sequence[Point]]], args: argparse.Namespace,

@@ -5,6 +5,7 @@ end at a tiny size (real envs, real SB3 training)."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -80,16 +81,40 @@ def test_meta_actions_run_the_options_and_the_clock_counts_their_env_steps(
     assert [steps for steps, _ in snapshots.taken] == [50, 100]
 
 
+BENCH = ROOT / "benchmarks" / "sample_efficiency.py"
+
+
 def test_the_benchmark_runs_end_to_end(tmp_path: Path) -> None:
-    subprocess.run([sys.executable, str(ROOT / "benchmarks" / "sample_efficiency.py"),
-                    "--steps", "400", "--points", "2", "--episodes", "1", "--seeds", "1",
-                    "--allow-unproved", "--out", str(tmp_path)], check=True, timeout=600)
+    """Two seeds on two workers, each seed's three curves in results.json; --replot draws
+    the figure and prints the report again from that file alone."""
+    subprocess.run([sys.executable, str(BENCH), "--steps", "400", "--points", "2",
+                    "--episodes", "1", "--seeds", "2", "--workers", "2", "--allow-unproved",
+                    "--out", str(tmp_path)], check=True, timeout=900)
     assert (tmp_path / "sample_efficiency.png").stat().st_size > 10_000
     results = json.loads((tmp_path / "results.json").read_text())
-    (run,) = results["runs"]
-    assert {m: [p["steps"] for p in run[m]] for m in run} == {
-        m: [200, 400] for m in ("program", "flat", "hdqn")}
+    assert results["seeds"] == 2
+    for run in results["runs"]:
+        assert {m: [p["steps"] for p in run[m]] for m in run} == {
+            m: [200, 400] for m in ("program", "flat", "hdqn")}
     assert any(line.startswith("  program/flat: ") for line in results["report"])
+    (tmp_path / "sample_efficiency.png").unlink()
+    again = subprocess.run([sys.executable, str(BENCH), "--replot", "--out", str(tmp_path)],
+                           check=True, capture_output=True, text=True, timeout=120)
+    assert again.stdout.splitlines() == results["report"]
+    assert (tmp_path / "sample_efficiency.png").stat().st_size > 10_000
+
+
+def test_success_is_held_only_if_no_later_point_falls_below() -> None:
+    """A curve that touches the threshold once and falls back has reached it, not held it."""
+    spec = importlib.util.spec_from_file_location("sample_efficiency", BENCH)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    curve = [bench.Point(steps, 0.0, rate) for steps, rate in
+             ((10, 0.2), (20, 0.9), (30, 0.5), (40, 0.9), (50, 1.0))]
+    assert bench.steps_to_success(curve, 0.9) == 20
+    assert bench.steps_to_held_success(curve, 0.9) == 40
+    assert bench.steps_to_held_success(curve[:3], 0.9) is None
 
 
 def test_the_task_observation_reads_the_lane_state_in_its_order() -> None:
