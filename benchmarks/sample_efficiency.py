@@ -143,7 +143,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=1, help="training seeds 0..K-1")
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes a point")
     parser.add_argument("--points", type=int, default=POINTS, help="scored points a curve")
-    parser.add_argument("--threshold", type=float, default=THRESHOLD)
+    parser.add_argument("--threshold", type=float, default=THRESHOLD,
+                        help="mean success that counts as learnt (--replot: the run's)")
     parser.add_argument("--workers", type=int, default=1,
                         help="processes, one (seed, method) job each at a time")
     parser.add_argument("--allow-unproved", action="store_true",
@@ -173,10 +174,10 @@ def main() -> None:
             m, seed = running[done]
             curves[m, seed] = done.result()
             print(f"seed {seed}: {m} {curves[m, seed][-1]}", flush=True)
-            if all((m, seed) in curves for m in METHODS):  # a seed done: write all done
+            if all((method, seed) in curves for method in METHODS):  # a seed done
                 finished = [s for s in range(args.seeds)
-                            if all((m, s) in curves for m in METHODS)]
-                runs = [{m: curves[m, s] for m in METHODS} for s in finished]
+                            if all((method, s) in curves for method in METHODS)]
+                runs = [{method: curves[method, s] for method in METHODS} for s in finished]
                 lines = write(args.out, runs, args, time.perf_counter() - started)
                 print(f"after seeds {finished}:", *lines, sep="\n", flush=True)
     print(f"wall {time.perf_counter() - started:.0f} s; wrote {args.out}")
@@ -189,6 +190,7 @@ def replot(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         saved = json.loads(path.read_text())
         runs = [{m: [Point(**p) for p in run[m]] for m in METHODS} for run in saved["runs"]]
         args.steps, args.episodes = saved["steps"], saved["episodes"]
+        args.threshold = saved["threshold"]  # the run's, not the default: write() saves it
     except (OSError, ValueError, KeyError, TypeError) as err:
         parser.error(f"{path}: not a results file of this benchmark ({err})")
     if not runs:

@@ -86,10 +86,11 @@ BENCH = ROOT / "benchmarks" / "sample_efficiency.py"
 
 def test_the_benchmark_runs_end_to_end(tmp_path: Path) -> None:
     """Two seeds on two workers, each seed's three curves in results.json; --replot draws
-    the figure and prints the report again from that file alone."""
+    the figure and prints the report again from that file alone (with the run's threshold,
+    not the default)."""
     subprocess.run([sys.executable, str(BENCH), "--steps", "400", "--points", "2",
-                    "--episodes", "1", "--seeds", "2", "--workers", "2", "--allow-unproved",
-                    "--out", str(tmp_path)], check=True, timeout=900)
+                    "--episodes", "1", "--seeds", "2", "--workers", "2", "--threshold", "0.5",
+                    "--allow-unproved", "--out", str(tmp_path)], check=True, timeout=900)
     assert (tmp_path / "sample_efficiency.png").stat().st_size > 10_000
     results = json.loads((tmp_path / "results.json").read_text())
     assert results["seeds"] == 2
@@ -97,6 +98,7 @@ def test_the_benchmark_runs_end_to_end(tmp_path: Path) -> None:
         assert {m: [p["steps"] for p in run[m]] for m in run} == {
             m: [200, 400] for m in ("program", "flat", "hdqn")}
     assert any(line.startswith("  program/flat: ") for line in results["report"])
+    assert results["report"][0] == "steps to success (mean success >= 50%):"
     (tmp_path / "sample_efficiency.png").unlink()
     again = subprocess.run([sys.executable, str(BENCH), "--replot", "--out", str(tmp_path)],
                            check=True, capture_output=True, text=True, timeout=120)
