@@ -75,7 +75,9 @@ def train(
         min=1, help="Every N steps score the greedy policy on validation seeds and keep the "
                     "best checkpoint (the final model competes too)")] = None,
     select_seed: Annotated[int, typer.Option(
-        help="First validation seed for --select-every (100 episodes)")] = 5000,
+        help="First validation seed for --select-every")] = 5000,
+    select_episodes: Annotated[int, typer.Option(
+        min=1, help="Validation episodes per checkpoint for --select-every")] = 100,
     set_: Annotated[list[str] | None, typer.Option(
         "--set", metavar="NAME=VALUE",
         help="Override a hyper-parameter (e.g. learning_rate=3e-4) or set the env "
@@ -86,12 +88,13 @@ def train(
     go under runs/STEM/ (STEM: the model file's name, by default AGENT_ALGO)."""
     _check(agent, algo)
     _check_seeds("--seed", seed)
-    _check_seeds("--select-seed", select_seed, 100)
+    _check_seeds("--select-seed", select_seed, select_episodes)
     target = _target(f"{agent}_{algo}", out, force)
     from hprl.agents.training import Selection
     from hprl.agents.training import train as run_training
 
-    selection = None if select_every is None else Selection(select_every, select_seed)
+    selection = (None if select_every is None
+                 else Selection(select_every, select_seed, select_episodes))
     overrides, env_config = _settings(algo, set_ or [])
     try:
         wall = run_training(agent, algo, steps, seed, target, Path("runs") / target.stem,

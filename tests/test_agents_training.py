@@ -77,6 +77,9 @@ def test_cli_train_then_eval_json(tmp_path: Path) -> None:
      "'n_steps' cannot be set for ddpg"),
     (["train", "left_turn", "--select-seed", str(2**32 - 50), "--select-every", "5"],
      "--select-seed: seed 4294967246 (with the 99 after it) is out of range"),
+    (["train", "left_turn", "--select-seed", str(2**32 - 200), "--select-every", "5",
+      "--select-episodes", "300"],
+     "--select-seed: seed 4294967096 (with the 299 after it) is out of range"),
     (["eval"], "missing AGENT (or --chain A,B,...)"),
     (["eval", "left_turn", "--model-dir", "/tmp"], "--model-dir goes with --chain"),
     (["eval", "left_turn", "--chain", "left_turn,drive_straight"],
@@ -97,22 +100,23 @@ def test_cli_bad_input_is_one_line_error(args: list[str], message: str) -> None:
 
 
 def test_checkpoint_selection_keeps_the_best_on_validation_seeds(tmp_path: Path) -> None:
-    """`--select-every`: each checkpoint is scored on seeds 5000.. and the saved model is
-    the best one, scored again the same way; `--set` reaches the learner."""
+    """`--select-every`: each checkpoint is scored on `--select-episodes` seeds from 5000
+    and the saved model is the best one, scored again the same way; `--set` reaches the
+    learner."""
     out = tmp_path / "m.zip"
     res = runner.invoke(app, ["train", "change_right_lane", "--steps", "900", "--select-every",
-                              "300", "--out", str(out), "--set", "learning_rate=0.0005",
-                              "--set", "n_steps=3"])
+                              "300", "--select-episodes", "40", "--out", str(out),
+                              "--set", "learning_rate=0.0005", "--set", "n_steps=3"])
     assert res.exit_code == 0, res.output
     log = json.loads((tmp_path / "m.selection.json").read_text())
     assert [r["steps"] for r in log] == [300, 600, 900]
-    assert {r["first_seed"] for r in log} == {5000} and {r["episodes"] for r in log} == {100}
+    assert {r["first_seed"] for r in log} == {5000} and {r["episodes"] for r in log} == {40}
     best = max(log, key=lambda r: (r["success_rate"], -r["collision_rate"], r["mean_return"]))
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an n-step model loads without SB3's false alarm
         model = load_model("change_right_lane", "dqn", out)
     assert model.learning_rate == 0.0005 and model.n_steps == 3
-    again = evaluate(model, "change_right_lane", "dqn", 100, 5000)
+    again = evaluate(model, "change_right_lane", "dqn", 40, 5000)
     assert again.as_dict() | {"steps": best["steps"]} == best
 
 
