@@ -82,6 +82,9 @@ def train(
         "--set", metavar="NAME=VALUE",
         help="Override a hyper-parameter (e.g. learning_rate=3e-4) or set the env "
              "(vehicles=N: N traffic cars); repeatable")] = None,
+    init: Annotated[Path | None, typer.Option(
+        metavar="MODEL", help="Fine-tune: start from this model's networks (same agent "
+                              "and algo; empty replay buffer)")] = None,
 ) -> None:
     """Train one agent on its option env; the progress bar shows the steps and the last
     100 episodes' mean return and success rate. TensorBoard logs and the episode monitor
@@ -96,10 +99,17 @@ def train(
     selection = (None if select_every is None
                  else Selection(select_every, select_seed, select_episodes))
     overrides, env_config = _settings(algo, set_ or [])
+    start = None
+    if init is not None:
+        from hprl.agents.models import ModelError, load_model
+        try:
+            start = load_model(agent, algo, init)
+        except ModelError as exc:
+            raise _fail(f"--init: {exc}") from exc
     try:
         wall = run_training(agent, algo, steps, seed, target, Path("runs") / target.stem,
                             progress_bar=True, selection=selection,
-                            overrides=overrides, env_config=env_config)
+                            overrides=overrides, env_config=env_config, init=start)
     except OSError as err:
         raise _fail(f"cannot write {err.filename or target}: {err.strerror or err}") from None
     typer.echo(f"saved {target} ({steps} steps, seed {seed}, {wall:.0f} s); evaluate it with\n"

@@ -58,7 +58,8 @@ def learner_env(name: str, algo: str,
     return make_town_env(name, algo, env_settings(env_config or {}))
 
 
-TUNABLE = ("learning_rate", "exploration_fraction", "exploration_final_eps",
+TUNABLE = ("learning_rate", "exploration_initial_eps", "exploration_fraction",
+           "exploration_final_eps",
            "target_update_interval", "batch_size", "gamma", "tau", "learning_starts", "n_steps")
 
 
@@ -173,13 +174,18 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
           log_dir: Path | None = None, progress_bar: bool = False,
           selection: Selection | None = None,
           overrides: Mapping[str, float] | None = None,
-          env_config: Mapping[str, Any] | None = None) -> float:
+          env_config: Mapping[str, Any] | None = None,
+          init: BaseAlgorithm | None = None) -> float:
     """Train for `steps` env steps, save to `out` (.zip); return wall time [s]. The env is
     `learner_env(name, algo, env_config)`, validation included. `progress_bar`: SB3's bar
     over steps with the mean return and success rate of the last 100 episodes.
 
     With `selection`, `out` is the best checkpoint on its validation seeds (the final model
     competes too) and `<out>.selection.json` lists every checkpoint's score.
+    `init` (a model of the same agent and algorithm, `models.load_model`) fine-tunes: the
+    learner starts from its networks (targets included) with an empty replay buffer and
+    the configured schedules, so an option env that changed need not be learnt from
+    scratch; with `selection` the starting networks compete as the checkpoint at step 0.
     Torch runs single-threaded: on these tiny MLPs its intra-op threads only contend
     (measured 6× slower per step with 2 threads on 2 cores).
     """
@@ -196,7 +202,11 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
     model = build_model(name, algo, seed, log_dir, overrides, env_config)
+    if init is not None:
+        model.policy.load_state_dict(init.policy.state_dict())
     select = None if selection is None else _SelectBest(name, algo, selection, out, env_config)
+    if select is not None and init is not None:
+        select.consider(model, 0)
     callbacks: list[BaseCallback] = [c for c in (select,) if c is not None]
     if progress_bar:
         callbacks.append(_TrainingProgress())

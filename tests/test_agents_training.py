@@ -9,6 +9,7 @@ import warnings
 from pathlib import Path
 
 import pytest
+import torch
 from typer.testing import CliRunner
 
 from hprl import agents
@@ -118,6 +119,36 @@ def test_checkpoint_selection_keeps_the_best_on_validation_seeds(tmp_path: Path)
     assert model.learning_rate == 0.0005 and model.n_steps == 3
     again = evaluate(model, "change_right_lane", "dqn", 40, 5000)
     assert again.as_dict() | {"steps": best["steps"]} == best
+
+
+@pytest.mark.parametrize("algo", ["dqn", "ddpg"])
+def test_init_fine_tunes_from_the_given_networks(algo: str, tmp_path: Path) -> None:
+    """`--init`: the learner starts from the model's networks, targets included (no
+    update happens before learning_starts, so they come out unchanged), and they compete
+    at step 0; a fresh learner of the same seed starts elsewhere."""
+    start = tmp_path / "start.zip"
+    train("change_left_lane", algo, 100, seed=4, out=start)
+    out = tmp_path / "tuned.zip"
+    res = runner.invoke(app, ["train", "change_left_lane", "--algo", algo, "--steps", "40",
+                              "--seed", "9", "--init", str(start), "--out", str(out),
+                              "--set", "learning_starts=1000", "--select-every", "20",
+                              "--select-episodes", "3"])
+    assert res.exit_code == 0, res.output
+    log = json.loads((tmp_path / "tuned.selection.json").read_text())
+    assert [r["steps"] for r in log] == [0, 20, 40]
+    tuned = load_model("change_left_lane", algo, out).policy.state_dict()
+    initial = load_model("change_left_lane", algo, start).policy.state_dict()
+    assert tuned.keys() == initial.keys()
+    assert all(torch.equal(tuned[k], initial[k]) for k in tuned)
+    fresh = tmp_path / "fresh.zip"
+    train("change_left_lane", algo, 40, seed=9, out=fresh, overrides={"learning_starts": 1000})
+    other = load_model("change_left_lane", algo, fresh).policy.state_dict()
+    assert not all(torch.equal(other[k], initial[k]) for k in other)
+    res = runner.invoke(app, ["train", "drive_straight", "--algo", algo, "--init",
+                              str(start), "--out", str(tmp_path / "x.zip")])
+    assert res.exit_code == 2
+    assert res.stderr.startswith(f"error: --init: {start}: observation space")
+    assert not (tmp_path / "x.zip").exists()
 
 
 def test_cli_train_out_directory_and_overwrite(tmp_path: Path) -> None:
