@@ -116,6 +116,32 @@ def test_a_tight_lead_defeats_a_constant_steer_that_the_reference_clears(
     assert tight >= 6 and cleared >= tight - 1 and hit >= 0.75 * tight, (tight, cleared, hit)
 
 
+@pytest.mark.parametrize("cls", LANE_CHANGES)
+def test_queued_starts_reach_closer_to_the_lead_than_the_program_begins_a_change(
+        cls: type[TownChangeLeftLane]) -> None:
+    """The program stops behind a stopped car as close as 6.0 m and begins a change only
+    from CLEAR_LEAD: the env starts an ego at rest closer than that (QUEUED_GAP), moving
+    ones from TIGHT_GAP; both less the start's head start towards the target lane."""
+    from hprl.agents.program.driver import CLEAR_LEAD
+
+    assert cls.QUEUED_GAP[0] < CLEAR_LEAD == cls.TIGHT_GAP[0]
+    env = cls()
+    side = 1.0 if env.TO_LANE > env.FROM_LANE else -1.0
+    gaps: dict[bool, list[float]] = {True: [], False: []}
+    for seed in range(60):
+        env.reset(seed=seed)
+        if not env.tight:
+            continue
+        lat, heading_error, _ = env.handover_state(env.ego.lane_index)
+        shift = -env.TIGHT_SLOPE * side * (lat + env.HEAD_START_PER_RAD * heading_error)
+        gaps[env.queued].append(route_lead_gap(env.road, env.ego) - shift)
+        assert env.ego.speed == 0.0 or not env.queued, seed
+    for queued, (low, high) in ((True, cls.QUEUED_GAP), (False, cls.TIGHT_GAP)):
+        assert len(gaps[queued]) >= 15
+        assert low - 1e-6 <= min(gaps[queued]) and max(gaps[queued]) <= high + 1e-6
+    assert min(gaps[True]) < CLEAR_LEAD - 0.3
+
+
 def test_drive_straight_leads_may_brake_and_start_beyond_the_safe_gap() -> None:
     env, safe = TownDriveStraight(), spec_const("SAFE_GAP_LON")
     braking = 0

@@ -33,16 +33,20 @@ class _TownLaneChange(TownOptionEnv):
     A lane change can only steer towards its target, so its yaw only grows: the gentlest
     change (constant minimum steer) needs ~15 m of travel to clear the lead, and a
     constant steer sharp enough for less arrives too steep for drive_straight. With
-    probability TIGHT_PROBABILITY the lead is stopped TIGHT_GAP ahead (less by
-    TIGHT_SLOPE per m of head start towards the target lane), which only a
-    steer that starts sharp and eases off (feedback on the yaw) clears inside the
-    termination set. Target-lane traffic is a pair of cars with a free gap of
-    TARGET_GAP between them beside the ego, below and above the spec's C_EPS: while the
-    target gap is below C_EPS the shield holds the ego at a stop (property 5, applied in
-    the loop: the program's emergency stop through `Control`). A moving ego held behind
-    a tight lead could not clear it after braking, so tight starts are either queued (the
-    ego at rest behind the lead, any pair) or get a pair the ego fits beside (a gap of
-    C_EPS plus a car length at least)."""
+    probability TIGHT_PROBABILITY the lead is stopped TIGHT_GAP ahead (QUEUED_GAP with
+    the ego queued at rest behind it; less by TIGHT_SLOPE per m of head start towards
+    the target lane), which only a steer that starts sharp and eases off (feedback on
+    the yaw) clears inside the termination set. Target-lane traffic is a pair of cars
+    with a free gap of TARGET_GAP between them beside the ego, below and above the spec's
+    C_EPS: while the target gap is below C_EPS the shield holds the ego at a stop
+    (property 5, applied in the loop: the program's emergency stop through `Control`). A
+    moving ego held behind a tight lead could not clear it after braking, so tight starts
+    are either queued (the ego at rest behind the lead, any pair or none) or get a pair
+    the ego fits beside (a gap of C_EPS plus a car length at least). Queued starts reach
+    closer, to where the program's stops behind a stopped car reach (6.0 m in the
+    campaign), though the program begins a change only from TIGHT_GAP[0]
+    (`driver.CLEAR_LEAD`: from 6.03 m the DQN's change clipped the car, passing seed
+    40015)."""
 
     LEAD_PROBABILITY = 1.0  # the reason to change lanes
     TIME_LIMIT = 50  # 10 s: 6 s to change lanes plus up to 4 s held by the shield
@@ -50,13 +54,16 @@ class _TownLaneChange(TownOptionEnv):
     LEAD_GAP = (15.0, 40.0)
     LEAD_SPEED = (0.0, 5.0)
     TIGHT_PROBABILITY = 0.9
-    #: m, bumper gap to a stopped tight lead from a centred, aligned start, and its spread
+    #: m, bumper gap to a stopped tight lead from a centred, aligned start, and its
+    #: spread: moving, and queued at rest (ours; the program's stops behind a stopped
+    #: car in the campaign reach down to 6.0 m)
     TIGHT_GAP = (6.5, 7.0)
+    QUEUED_GAP = (6.0, 7.0)
     #: m of tight gap less per m of head start towards the target lane (ours, simulated:
     #: the sharp-then-gentle change covers ~2.5 m of road per m of lateral distance)
     TIGHT_SLOPE = 2.5
     HEAD_START_PER_RAD = 8.0  # m of lateral head start per rad of heading towards the target
-    #: a tight start with the ego queued at rest behind the lead (any target gap)
+    #: a tight start with the ego queued at rest behind the lead (any target gap or none)
     QUEUED_PROBABILITY = 0.5
     PAIR_PROBABILITY = 0.8
     TARGET_GAP = (4.0, 20.0)  # m, free length between the pair (C_EPS = 9 m)
@@ -82,20 +89,24 @@ class _TownLaneChange(TownOptionEnv):
     FROM_LANE: ClassVar[int]
     TO_LANE: ClassVar[int]
     tight: bool  # this start's lead is a tight one
+    queued: bool  # and the ego at rest behind it
     holds: int  # policy steps the shield held the ego
 
     def _lead_gap_range(self) -> tuple[float, float]:
         """Tight gaps shrink with the start's head start towards the target lane, so the
         lead is as hard to clear from every start state (a constant steer cannot suit
         them all)."""
-        self.tight = bool(self.np_random.random() < self.TIGHT_PROBABILITY)
+        rng = self.np_random
+        self.tight = bool(rng.random() < self.TIGHT_PROBABILITY)
+        self.queued = self.tight and bool(rng.random() < self.QUEUED_PROBABILITY)
         if not self.tight:
             return self.LEAD_GAP
         lat, heading_error, _ = self.handover_state(self.ego.lane_index)
         side = 1.0 if self.TO_LANE > self.FROM_LANE else -1.0  # right is positive
         head_start = side * (lat + self.HEAD_START_PER_RAD * heading_error)
         shift = -self.TIGHT_SLOPE * head_start
-        return self.TIGHT_GAP[0] + shift, self.TIGHT_GAP[1] + shift
+        low, high = self.QUEUED_GAP if self.queued else self.TIGHT_GAP
+        return low + shift, high + shift
 
     def _lead_speed(self, ego_speed: float) -> float:
         return 0.0 if self.tight else super()._lead_speed(ego_speed)
@@ -104,12 +115,11 @@ class _TownLaneChange(TownOptionEnv):
         super()._build()
         self.holds = 0
         rng = self.np_random
+        if self.queued:  # stopped behind the lead: a hold costs no room
+            self.ego.speed = 0.0
         if rng.random() >= self.PAIR_PROBABILITY:
             return
-        queued = self.tight and rng.random() < self.QUEUED_PROBABILITY
-        if queued:  # stopped behind the lead: a hold costs no room
-            self.ego.speed = 0.0
-        fits = self.tight and not queued
+        fits = self.tight and not self.queued
         room = spec_const("C_EPS") + self.ego.LENGTH
         free = float(rng.uniform(room, self.TARGET_GAP[1]) if fits
                      else rng.uniform(*self.TARGET_GAP))
