@@ -14,8 +14,8 @@ from hprl.agents.town.learning import TOWN_OPTIONS
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_town_baselines.py"
 #: success points a trained model must score over the better baseline here. The bar is 40
 #: on 50 episodes (docs/performance.md); a 10-episode rate moves in steps of 10 points
-#: (change_left_lane's DQN: 90% on these 10 seeds, 98% on 50; its best constant, chosen
-#: on the next 10, 60% here, 42% on 50), so 20 here.
+#: (change_left_lane's DQN: 90% on these 10 seeds, 98% on 50; change_right_lane's best
+#: constant, chosen on the next 10, 70% here, 44% on 50), so 20 here.
 SMALL_COUNT_MARGIN = 20
 
 

@@ -55,10 +55,12 @@ class _TownLaneChange(TownOptionEnv):
     LEAD_SPEED = (0.0, 5.0)
     TIGHT_PROBABILITY = 0.9
     #: m, bumper gap to a stopped tight lead from a centred, aligned start, and its
-    #: spread: moving, and queued at rest (ours; the program's stops behind a stopped
-    #: car in the campaign reach down to 6.0 m)
+    #: spread: moving, and queued at rest, from where the program's stops behind a
+    #: stopped car reach (6.0 m in the campaign) to where moving starts begin (ours:
+    #: from rest a constant steer clears 70-80% of the leads 6.5-7.0 m ahead, 40% of
+    #: those 6.0-6.5 m ahead)
     TIGHT_GAP = (6.5, 7.0)
-    QUEUED_GAP = (6.0, 7.0)
+    QUEUED_GAP = (6.0, 6.5)
     #: m of tight gap less per m of head start towards the target lane (ours, simulated:
     #: the sharp-then-gentle change covers ~2.5 m of road per m of lateral distance)
     TIGHT_SLOPE = 2.5
