@@ -18,6 +18,10 @@ MODEL_DIR = Path(__file__).parent / "models"
 #: The smoke bar `check_shipped_models` holds each shipped model to on a few episodes.
 MIN_SUCCESS = 0.90
 MAX_COLLISIONS = 0.02
+#: The attribute a model saved by `training.train` records its agent in (SB3 saves and
+#: restores a model's attributes): change_left_lane and change_right_lane DQNs have the
+#: same spaces, and one loaded as the other would steer the wrong way.
+AGENT_KEY = "hprl_agent"
 
 
 class ModelError(HprlError, ValueError):
@@ -37,8 +41,10 @@ def shipped_models() -> list[tuple[str, str]]:
 def load_model(agent: str, algo: str, path: Path | None = None) -> BaseAlgorithm:
     """Load a trained model and check its spaces against the agent's option env.
 
-    Raises `ModelError` naming the file when it is missing or its observation/action spaces
-    differ from those of the learner's env (`training.learner_env(agent, algo)`).
+    Raises `ModelError` naming the file when it is missing, records another agent
+    (`AGENT_KEY`; a model saved without the record is taken on its spaces alone) or its
+    observation/action spaces differ from those of the learner's env
+    (`training.learner_env(agent, algo)`).
     """
     from hprl.agents.training import ALGOS, check_algo, learner_env
 
@@ -57,6 +63,9 @@ def load_model(agent: str, algo: str, path: Path | None = None) -> BaseAlgorithm
             model = ALGOS[algo].load(path, device="cpu")
     except Exception as exc:
         raise ModelError(f"{path}: not a loadable {algo} model ({exc})") from exc
+    recorded = model.__dict__.get(AGENT_KEY)
+    if recorded is not None and recorded != agent:
+        raise ModelError(f"{path}: a {recorded} model, not {agent}")
     for kind, mine, theirs in (("observation", model.observation_space, env.observation_space),
                                ("action", model.action_space, env.action_space)):
         if mine != theirs:

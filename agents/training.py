@@ -23,6 +23,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 
 from hprl.agents import ddpg_config, dqn_config
 from hprl.agents.catalog import check_name, seed_problem
+from hprl.agents.models import AGENT_KEY
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ddpg": DDPG}
 
@@ -202,6 +203,7 @@ def train(name: str, algo: str, steps: int, seed: int, out: Path,
     if log_dir is not None:
         log_dir.mkdir(parents=True, exist_ok=True)
     model = build_model(name, algo, seed, log_dir, overrides, env_config)
+    model.__dict__[AGENT_KEY] = name  # saved with the model, checked by `load_model`
     if init is not None:
         model.policy.load_state_dict(init.policy.state_dict())
     select = None if selection is None else _SelectBest(name, algo, selection, out, env_config)

@@ -16,7 +16,7 @@ from hprl import agents
 from hprl.agents import models
 from hprl.agents.cli import app
 from hprl.agents.models import ModelError, check_shipped_models, load_model
-from hprl.agents.training import evaluate, train
+from hprl.agents.training import build_model, evaluate, train
 
 runner = CliRunner()
 
@@ -47,12 +47,15 @@ def test_cli_train_then_eval_json(tmp_path: Path) -> None:
     assert {"agent", "algo", "episodes", "success_rate", "collision_rate",
             "mean_return"} <= set(data)
     assert (data["agent"], data["algo"], data["episodes"]) == ("change_left_lane", "dqn", 2)
-    # The same file for another manoeuvre: its action grid does not fit -> clear error.
+    # The same file for another manoeuvre -> clear error, from the agent it records or,
+    # for a model saved without the record, from its spaces.
     res = runner.invoke(app, ["eval", "drive_straight", "--algo", "dqn", "--model", str(out)])
-    assert res.exit_code != 0
-    assert "error:" in res.stderr and str(out) in res.stderr and "space" in res.stderr
-    with pytest.raises(ModelError, match="does not match"):
-        load_model("drive_straight", "dqn", out)
+    assert res.exit_code == 2
+    assert res.stderr == f"error: {out}: a change_left_lane model, not drive_straight\n"
+    bare = tmp_path / "bare.zip"
+    build_model("change_left_lane", "dqn", seed=0).save(bare)
+    with pytest.raises(ModelError, match=f"^{bare}: observation space .* does not match"):
+        load_model("drive_straight", "dqn", bare)
 
 
 @pytest.mark.parametrize(("args", "message"), [
@@ -121,6 +124,22 @@ def test_checkpoint_selection_keeps_the_best_on_validation_seeds(tmp_path: Path)
     assert again.as_dict() | {"steps": best["steps"]} == best
 
 
+def test_a_model_is_refused_for_another_agent_with_the_same_spaces(tmp_path: Path) -> None:
+    """change_left_lane and change_right_lane DQNs share their spaces: the agent a model
+    records when trained is what tells them apart, for eval, --init and the shipped ones."""
+    out = tmp_path / "left.zip"
+    train("change_left_lane", "dqn", 50, seed=0, out=out)
+    assert load_model("change_left_lane", "dqn", out) is not None
+    with pytest.raises(ModelError, match=f"^{out}: a change_left_lane model, not "
+                                         "change_right_lane$"):
+        load_model("change_right_lane", "dqn", out)
+    res = runner.invoke(app, ["eval", "change_right_lane", "--model", str(out)])
+    assert res.exit_code == 2
+    assert res.stderr == f"error: {out}: a change_left_lane model, not change_right_lane\n"
+    for agent, algo in models.shipped_models():
+        assert load_model(agent, algo).__dict__[models.AGENT_KEY] == agent
+
+
 @pytest.mark.parametrize("algo", ["dqn", "ddpg"])
 def test_init_fine_tunes_from_the_given_networks(algo: str, tmp_path: Path) -> None:
     """`--init`: the learner starts from the model's networks, targets included (no
@@ -147,7 +166,7 @@ def test_init_fine_tunes_from_the_given_networks(algo: str, tmp_path: Path) -> N
     res = runner.invoke(app, ["train", "drive_straight", "--algo", algo, "--init",
                               str(start), "--out", str(tmp_path / "x.zip")])
     assert res.exit_code == 2
-    assert res.stderr.startswith(f"error: --init: {start}: observation space")
+    assert res.stderr == f"error: --init: {start}: a change_left_lane model, not drive_straight\n"
     assert not (tmp_path / "x.zip").exists()
 
 
