@@ -60,8 +60,8 @@ def learner_env(name: str, algo: str,
 
 
 TUNABLE = ("learning_rate", "exploration_initial_eps", "exploration_fraction",
-           "exploration_final_eps",
-           "target_update_interval", "batch_size", "gamma", "tau", "learning_starts", "n_steps")
+           "exploration_final_eps", "target_update_interval", "batch_size", "gamma", "tau",
+           "learning_starts", "n_steps")
 
 
 def hyperparams(algo: str, overrides: Mapping[str, float] | None = None) -> dict[str, Any]:
