@@ -9,6 +9,10 @@ nothing else); the flat DQN's its own; h-DQN's the low-level steps its meta-cont
 options ran, not counting the training of the shipped options it triggers, a count that
 favours it. Every point is scored greedily on the same held-out task seeds.
 
+Hyper-parameters: every learner uses `dqn_config`'s unless --hyperparams FILE gives a
+baseline its own: FILE is `benchmarks/tune_baselines.py`'s tuned.json (per baseline, the
+best trial's `params`); the program's options keep `dqn_config`'s.
+
 Run: .venv/bin/python benchmarks/sample_efficiency.py --steps 40000 --seeds 2 --workers 2 --out DIR
 (--workers: one (seed, method) job a process, each single-threaded).
 """
@@ -31,6 +35,7 @@ import numpy as np
 from hprl.agents.baselines import flat, hdqn, triggered
 from hprl.agents.baselines.curves import Point, curve
 from hprl.agents.baselines.task import IntersectionTask
+from hprl.agents.training import hyperparams
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -43,9 +48,15 @@ EVAL_SEED = 5000  # ours: docs/agents.md's validation seeds, never a training se
 POINTS = 10  # ours: scored points per curve
 
 
+#: the methods whose hyper-parameters --hyperparams may set (the program's options keep
+#: `dqn_config`'s: tuning them would only favour the program)
+BASELINES = ("flat", "hdqn")
+
+
 def run_method(method: str, seed: int, budget: int, every: int, eval_seeds: Sequence[int],
-               require_proof: bool) -> list[Point]:
-    """`method`'s curve for training seed `seed` (one job: the jobs share nothing)."""
+               require_proof: bool, overrides: Mapping[str, float] | None = None) -> list[Point]:
+    """`method`'s curve for training seed `seed` (one job: the jobs share nothing);
+    `overrides`: a baseline's hyper-parameters in place of `dqn_config`'s."""
     import torch
 
     from hprl.agents.models import load_model
@@ -59,12 +70,12 @@ def run_method(method: str, seed: int, budget: int, every: int, eval_seeds: Sequ
             {name: learner_policy(model, name, "dqn") for name, (model, _) in options.items()})
         return triggered.curve(options, program, eval_seeds)
     if method == "flat":
-        model, snaps = flat.train_flat(budget, seed, every)
+        model, snaps = flat.train_flat(budget, seed, every, overrides)
         return curve(snaps, model.policy.load_state_dict,
                      partial(flat.play, model, IntersectionTask()), eval_seeds)
     shipped = {name: learner_policy(load_model(name, "dqn"), name, "dqn")
                for name in triggered.TASK_OPTIONS}
-    meta, snaps = hdqn.train_hdqn(shipped, budget, seed, every)
+    meta, snaps = hdqn.train_hdqn(shipped, budget, seed, every, overrides)
     return curve(snaps, meta.policy.load_state_dict,
                  partial(flat.play, meta, hdqn.MetaEnv(shipped)), eval_seeds)
 
@@ -147,6 +158,8 @@ def main() -> None:
                         help="mean success that counts as learnt (--replot: the run's)")
     parser.add_argument("--workers", type=int, default=1,
                         help="processes, one (seed, method) job each at a time")
+    parser.add_argument("--hyperparams", type=Path,
+                        help="tune_baselines.py's tuned.json: the baselines' own settings")
     parser.add_argument("--allow-unproved", action="store_true",
                         help="run P's core and shield without their proof certificates")
     parser.add_argument("--out", type=Path, required=True)
@@ -163,13 +176,15 @@ def main() -> None:
         parser.error("--steps must be an even multiple of 2 x --points")
     if args.workers < 1:
         parser.error("--workers must be at least 1")
+    tuned = tuned_params(parser, args.hyperparams)
     eval_seeds = range(EVAL_SEED, EVAL_SEED + args.episodes)
     jobs = [(m, seed) for seed in range(args.seeds) for m in METHODS]
     started = time.perf_counter()
     curves: dict[tuple[str, int], list[Point]] = {}
     with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
         running = {pool.submit(run_method, m, seed, args.steps, every, eval_seeds,
-                               not args.allow_unproved): (m, seed) for m, seed in jobs}
+                               not args.allow_unproved, tuned.get(m)): (m, seed)
+                   for m, seed in jobs}
         for done in as_completed(running):
             m, seed = running[done]
             curves[m, seed] = done.result()
@@ -178,9 +193,27 @@ def main() -> None:
                 finished = [s for s in range(args.seeds)
                             if all((method, s) in curves for method in METHODS)]
                 runs = [{method: curves[method, s] for method in METHODS} for s in finished]
-                lines = write(args.out, runs, args, time.perf_counter() - started)
+                lines = write(args.out, runs, args, time.perf_counter() - started, tuned)
                 print(f"after seeds {finished}:", *lines, sep="\n", flush=True)
     print(f"wall {time.perf_counter() - started:.0f} s; wrote {args.out}")
+
+
+def tuned_params(parser: argparse.ArgumentParser,
+                 path: Path | None) -> dict[str, dict[str, float]]:
+    """Baseline -> its tuned hyper-parameters from `path` (none: {}), checked as
+    `training.hyperparams` checks them; a bad file is a one-line error."""
+    if path is None:
+        return {}
+    try:
+        saved = json.loads(path.read_text())
+        tuned = {m: dict(saved[m]["params"]) for m in BASELINES if m in saved}
+        for params in tuned.values():
+            hyperparams("dqn", params)
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        parser.error(f"{path}: not a tuned.json of tune_baselines.py ({err})")
+    if not tuned:
+        parser.error(f"{path}: tunes none of {', '.join(BASELINES)}")
+    return tuned
 
 
 def replot(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
@@ -195,21 +228,25 @@ def replot(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         parser.error(f"{path}: not a results file of this benchmark ({err})")
     if not runs:
         parser.error(f"{path}: no finished seed")
-    print(*write(args.out, runs, args, saved["wall_s"]), sep="\n")
+    print(*write(args.out, runs, args, saved["wall_s"], saved.get("hyperparams", {})),
+          sep="\n")
 
 
 def write(out: Path, runs: Sequence[Mapping[str, Sequence[Point]]], args: argparse.Namespace,
-          wall: float) -> list[str]:
+          wall: float, tuned: Mapping[str, Mapping[str, float]]) -> list[str]:
     """The figure and results.json over `runs`; the report's lines."""
     means = {m: mean_curve([r[m] for r in runs]) for m in METHODS}
     lines = report(means, args.threshold, args.steps)
+    lines += [f"  {m} tuned: {', '.join(f'{k}={v:g}' for k, v in sorted(tuned[m].items()))}"
+              for m in BASELINES if m in tuned]
     out.mkdir(parents=True, exist_ok=True)
     plot(out / "sample_efficiency.png", means, args.threshold,
          f"four-way intersection, left turn S.s -> S.w: {len(runs)} seed(s), "
-         f"{args.episodes} held-out episodes a point")
+         f"{args.episodes} held-out episodes a point"
+         + (f"; tuned: {', '.join(m for m in BASELINES if m in tuned)}" if tuned else ""))
     (out / "results.json").write_text(json.dumps(
         {"steps": args.steps, "seeds": len(runs), "episodes": args.episodes,
-         "threshold": args.threshold, "wall_s": wall,
+         "threshold": args.threshold, "wall_s": wall, "hyperparams": tuned,
          "runs": [{m: [asdict(p) for p in r[m]] for m in METHODS} for r in runs],
          "report": lines}, indent=1) + "\n")
     return lines

@@ -1,7 +1,8 @@
 """Fig. 2a's baselines on the four-way intersection task: the task ends as it says (the
 program's run reaches the goal, a car steered off the road fails), h-DQN's meta-actions
 run the real options and its clock counts their env steps, and the benchmark runs end to
-end at a tiny size (real envs, real SB3 training)."""
+end at a tiny size (real envs, real SB3 training), the baselines with their own tuned
+hyper-parameters too."""
 
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
-from hprl.agents.baselines import hdqn, triggered
+from hprl.agents import dqn_config
+from hprl.agents.baselines import flat, hdqn, triggered
 from hprl.agents.baselines.task import FAILURE_PENALTY, SUCCESS_BONUS, TASK, IntersectionTask
 from hprl.agents.campaign import start
 from hprl.agents.control import Control
@@ -132,3 +135,62 @@ def test_the_task_observation_reads_the_lane_state_in_its_order() -> None:
     lat, heading_error, speed = task.world.handover_state(ego.lane_index)
     raw = (obs + 1) / 2 * (task.HIGH - task.LOW) + task.LOW
     assert np.allclose(raw[1:4], [lat, heading_error, speed], atol=1e-4), raw
+
+
+@pytest.mark.parametrize("method", ["flat", "hdqn"])
+def test_a_baselines_own_hyper_parameters_reach_its_learner(
+        method: str, shipped: dict[str, Policy]) -> None:
+    """A tuned setting is what the baseline's DQN learns with: a learning start past the
+    budget leaves its weights as they began, the default one (500 steps) does not."""
+    def train(overrides: dict[str, float] | None) -> tuple[object, list[dict[str, torch.Tensor]]]:
+        if method == "flat":
+            model, snaps = flat.train_flat(600, 0, 300, overrides)
+        else:
+            model, snaps = hdqn.train_hdqn(shipped, 600, 0, 300, overrides)
+        return model, [state for _, state in snaps.taken]
+
+    model, (early, late) = train({"learning_starts": 10_000, "gamma": 0.9})
+    assert (model.learning_starts, model.gamma) == (10_000, 0.9)  # type: ignore[attr-defined]
+    assert all(torch.equal(early[k], late[k]) for k in early)
+    _, (early, late) = train(None)
+    assert not all(torch.equal(early[k], late[k]) for k in early)
+    with pytest.raises(ValueError, match="cannot be set for dqn"):
+        train({"net_arch": 8})
+
+
+TUNE = ROOT / "benchmarks" / "tune_baselines.py"
+
+
+def test_the_tuner_starts_from_the_options_settings_and_its_best_feeds_the_benchmark(
+        tmp_path: Path) -> None:
+    """Two trials per baseline: the first is dqn_config's settings, each value is the mean
+    success of its curve, the best is the top value; sample_efficiency.py runs with it and
+    says so, and refuses a file that is not the tuner's in one line."""
+    subprocess.run([sys.executable, str(TUNE), "--trials", "2", "--steps", "200", "--points",
+                    "2", "--episodes", "1", "--workers", "2", "--out", str(tmp_path)],
+                   check=True, timeout=600)
+    tuned = json.loads((tmp_path / "tuned.json").read_text())
+    for method in ("flat", "hdqn"):
+        trials = tuned[method]["trials"]
+        assert len(trials) == 2
+        assert trials[0]["params"] == {k: dqn_config.HYPERPARAMS[k] for k in trials[0]["params"]}
+        assert trials[1]["params"] != trials[0]["params"]
+        for trial in trials:
+            assert [p["steps"] for p in trial["curve"]] == [100, 200]
+            assert trial["value"] == pytest.approx(
+                np.mean([p["success_rate"] for p in trial["curve"]]))
+        best = max(trials, key=lambda t: (t["value"], -t["number"]))
+        assert tuned[method]["params"] == best["params"]
+    out = tmp_path / "fig"
+    subprocess.run([sys.executable, str(BENCH), "--steps", "200", "--points", "2",
+                    "--episodes", "1", "--allow-unproved", "--hyperparams",
+                    str(tmp_path / "tuned.json"), "--out", str(out)], check=True, timeout=600)
+    results = json.loads((out / "results.json").read_text())
+    assert results["hyperparams"] == {m: tuned[m]["params"] for m in ("flat", "hdqn")}
+    assert any(line.startswith("  flat tuned: ") for line in results["report"])
+    (tmp_path / "bad.json").write_text(json.dumps({"flat": {"params": {"net_arch": 8}}}))
+    bad = subprocess.run([sys.executable, str(BENCH), "--steps", "200", "--points", "2",
+                          "--hyperparams", str(tmp_path / "bad.json"), "--out", str(out)],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert "bad.json: not a tuned.json of tune_baselines.py" in bad.stderr.splitlines()[-1]

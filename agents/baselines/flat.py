@@ -1,9 +1,11 @@
 """The flat DQN of Fig. 2a: one SB3 DQN over the whole task (`task.IntersectionTask`),
-with the options' hyper-parameters (`dqn_config`), learning what the program knows by
-rule too (stop for red, go on green)."""
+with the options' hyper-parameters (`dqn_config`) or its own tuned ones
+(`benchmarks/tune_baselines.py`), learning what the program knows by rule too (stop for
+red, go on green)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -17,10 +19,12 @@ if TYPE_CHECKING:
     from hprl.agents.baselines.hdqn import MetaEnv
 
 
-def train_flat(budget: int, seed: int, every: int) -> tuple[DQN, Snapshots]:
-    """A flat DQN trained `budget` env steps from `seed`, its weights every `every`."""
+def train_flat(budget: int, seed: int, every: int,
+               overrides: Mapping[str, float] | None = None) -> tuple[DQN, Snapshots]:
+    """A flat DQN trained `budget` env steps from `seed`, its weights every `every`;
+    `overrides`: hyper-parameters in place of `dqn_config`'s (`training.hyperparams`)."""
     model = DQN("MlpPolicy", IntersectionTask(), seed=seed, verbose=0,
-                **hyperparams("dqn"))
+                **hyperparams("dqn", overrides))
     snapshots = Snapshots(every)
     model.learn(total_timesteps=budget, callback=snapshots)
     return model, snapshots

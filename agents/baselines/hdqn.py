@@ -94,11 +94,13 @@ class EnvStepClock(BaseCallback):
         return True
 
 
-def train_hdqn(policies: Mapping[str, Policy], budget: int, seed: int,
-               every: int) -> tuple[DQN, Snapshots]:
+def train_hdqn(policies: Mapping[str, Policy], budget: int, seed: int, every: int,
+               overrides: Mapping[str, float] | None = None) -> tuple[DQN, Snapshots]:
     """A meta-controller over `policies` trained `budget` env steps from `seed`, with the
-    options' hyper-parameters (`dqn_config`); its weights every `every` env steps."""
-    model = DQN("MlpPolicy", MetaEnv(policies), seed=seed, verbose=0, **hyperparams("dqn"))
+    options' hyper-parameters (`dqn_config`) or `overrides` of them
+    (`training.hyperparams`); its weights every `every` env steps."""
+    model = DQN("MlpPolicy", MetaEnv(policies), seed=seed, verbose=0,
+                **hyperparams("dqn", overrides))
     snapshots = Snapshots(every)
     model.learn(total_timesteps=budget, callback=CallbackList([EnvStepClock(), snapshots]))
     return model, snapshots
