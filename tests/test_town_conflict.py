@@ -142,6 +142,18 @@ def test_queued_starts_reach_closer_to_the_lead_than_the_program_begins_a_change
     assert min(gaps[True]) < CLEAR_LEAD - 0.3
 
 
+@pytest.mark.parametrize("cls", LANE_CHANGES)
+def test_a_start_without_a_lead_is_neither_tight_nor_queued(
+        cls: type[TownChangeLeftLane]) -> None:
+    """The kind of start is drawn with the lead: an env that draws no lead does not keep
+    the previous episode's (a queued flag left over would stop a moving ego)."""
+    no_lead = type("NoLead", (cls,), {"LEAD_PROBABILITY": 0.0})()
+    no_lead.tight = no_lead.queued = True  # what a tight, queued episode leaves
+    no_lead.reset(seed=0)
+    assert not no_lead.tight and not no_lead.queued
+    assert no_lead.ego.speed > 0.0  # not stopped as a queued start is
+
+
 def test_drive_straight_leads_may_brake_and_start_beyond_the_safe_gap() -> None:
     env, safe = TownDriveStraight(), spec_const("SAFE_GAP_LON")
     braking = 0

@@ -114,6 +114,7 @@ class _TownLaneChange(TownOptionEnv):
         return 0.0 if self.tight else super()._lead_speed(ego_speed)
 
     def _build(self) -> None:
+        self.tight = self.queued = False  # a start without a lead has neither
         super()._build()
         self.holds = 0
         rng = self.np_random
