@@ -9,8 +9,9 @@ comparison's training seeds 0..K-1, and scores it greedily at --points evenly sp
 on --episodes tuning episodes (task seeds from TUNE_EVAL_SEED, disjoint from the
 comparison's held-out 5000-5009). Its value is the mean success over those points, the
 area under its success curve: a setting that learns the task sooner scores higher, which is
-what Fig. 2a compares. The search space (`SPACE`) is rl-zoo's DQN sampler narrowed to what
-`training.TUNABLE` sets, around `dqn_config`'s values.
+what Fig. 2a compares. The search space (`SPACE`): the parameters rl-zoo's DQN sampler
+tunes that `training.TUNABLE` sets, plus n-step returns, with ranges narrowed around
+`dqn_config`'s values for a budget of about a dozen trials.
 
 Writes OUT/tuned.json after every finished trial: per baseline the best trial's `params`
 (what sample_efficiency.py reads), its `value`, and every trial with its curve.
@@ -41,8 +42,8 @@ from hprl.agents.baselines.curves import Point
 TUNE_SEED = 100
 #: ours: task seeds of the tuning episodes, disjoint from sample_efficiency's EVAL_SEED block
 TUNE_EVAL_SEED = 6000
-#: name -> ("log", lo, hi) | ("uniform", lo, hi) | ("choice", values): rl-zoo's DQN
-#: ranges where they bracket dqn_config's value, narrowed to a 12-trial budget
+#: name -> ("log", lo, hi) | ("uniform", lo, hi) | ("choice", values); each holds
+#: dqn_config's value, the study's first trial
 SPACE: dict[str, tuple[Any, ...]] = {
     "learning_rate": ("log", 1e-4, 3e-3),
     "gamma": ("choice", (0.95, 0.98, 0.99, 0.995)),

@@ -3,12 +3,17 @@ lane change into the passing lane reads as `target_gap` (`town/passing.py`)."""
 
 from __future__ import annotations
 
+import importlib.util
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from highway_env.vehicle.objects import Obstacle
 
+from hprl.agents import campaign
 from hprl.agents.perception import CAP
-from hprl.agents.town import passing
+from hprl.agents.town import events, passing
 from hprl.agents.town.perception import clearance
 from hprl.agents.town.traffic import GiveWayTraffic
 from hprl.agents.town.world import TownEgo, TownRoad
@@ -89,3 +94,28 @@ def test_the_clearance_shrinks_with_the_oncoming_car_nearer_or_faster() -> None:
     alongside = clearance(*(lambda r, e: (r, e, passing_lane(r)))(
         *scene(OBSTACLE_S - 15.0 - TownEgo.LENGTH)))
     assert alongside == 0.0
+
+
+def test_oncoming_cars_that_speed_up_make_the_shield_hold_a_pass_begun_on_its_prediction(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """benchmarks/passing_holds.py, seed 40000: the pass begins on the prediction that
+    the oncoming cars hold their speed; the scenario's cars do, and the pass goes on
+    unheld; cars that speed up to the lane's limit (rule-abiding, outside the
+    prediction) make the shield hold it once begun."""
+    root = Path(__file__).resolve().parent.parent
+    spec = importlib.util.spec_from_file_location(
+        "passing_holds", root / "benchmarks" / "passing_holds.py")
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "passing_holds", bench)  # for its dataclass
+    spec.loader.exec_module(bench)
+    setup = campaign.Setup(root / "specs" / "driving.ltl", root / "proofs", False)
+    held_speed = bench.episode(setup, "dqn", 40_000)
+    assert held_speed.end == "goal" and held_speed.began is not None and not held_speed.held
+    # put back after the test: accelerating() replaces it for every later episode
+    monkeypatch.setattr(events.Schedule, "_add_vehicle", events.Schedule._add_vehicle)
+    bench.accelerating()
+    speeding = bench.episode(setup, "dqn", 40_000)
+    assert speeding.began is not None and speeding.held > 0
+    near, far = bench.sight(6.5, 8.0)
+    assert CAP > far > near > 0.0

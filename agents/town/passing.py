@@ -10,7 +10,9 @@ car when the ego gets there, each oncoming car driving on at its speed meanwhile
 at the pace PASS_ACCEL / PASS_SPEED. On that pace the reading stays level while the pass
 goes on (the ego gains on the end as the car does), and it only grows if the ego goes
 faster; so a pass that began with clearance keeps it, and the shield never has to stop
-the ego in the oncoming lane.
+the ego in the oncoming lane, as long as every oncoming car that matters is in sight when
+the pass begins and holds its speed (a car that speeds up, or comes into sight from the
+map's edge, can make the shield hold a pass begun: `benchmarks/passing_holds.py`).
 """
 
 from __future__ import annotations
