@@ -6,6 +6,7 @@ hyper-parameters too."""
 
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import json
 import subprocess
@@ -194,3 +195,22 @@ def test_the_tuner_starts_from_the_options_settings_and_its_best_feeds_the_bench
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert "bad.json: not a tuned.json of tune_baselines.py" in bad.stderr.splitlines()[-1]
+
+
+def test_the_shipped_tuning_is_what_the_benchmark_reads() -> None:
+    """benchmarks/tuned_baselines.json (docs/results.md's tuned run) passes the
+    benchmark's checks, its first trials are dqn_config's settings, and the settings it
+    gives each baseline are its best trial's."""
+    spec = importlib.util.spec_from_file_location("sample_efficiency", BENCH)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    path = ROOT / "benchmarks" / "tuned_baselines.json"
+    tuned = bench.tuned_params(argparse.ArgumentParser(), path)
+    saved = json.loads(path.read_text())
+    assert set(tuned) == {"flat", "hdqn"}
+    for method, params in tuned.items():
+        trials = saved[method]["trials"]
+        assert trials[0]["params"] == {k: dqn_config.HYPERPARAMS[k] for k in params}
+        best = max(trials, key=lambda t: (t["value"], -t["number"]))
+        assert params == best["params"] and saved[method]["value"] == best["value"]
