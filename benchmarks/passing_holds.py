@@ -7,9 +7,9 @@ its speed. This script counts the passes the shield still had to hold after they
 (a `lane_clearance` intervention once the lane change was triggered, until the ego is
 back on its lane), how far the ego's body was in the oncoming lane then, and the nearest
 oncoming car (bumper to bumper along the arm) while the body was in that lane. In the
-scenario the second oncoming car comes into sight at the arm's far end 6-12 s in, after
-some passes began; with --accelerate every oncoming car speeds up to its lane's limit
-(15 m/s), as rule-abiding traffic may, instead of holding the 7-9 m/s it starts at.
+scenario the second oncoming car comes into sight at the arm's far end 6-12 s in; with
+--accelerate every oncoming car speeds up to its lane's limit (15 m/s), as rule-abiding
+traffic may, instead of holding the 7-9 m/s it starts at.
 
 Last, the sight a pass from rest needs (`sight`): the oncoming lane free ahead of the
 ego's front for the prediction the program uses and for one that covers every
@@ -27,6 +27,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from highway_env.road.lane import AbstractLane
+from highway_env.road.road import LaneIndex
 
 from hprl.agents import campaign
 from hprl.agents.rewards import spec_const
@@ -44,29 +46,34 @@ class Pass:
     end: str = ""
     began: float | None = None  # s, the overtake's lane change triggered
     room: float | None = None  # m of the arm ahead of the ego's front bumper then
-    held: int = 0  # policy steps the shield held for lane_clearance after that
+    held: int = 0  # policy steps the shield held for lane_clearance (only ever after that)
     held_intrusion: float = 0.0  # m, the body's deepest in the oncoming lane while held
     intrusion: float = 0.0  # m, the body's deepest in the oncoming lane
     nearest: float = float("inf")  # m, nearest oncoming car while the body was in that lane
 
 
+def base_lane(road: TownRoad) -> tuple[LaneIndex, AbstractLane]:
+    """The lane a pass leaves and returns to (the arm's eastbound lane), index and lane."""
+    index = road.town.passing[next(iter(road.town.passing))]
+    return index, road.network.get_lane(index)
+
+
 def intrusion(road: TownRoad, ego: Any) -> float:
     """m of the ego's body past its lane's left edge (into the oncoming lane); 0 off it."""
-    base = road.network.get_lane(road.town.passing[next(iter(road.town.passing))])
+    _, base = base_lane(road)
     lateral = min(float(base.local_coordinates(corner)[1]) for corner in ego.polygon()[:4])
     return max(-lateral - float(base.width) / 2, 0.0)
 
 
 def arm_left(road: TownRoad, ego: Any) -> float:
     """m of the two-way arm ahead of the ego's front bumper (to the map's edge)."""
-    base = road.network.get_lane(road.town.passing[next(iter(road.town.passing))])
+    _, base = base_lane(road)
     return float(base.length - base.local_coordinates(ego.position)[0]) - ego.LENGTH / 2
 
 
 def nearest_oncoming(road: TownRoad, ego: Any) -> float:
     """Bumper gap along the arm to the nearest oncoming car ahead of the ego [m]."""
-    base_index = road.town.passing[next(iter(road.town.passing))]
-    base = road.network.get_lane(base_index)
+    base_index, base = base_lane(road)
     s_ego = float(base.local_coordinates(ego.position)[0])
     gaps = [float(base.local_coordinates(v.position)[0]) - s_ego - (v.LENGTH + ego.LENGTH) / 2
             for v in road.vehicles if v.lane_index in road.town.oncoming[base_index]]
@@ -169,9 +176,9 @@ def main() -> None:
         print(f"the arm ahead of the ego's front where a pass began: "
               f"{min(rooms):.0f}-{max(rooms):.0f} m")
     for gap in (6.5, 15.0):
-        held, fastest = sight(gap, 8.0)
+        steady, fastest = sight(gap, 8.0)
         print(f"a pass from rest {gap} m behind the car, against one at 8 m/s, needs "
-              f"{held:.0f} m of the oncoming lane in sight if it holds its speed, "
+              f"{steady:.0f} m of the oncoming lane in sight if it holds its speed, "
               f"{fastest:.0f} m if it may speed up to {ROAD_SPEED:.0f} m/s")
 
 

@@ -126,9 +126,9 @@ def main() -> None:
             for future in done:
                 m, trial, params = running.pop(future)
                 points = future.result()
-                curves[m][trial.number] = points
-                studies[m].tell(trial, value(points))
-                print(f"{m} trial {trial.number}: {value(points):.3f} "
+                curves[m][trial.number], score = points, value(points)
+                studies[m].tell(trial, score)
+                print(f"{m} trial {trial.number}: {score:.3f} "
                       f"({', '.join(f'{p.success_rate:.0%}' for p in points)}) {params}",
                       flush=True)
                 write(args, studies, curves, time.perf_counter() - started)
