@@ -63,14 +63,18 @@ def returning(offset: float, neighbour: tuple[float, float] | None) -> bool:
                 and np.sign(offset) == np.sign(neighbour[1]))
 
 
-def target_gap(ego: Vehicle, lane: AbstractLane, others: Iterable[Vehicle]) -> float:
+def target_gap(ego: Vehicle, lane: AbstractLane, others: Iterable[Vehicle],
+               after: float = 0.0) -> float:
     """Free length of the target `lane` around the ego: rear car's front bumper to the
-    front car's rear bumper (CAP if open, 0 with a car alongside)."""
+    front car's rear bumper (CAP if open, 0 with a car alongside); `after` s from now,
+    the ego at rest and the others driving on at their velocities (a trigger's reading
+    for the step in which the lane change first enters the observation)."""
     s_e = lane.local_coordinates(ego.position)[0]
     front, rear = s_e + CAP / 2, s_e - CAP / 2
     for v in others:
-        s_v, lat_v = lane.local_coordinates(v.position)
-        if not lane.on_lane(v.position, s_v, lat_v):
+        point = v.position + v.velocity * after
+        s_v, lat_v = lane.local_coordinates(point)
+        if not lane.on_lane(point, s_v, lat_v):
             continue
         if abs(s_v - s_e) < (ego.LENGTH + v.LENGTH) / 2:
             return 0.0  # a car alongside: no room at all

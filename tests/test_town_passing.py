@@ -83,6 +83,30 @@ def test_the_clearance_stays_level_while_the_ego_keeps_the_planned_pace(speed: f
     assert clearance(road, ego, lane) == pytest.approx(max(start - speed * 1.0, 0.0))
 
 
+@pytest.mark.parametrize("target", ["passing", "link"])
+def test_the_triggers_reading_is_what_the_shield_reads_a_step_on(target: str) -> None:
+    """The program triggers a lane change on `clearance(..., after=step)`: what the
+    shield reads a policy step later, when the change first enters its observation,
+    with the ego held at rest meanwhile and the other car holding its speed (passing
+    seed 40016: without it a pass triggered 1.6 m above C_eps was held at once)."""
+    step = 0.2
+    if target == "passing":
+        road, ego = scene(190.0, 8.0)
+        lane = passing_lane(road)
+    else:  # a car coming up from behind on the link's other lane
+        road = TownRoad()
+        route = road.planner.between("S.w", "U.e")
+        ego = road.add(TownEgo, route, 60.0, 0.0, leg=route.index(("L.a", "L.b", 0)))
+        road.add(GiveWayTraffic, road.planner.route(("L.a", "L.b", 1), route[-1]), 20.0,
+                 12.0, target_speed=12.0)
+        lane = ("L.a", "L.b", 1)
+    car = next(v for v in road.vehicles if v is not ego)
+    ahead = clearance(road, ego, lane, after=step)
+    assert 0.0 < ahead < clearance(road, ego, lane) < CAP
+    car.position = car.position + car.velocity * step
+    assert clearance(road, ego, lane) == pytest.approx(ahead, abs=1e-6)
+
+
 def test_the_clearance_shrinks_with_the_oncoming_car_nearer_or_faster() -> None:
     readings = {(s, v): clearance(*(lambda r, e: (r, e, passing_lane(r)))(*scene(s, v)))
                 for s in (120.0, 160.0, 190.0) for v in (6.0, 9.0)}
@@ -110,8 +134,10 @@ def test_oncoming_cars_that_speed_up_make_the_shield_hold_a_pass_begun_on_its_pr
     monkeypatch.setitem(sys.modules, "passing_holds", bench)  # for its dataclass
     spec.loader.exec_module(bench)
     setup = campaign.Setup(root / "specs" / "driving.ltl", root / "proofs", False)
-    held_speed = bench.episode(setup, "dqn", 40_000)
-    assert held_speed.end == "goal" and held_speed.began is not None and not held_speed.held
+    for seed in (40_000, 40_016):  # 40016: triggered one step's closing above C_eps
+        held_speed = bench.episode(setup, "dqn", seed)
+        assert held_speed.end == "goal" and held_speed.began is not None, seed
+        assert not held_speed.held, seed
     # put back after the test: accelerating() replaces it for every later episode
     monkeypatch.setattr(events.Schedule, "_add_vehicle", events.Schedule._add_vehicle)
     bench.accelerating()

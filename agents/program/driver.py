@@ -210,7 +210,11 @@ class Program:
             drive.mode = core.junction_step(drive.mode, self._at_line(drive.env), st, o, c)
             return EMERGENCY_STOP if core.holds(drive.mode) else proposal
         if name in LANE_CHANGES and not drive.triggered:
-            prospective = self.watch.observation(self._observed(perceive(drive.env.goal_lane)))
+            # clearance as the shield first reads it, a policy step on: the lane change
+            # enters its observation only then, the ego possibly held at rest till then
+            step = 1.0 / float(drive.env.config["policy_frequency"])
+            prospective = self.watch.observation(self._observed(
+                perceive(drive.env.goal_lane, after=step)))
             drive.triggered = bool(core.may_change_lane(drive.planned, drive.blocked, st,
                                                         prospective, c))
             return proposal if drive.triggered else EMERGENCY_STOP

@@ -88,15 +88,18 @@ def pass_time(speed: float, distance: float) -> float:
     return (PASS_SPEED - speed) / PASS_ACCEL + (distance - accelerating) / PASS_SPEED
 
 
-def oncoming_clearance(road: TownRoad, ego: TownEgo, passing: LaneIndex) -> float:
+def oncoming_clearance(road: TownRoad, ego: TownEgo, passing: LaneIndex,
+                       after: float = 0.0) -> float:
     """The passing lane's free length for the pass [m, at most CAP]: from the ego's front
     bumper at the end of the pass (back on its lane, CHANGE_LENGTH past `return_s`) to the
-    front bumper of the nearest oncoming car ahead when the ego gets there."""
+    front bumper of the nearest oncoming car ahead when the ego gets there, the pass
+    beginning `after` s from now with the ego at rest until then (the trigger's reading:
+    the lane change enters the observation a policy step after the trigger)."""
     base = road.town.passing[passing]
     lane = road.network.get_lane(passing)
     s_ego = float(lane.local_coordinates(ego.position)[0])
     end = max(return_s(road, ego, base) + CHANGE_LENGTH, s_ego)
-    time = pass_time(float(ego.speed), end - s_ego)
+    time = after + pass_time(float(ego.speed), end - s_ego)
     free = CAP
     for car in (v for v in road.vehicles if v.lane_index in road.town.oncoming[base]):
         s = float(lane.local_coordinates(car.position)[0])

@@ -34,14 +34,14 @@ def facing(road: TownRoad, ego: TownEgo) -> tuple[LaneIndex, ...]:
     return road.town.oncoming[ego.lane_index] if in_oncoming_lane(road, ego) else ()
 
 
-def clearance(road: TownRoad, ego: TownEgo, lane: LaneIndex) -> float:
-    """`target_gap` of a lane change into `lane`: its free length around the ego, or on a
-    passing lane the length the oncoming traffic leaves free for the whole pass
-    (`passing.oncoming_clearance`)."""
+def clearance(road: TownRoad, ego: TownEgo, lane: LaneIndex, after: float = 0.0) -> float:
+    """`target_gap` of a lane change into `lane`, `after` s from now with the ego at rest
+    meanwhile: its free length around the ego, or on a passing lane the length the
+    oncoming traffic leaves free for the whole pass (`passing.oncoming_clearance`)."""
     if lane in road.town.passing:
-        return oncoming_clearance(road, ego, lane)
+        return oncoming_clearance(road, ego, lane, after)
     return target_gap(ego, road.network.get_lane(lane),
-                      [v for v in road.vehicles if v is not ego])
+                      [v for v in road.vehicles if v is not ego], after)
 
 
 def in_oncoming_lane(road: TownRoad, ego: TownEgo) -> bool:
@@ -124,8 +124,9 @@ class TownPerception:
     def __init__(self, road: TownRoad, ego: TownEgo) -> None:
         self.road, self.ego = road, ego
 
-    def __call__(self, target_lane: LaneIndex | None = None) -> Signals:
-        """`target_lane`: the lane of the lane change in progress (None when none is)."""
+    def __call__(self, target_lane: LaneIndex | None = None, after: float = 0.0) -> Signals:
+        """`target_lane`: the lane of the lane change in progress (None when none is);
+        `after`: s ahead `target_gap` is read for (`clearance`), the rest is read now."""
         road, ego = self.road, self.ego
         others = [v for v in road.vehicles if v is not ego]
         lane = road.network.get_lane(ego.lane_index)
@@ -145,7 +146,8 @@ class TownPerception:
             "in_junction": in_junction,
             "priority_ego": priority_ego,
             "priority_other": priority_other,
-            "target_gap": CAP if target_lane is None else clearance(road, ego, target_lane),
+            "target_gap": (CAP if target_lane is None
+                           else clearance(road, ego, target_lane, after)),
             "throttle": float(ego.control.throttle),
             "brake": float(ego.control.brake),
             "steer": float(ego.control.steer),
