@@ -28,7 +28,7 @@ governs) and an exit lane starting at the junction box.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -155,22 +155,31 @@ def _rotation(k: int) -> np.ndarray:
     return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
 
 
-def _straight(net: RoadNetwork, a: str, b: str, start: Sequence[float] | np.ndarray,
+def straight(net: RoadNetwork, a: str, b: str, start: Sequence[float] | np.ndarray,
               end: Sequence[float] | np.ndarray,
               lines: tuple[LineType, LineType], speed: float = ROAD_SPEED) -> LaneIndex:
+    """A straight lane from node `a` to node `b`, added after the segment's others."""
     index = len(net.graph.get(a, {}).get(b, []))
     net.add_lane(a, b, TownStraightLane(start, end, line_types=lines, speed_limit=speed))
     return a, b, index
 
 
-def _junction(net: RoadNetwork, name: str, centre: np.ndarray, signalised: bool) -> Junction:
-    """Approach, connector and exit lanes of a four-way junction (highway-env's geometry)."""
+def approach_start(centre: np.ndarray, k: int) -> np.ndarray:
+    """Where arm k's approach lane begins, APPROACH before its stop line."""
+    return np.asarray(centre + _rotation(k) @ [WIDTH / 2, OUTER + APPROACH])
+
+
+def junction(net: RoadNetwork, name: str, centre: np.ndarray, signalised: bool,
+             exit_end: Mapping[str, str]) -> Junction:
+    """Approach, connector and exit lanes of a four-way junction (highway-env's geometry);
+    `exit_end`: arm -> the node its exit lane ends at (the exit lanes are added after the
+    junction, by what follows it there)."""
     movements = []
     for k, arm in enumerate(ARMS):
         rot, angle = _rotation(k), np.pi / 2 * k
-        approach = _straight(net, f"{name}.{arm}.app", f"{name}.{arm}.stop",
-                             centre + rot @ [WIDTH / 2, OUTER + APPROACH],
-                             centre + rot @ [WIDTH / 2, OUTER], (_S, _C))
+        approach = straight(net, f"{name}.{arm}.app", f"{name}.{arm}.stop",
+                             approach_start(centre, k), centre + rot @ [WIDTH / 2, OUTER],
+                             (_S, _C))
         for turn in TURNS:
             exit_arm = ARMS[(k + turn) % 4]
             a, b = f"{name}.{arm}.stop", f"{name}.{exit_arm}.exit"
@@ -188,69 +197,70 @@ def _junction(net: RoadNetwork, name: str, centre: np.ndarray, signalised: bool)
                                     centre + rot @ [WIDTH / 2, -OUTER],
                                     line_types=[_S, _N], speed_limit=JUNCTION_SPEED)
             net.add_lane(a, b, lane)
-            movements.append(Movement(approach, (a, b, 0), _exit_lane(name, exit_arm),
-                                      TURNS[turn]))
+            movements.append(Movement(approach, (a, b, 0),
+                                      (b, exit_end[exit_arm], 0), TURNS[turn]))
     return Junction(name, (float(centre[0]), float(centre[1])), signalised, tuple(movements))
 
 
-def _exit_lane(name: str, arm: str) -> LaneIndex:
-    """Exit lanes are added after the junction; their end node depends on what follows."""
-    return f"{name}.{arm}.exit", _EXIT_END[(name, arm)], 0
-
-
-#: What each junction exit leads to: the boundary, the link, or the two-way segment.
-_EXIT_END = {("S", "s"): "S.s.sink", ("S", "w"): "S.w.sink", ("S", "n"): "S.n.sink",
-             ("S", "e"): "L.a", ("U", "s"): "U.s.sink", ("U", "n"): "U.n.sink",
-             ("U", "w"): "S.e.app", ("U", "e"): "U.e.sink"}
-
-
-def _exit_start(centre: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+def exit_start(centre: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """(exit start point, unit direction outwards) of arm k."""
     rot = _rotation((k + 1) % 4)
     start = centre + rot @ [OUTER, WIDTH / 2]
     return start, rot @ [1.0, 0.0]
 
 
+def boundary_arm(net: RoadNetwork, name: str, centre: np.ndarray, k: int, exit_length: float,
+                 feed_length: float) -> tuple[LaneIndex, LaneIndex]:
+    """(entry, exit) lanes of a junction arm that ends at the map's boundary: the feed
+    ending where the approach begins, and the exit lane out to its sink node."""
+    arm = ARMS[k]
+    start, direction = exit_start(centre, k)
+    exit_ = straight(net, f"{name}.{arm}.exit", f"{name}.{arm}.sink", start,
+                      start + exit_length * direction, (_N, _C))
+    entry = straight(net, f"{name}.{arm}.src", f"{name}.{arm}.app",
+                      centre + _rotation(k) @ [WIDTH / 2, OUTER + APPROACH + feed_length],
+                      approach_start(centre, k), (_S, _C))
+    return entry, exit_
+
+
+#: What each junction exit leads to: the boundary, the link, or the two-way segment.
+_EXIT_END = {"S": {"s": "S.s.sink", "w": "S.w.sink", "n": "S.n.sink", "e": "L.a"},
+             "U": {"s": "U.s.sink", "n": "U.n.sink", "w": "S.e.app", "e": "U.e.sink"}}
+
+
 def build_town() -> Town:
     """Build the town network (a few dozen lanes; cheap enough to build per env)."""
     net = RoadNetwork()
     s_centre, u_centre = np.array([0.0, 0.0]), np.array([SPACING, 0.0])
-    junctions = {"S": _junction(net, "S", s_centre, signalised=True),
-                 "U": _junction(net, "U", u_centre, signalised=False)}
+    junctions = {"S": junction(net, "S", s_centre, True, _EXIT_END["S"]),
+                 "U": junction(net, "U", u_centre, False, _EXIT_END["U"])}
     entries, exits = {}, {}
     boundary = {"S": ("s", "w", "n"), "U": ("s", "n", "e")}
     for name, centre in (("S", s_centre), ("U", u_centre)):
         for k, arm in enumerate(ARMS):
-            start, direction = _exit_start(centre, k)
-            end_node = _EXIT_END[(name, arm)]
             if arm in boundary[name]:
                 length = TWO_WAY if (name, arm) == ("U", "e") else EXIT
-                exits[f"{name}.{arm}"] = _straight(net, f"{name}.{arm}.exit", end_node, start,
-                                                   start + length * direction, (_N, _C))
                 feed = length - APPROACH if (name, arm) == ("U", "e") else FEED
-                rot = _rotation(k)
-                entries[f"{name}.{arm}"] = _straight(
-                    net, f"{name}.{arm}.src", f"{name}.{arm}.app",
-                    centre + rot @ [WIDTH / 2, OUTER + APPROACH + feed],
-                    centre + rot @ [WIDTH / 2, OUTER + APPROACH], (_S, _C))
+                entries[f"{name}.{arm}"], exits[f"{name}.{arm}"] = boundary_arm(
+                    net, name, centre, k, length, feed)
     # The link. Eastbound: S's east exit, two lanes, taper, U's west approach.
     y0, y1 = WIDTH / 2, 1.5 * WIDTH
     x = OUTER
-    _straight(net, "S.e.exit", "L.a", [x, y0], [x + LINK_EXIT, y0], (_C, _C))
+    straight(net, "S.e.exit", "L.a", [x, y0], [x + LINK_EXIT, y0], (_C, _C))
     x += LINK_EXIT
-    _straight(net, "L.a", "L.b", [x, y0], [x + LINK_TWO_LANES, y0], (_C, _S))
-    _straight(net, "L.a", "L.b", [x, y1], [x + LINK_TWO_LANES, y1], (_N, _C))
+    straight(net, "L.a", "L.b", [x, y0], [x + LINK_TWO_LANES, y0], (_C, _S))
+    straight(net, "L.a", "L.b", [x, y1], [x + LINK_TWO_LANES, y1], (_N, _C))
     x += LINK_TWO_LANES
-    _straight(net, "L.b", "U.w.app", [x, y0], [x + LINK_TAPER, y0], (_C, _N))
-    _straight(net, "L.b", "U.w.app", [x, y1], [x + LINK_TAPER, y0], (_N, _C))
+    straight(net, "L.b", "U.w.app", [x, y0], [x + LINK_TAPER, y0], (_C, _N))
+    straight(net, "L.b", "U.w.app", [x, y1], [x + LINK_TAPER, y0], (_N, _C))
     # Westbound: one lane from U's west exit to S's east approach.
-    _straight(net, "U.w.exit", "S.e.app", [SPACING - OUTER, -y0], [OUTER + APPROACH, -y0],
+    straight(net, "U.w.exit", "S.e.app", [SPACING - OUTER, -y0], [OUTER + APPROACH, -y0],
               (_N, _C))
     # U's east arm: one lane each way, passing allowed on the oncoming lane.
     east, west = exits["U.e"], (entries["U.e"], ("U.e.app", "U.e.stop", 0))
     oncoming = {east: west, **{lane: (east,) for lane in west}}
     lane = net.get_lane(east)  # the passing lane: one lane width to its left (lateral -)
-    _straight(net, east[0], east[1], lane.position(0.0, -WIDTH),
+    straight(net, east[0], east[1], lane.position(0.0, -WIDTH),
               lane.position(lane.length, -WIDTH), (_N, _N))
     passing = {(east[0], east[1], 1): east}
     return Town(net, junctions, entries, exits, oncoming, passing)

@@ -23,7 +23,7 @@ from hprl.agents.town.density import Spawner
 from hprl.agents.town.signals import PROTECTED
 from hprl.agents.town.tracking import lanes_after
 from hprl.agents.town.traffic import GiveWayTraffic
-from hprl.agents.town.world import RouteFollowing, TownRoad
+from hprl.agents.town.world import RouteFollowing, TownModel, TownRoad
 
 #: m/s under which a car stands still
 STILL = 0.1
@@ -104,10 +104,11 @@ def behind_red(road: TownRoad) -> set[int]:
 
 
 def traffic_stats(vehicles: int, steps: int, seed: int, indexed: bool = True,
-                  signal_plan: str = PROTECTED) -> TrafficStats:
+                  signal_plan: str = PROTECTED, model: TownModel | None = None) -> TrafficStats:
     """Run the town with `vehicles` cars for `steps` policy steps from `seed`, its
-    signalised junction on `signal_plan` (`signals.PLANS`)."""
-    road = TownRoad(np_random=np.random.default_rng(seed), indexed=indexed,
+    signalised junctions on `signal_plan` (`signals.PLANS`); `model`: another map's
+    (default: the town's)."""
+    road = TownRoad(model, np_random=np.random.default_rng(seed), indexed=indexed,
                     signal_plan=signal_plan)
     road.spawner = Spawner(road, vehicles)
     road.spawner.populate()
