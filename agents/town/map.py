@@ -22,7 +22,9 @@ S.w -S- link -------- U - two-way segment - U.e
 - The other five arms end at the map boundary: the entry and exit points.
 
 Each junction arm has a 50 m approach lane ending at the stop line (the only lane a light
-governs) and an exit lane starting at the junction box.
+governs) and an exit lane starting at the junction box. The parts (`junction`,
+`boundary_arm`, `straight`) take what follows them as arguments, so other layouts are built
+from the same parts (`benchmarks/town_capacity.py`'s grid).
 """
 
 from __future__ import annotations
@@ -156,8 +158,8 @@ def _rotation(k: int) -> np.ndarray:
 
 
 def straight(net: RoadNetwork, a: str, b: str, start: Sequence[float] | np.ndarray,
-              end: Sequence[float] | np.ndarray,
-              lines: tuple[LineType, LineType], speed: float = ROAD_SPEED) -> LaneIndex:
+             end: Sequence[float] | np.ndarray,
+             lines: tuple[LineType, LineType], speed: float = ROAD_SPEED) -> LaneIndex:
     """A straight lane from node `a` to node `b`, added after the segment's others."""
     index = len(net.graph.get(a, {}).get(b, []))
     net.add_lane(a, b, TownStraightLane(start, end, line_types=lines, speed_limit=speed))
@@ -178,8 +180,8 @@ def junction(net: RoadNetwork, name: str, centre: np.ndarray, signalised: bool,
     for k, arm in enumerate(ARMS):
         rot, angle = _rotation(k), np.pi / 2 * k
         approach = straight(net, f"{name}.{arm}.app", f"{name}.{arm}.stop",
-                             approach_start(centre, k), centre + rot @ [WIDTH / 2, OUTER],
-                             (_S, _C))
+                            approach_start(centre, k), centre + rot @ [WIDTH / 2, OUTER],
+                            (_S, _C))
         for turn in TURNS:
             exit_arm = ARMS[(k + turn) % 4]
             a, b = f"{name}.{arm}.stop", f"{name}.{exit_arm}.exit"
@@ -216,10 +218,10 @@ def boundary_arm(net: RoadNetwork, name: str, centre: np.ndarray, k: int, exit_l
     arm = ARMS[k]
     start, direction = exit_start(centre, k)
     exit_ = straight(net, f"{name}.{arm}.exit", f"{name}.{arm}.sink", start,
-                      start + exit_length * direction, (_N, _C))
+                     start + exit_length * direction, (_N, _C))
     entry = straight(net, f"{name}.{arm}.src", f"{name}.{arm}.app",
-                      centre + _rotation(k) @ [WIDTH / 2, OUTER + APPROACH + feed_length],
-                      approach_start(centre, k), (_S, _C))
+                     centre + _rotation(k) @ [WIDTH / 2, OUTER + APPROACH + feed_length],
+                     approach_start(centre, k), (_S, _C))
     return entry, exit_
 
 
@@ -255,12 +257,12 @@ def build_town() -> Town:
     straight(net, "L.b", "U.w.app", [x, y1], [x + LINK_TAPER, y0], (_N, _C))
     # Westbound: one lane from U's west exit to S's east approach.
     straight(net, "U.w.exit", "S.e.app", [SPACING - OUTER, -y0], [OUTER + APPROACH, -y0],
-              (_N, _C))
+             (_N, _C))
     # U's east arm: one lane each way, passing allowed on the oncoming lane.
     east, west = exits["U.e"], (entries["U.e"], ("U.e.app", "U.e.stop", 0))
     oncoming = {east: west, **{lane: (east,) for lane in west}}
     lane = net.get_lane(east)  # the passing lane: one lane width to its left (lateral -)
     straight(net, east[0], east[1], lane.position(0.0, -WIDTH),
-              lane.position(lane.length, -WIDTH), (_N, _N))
+             lane.position(lane.length, -WIDTH), (_N, _N))
     passing = {(east[0], east[1], 1): east}
     return Town(net, junctions, entries, exits, oncoming, passing)
