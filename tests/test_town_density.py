@@ -4,14 +4,13 @@ neither crashes, nor reverses, nor runs a red, nor stands still but behind a red
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from benchmark_scripts import load_benchmark
 from highway_env.road.road import Road
 from town_roads import traffic_road
 
@@ -152,13 +151,7 @@ def test_a_grid_of_the_towns_junctions_carries_traffic_between_every_pair_of_its
     the town's own junction and boundary-arm parts, every boundary point reaches every
     other, a route across it goes through the junctions between, and its traffic runs
     without a crash through every junction."""
-    root = Path(__file__).resolve().parent.parent
-    spec = importlib.util.spec_from_file_location(
-        "town_capacity", root / "benchmarks" / "town_capacity.py")
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    monkeypatch.setitem(sys.modules, "town_capacity", bench)  # for its dataclass
-    spec.loader.exec_module(bench)
+    bench = load_benchmark("town_capacity", monkeypatch)
     model = TownModel(bench.grid_town(2, 3))
     town = model.town
     assert sorted(town.junctions) == ["J00", "J01", "J02", "J10", "J11", "J12"]

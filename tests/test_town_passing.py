@@ -3,12 +3,9 @@ lane change into the passing lane reads as `target_gap` (`town/passing.py`)."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from benchmark_scripts import ROOT, load_benchmark
 from highway_env.vehicle.objects import Obstacle
 
 from hprl.agents import campaign
@@ -126,14 +123,8 @@ def test_oncoming_cars_that_speed_up_make_the_shield_hold_a_pass_begun_on_its_pr
     the oncoming cars hold their speed; the scenario's cars do, and the pass goes on
     unheld; cars that speed up to the lane's limit (rule-abiding, outside the
     prediction) make the shield hold it once begun."""
-    root = Path(__file__).resolve().parent.parent
-    spec = importlib.util.spec_from_file_location(
-        "passing_holds", root / "benchmarks" / "passing_holds.py")
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    monkeypatch.setitem(sys.modules, "passing_holds", bench)  # for its dataclass
-    spec.loader.exec_module(bench)
-    setup = campaign.Setup(root / "specs" / "driving.ltl", root / "proofs", False)
+    bench = load_benchmark("passing_holds", monkeypatch)
+    setup = campaign.Setup(ROOT / "specs" / "driving.ltl", ROOT / "proofs", False)
     for seed in (40_000, 40_016):  # 40016: triggered one step's closing above C_eps
         held_speed = bench.episode(setup, "dqn", seed)
         assert held_speed.end == "goal" and held_speed.began is not None, seed
