@@ -198,19 +198,19 @@ def _with_overhead(rows: list[Row]) -> list[Row]:
 
 
 def jobs(scenarios: Sequence[str], seeds: int, first_seed: int,
-         algos: Sequence[str] = ALGO_NAMES) -> list[Job]:
+         algos: Sequence[str] = ALGO_NAMES, shields: Sequence[bool] = (True, False)
+         ) -> list[Job]:
     """Every scenario × algo × shield setting × seed."""
     return [Job(name, algo, shielded, first_seed + i) for name, algo, shielded, i in
-            itertools.product(scenarios, algos, (True, False), range(seeds))]
+            itertools.product(scenarios, algos, shields, range(seeds))]
 
 
 def filmed(todo: Sequence[Job]) -> set[Job]:
     """The episode per scenario that `write_outputs` keeps a GIF of: its first shielded
-    job (the first algo's, the first seed's)."""
+    job (the first algo's, the first seed's), its first job where none is shielded."""
     first: dict[str, Job] = {}
-    for job in todo:
-        if job.shielded:
-            first.setdefault(job.scenario, job)
+    for job in sorted(todo, key=lambda j: not j.shielded):  # stable: shielded jobs first
+        first.setdefault(job.scenario, job)
     return set(first.values())
 
 
@@ -319,10 +319,12 @@ def _plot(path: Path, rows: Sequence[Row]) -> Path:
 
     names = list(dict.fromkeys(r.scenario for r in rows))
     fig, axes = plt.subplots(2, 1, figsize=(max(8.0, 1.1 * len(names)), 7), sharex=True)
-    width = 0.8 / 4
-    for k, (algo, shielded) in enumerate(itertools.product(ALGO_NAMES, (True, False))):
+    ran = {(r.algo, r.shielded) for r in rows}  # a bar only for what was run
+    settings = [s for s in itertools.product(ALGO_NAMES, (True, False)) if s in ran]
+    width = 0.8 / len(settings)
+    for k, (algo, shielded) in enumerate(settings):
         picked = {r.scenario: r for r in rows if (r.algo, r.shielded) == (algo, shielded)}
-        xs = [i + (k - 1.5) * width for i in range(len(names))]
+        xs = [i + (k - (len(settings) - 1) / 2) * width for i in range(len(names))]
         label = f"{algo} {'shielded' if shielded else 'unshielded'}"
         axes[0].bar(xs, [100 * picked[n].success_rate if n in picked else 0 for n in names],
                     width, label=label)

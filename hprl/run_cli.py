@@ -22,6 +22,8 @@ if TYPE_CHECKING:
 #: Episodes per scenario × algo × shield setting by default: the whole campaign in a few
 #: minutes on 2 cores
 DEFAULT_SEEDS = 5
+#: `--shield` settings -> shielded
+SHIELD_SETTINGS = {"on": True, "off": False}
 #: First episode seed by default: above every seed the agents were trained, selected or
 #: evaluated on (docs/agents.md)
 DEFAULT_FIRST_SEED = 40_000
@@ -44,6 +46,9 @@ def run(
              "ray://HOST:10001; default: a local one started for the run)")] = None,
     algo: Annotated[list[str] | None, typer.Option(
         help="dqn or ddpg (repeatable; default both)")] = None,
+    shield: Annotated[list[str] | None, typer.Option(
+        help="on or off: shielded or unshielded runs only (repeatable; default both; "
+             "the overhead column needs both)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON list of rows "
                                           "(scenario × algo × shielded)")] = False,
     out: Annotated[Path | None, typer.Option(
@@ -77,10 +82,13 @@ def run(
     algos = algo or list(ALGO_NAMES)
     if unknown := [a for a in algos if a not in ALGO_NAMES]:
         raise _fail(f"unknown algo {unknown[0]!r}; expected 'dqn' or 'ddpg'")
+    if unknown := [s for s in shield or [] if s not in SHIELD_SETTINGS]:
+        raise _fail(f"unknown shield setting {unknown[0]!r}; expected 'on' or 'off'")
     if problem := seed_problem(first_seed, seeds):
         raise _fail(f"--first-seed: {problem}")
+    shields = [SHIELD_SETTINGS[s] for s in dict.fromkeys(shield or SHIELD_SETTINGS)]
     campaign_rows(list(names), seeds, first_seed, _backend(backend, workers, ray_address),
-                  algos, proofs, allow_unproved, out, as_json, vehicles)
+                  algos, proofs, allow_unproved, out, as_json, vehicles, shields)
 
 
 def _backend(name: str, workers: int, ray_address: str | None) -> Backend:
@@ -104,7 +112,8 @@ def _backend(name: str, workers: int, ray_address: str | None) -> Backend:
 
 def campaign_rows(names: list[str], seeds: int, first_seed: int, backend: Backend,
                   algos: list[str] | None, proofs: Path, allow_unproved: bool,
-                  out: Path | None, as_json: bool, vehicles: int | None = None) -> list[Row]:
+                  out: Path | None, as_json: bool, vehicles: int | None = None,
+                  shields: list[bool] | None = None) -> list[Row]:
     """Check what the campaign needs (one-line errors, exit 2), run it, print its table
     (or JSON) and write `out`; the rows."""
     algos = algos or list(ALGO_NAMES)
@@ -132,7 +141,7 @@ def campaign_rows(names: list[str], seeds: int, first_seed: int, backend: Backen
         raise _fail(f"{err}{hint}") from None
     except ModelError as err:
         raise _fail(str(err)) from None
-    todo = campaign.jobs(names, seeds, first_seed, algos)
+    todo = campaign.jobs(names, seeds, first_seed, algos, shields or [True, False])
     film = campaign.filmed(todo) if out is not None else set()
     results = _run_with_progress(setup, todo, backend, record=out is not None, film=film)
     rows = campaign.summarise(results)

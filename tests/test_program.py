@@ -181,6 +181,7 @@ def test_hprl_run_refuses_what_it_cannot_run(tmp_path: Path) -> None:
                           (["--proofs", str(tmp_path / "none")], "cannot read"),
                           (["--first-seed", "-1"], "out of range"),
                           (["--backend", "dask"], "unknown backend 'dask'"),
+                          (["--shield", "maybe"], "unknown shield setting 'maybe'"),
                           (["--ray-address", "auto"], "--ray-address goes with --backend ray"),
                           (["--backend", "ray", "--ray-address", "nohost"],
                            "expected auto, HOST:PORT or ray://HOST:PORT"),
@@ -200,6 +201,13 @@ def test_hprl_run_refuses_what_it_cannot_run(tmp_path: Path) -> None:
                 "interventions"):
         assert key in rows[0]
     assert rows[0]["shield"] == "unproved" and np.isfinite(rows[0]["ms_per_step"])
+    out = run("lead_braking", "--seeds", "1", "--algo", "ddpg", "--allow-unproved", "--json",
+              "--workers", "1", "--shield", "off", "--shield", "off", "--out",
+              str(tmp_path / "off"))
+    assert out.returncode == 0, out.stderr
+    assert [(r["scenario"], r["shielded"], r["episodes"]) for r in json.loads(out.stdout)] == [
+        ("lead_braking", False, 1)]  # one setting, once
+    assert list((tmp_path / "off" / "gifs" / "lead_braking").iterdir())  # filmed unshielded
 
 
 def test_the_docs_example_runs() -> None:
