@@ -7,7 +7,6 @@ hyper-parameters too."""
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import subprocess
 import sys
@@ -16,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from benchmark_scripts import ROOT, load_benchmark
 
 from hprl.agents import dqn_config
 from hprl.agents.baselines import flat, hdqn, triggered
@@ -26,7 +26,6 @@ from hprl.agents.models import load_model
 from hprl.agents.program.driver import Policy
 from hprl.agents.town.chains import learner_policy
 
-ROOT = Path(__file__).resolve().parent.parent
 SEED = 5000
 
 
@@ -110,12 +109,10 @@ def test_the_benchmark_runs_end_to_end(tmp_path: Path) -> None:
     assert (tmp_path / "sample_efficiency.png").stat().st_size > 10_000
 
 
-def test_success_is_held_only_if_no_later_point_falls_below() -> None:
+def test_success_is_held_only_if_no_later_point_falls_below(
+        monkeypatch: pytest.MonkeyPatch) -> None:
     """A curve that touches the threshold once and falls back has reached it, not held it."""
-    spec = importlib.util.spec_from_file_location("sample_efficiency", BENCH)
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_benchmark("sample_efficiency", monkeypatch)
     curve = [bench.Point(steps, 0.0, rate) for steps, rate in
              ((10, 0.2), (20, 0.9), (30, 0.5), (40, 0.9), (50, 1.0))]
     assert bench.steps_to_success(curve, 0.9) == 20
@@ -197,14 +194,11 @@ def test_the_tuner_starts_from_the_options_settings_and_its_best_feeds_the_bench
     assert "bad.json: not a tuned.json of tune_baselines.py" in bad.stderr.splitlines()[-1]
 
 
-def test_the_shipped_tuning_is_what_the_benchmark_reads() -> None:
+def test_the_shipped_tuning_is_what_the_benchmark_reads(monkeypatch: pytest.MonkeyPatch) -> None:
     """benchmarks/tuned_baselines.json (docs/results.md's tuned run) passes the
     benchmark's checks, its first trials are dqn_config's settings, and the settings it
     gives each baseline are its best trial's."""
-    spec = importlib.util.spec_from_file_location("sample_efficiency", BENCH)
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_benchmark("sample_efficiency", monkeypatch)
     path = ROOT / "benchmarks" / "tuned_baselines.json"
     tuned = bench.tuned_params(argparse.ArgumentParser(), path)
     saved = json.loads(path.read_text())
