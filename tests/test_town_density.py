@@ -14,7 +14,7 @@ from benchmark_scripts import load_benchmark
 from highway_env.road.road import Road
 from town_roads import traffic_road
 
-from hprl.agents.town.density import Spawner
+from hprl.agents.town.density import CLEARANCE, Spawner
 from hprl.agents.town.signals import PERMISSIVE, PROTECTED
 from hprl.agents.town.stats import FRAME_RATE, FRAMES_PER_STEP, traffic_stats
 from hprl.agents.town.world import TownModel, TownRoad
@@ -74,6 +74,27 @@ def test_the_spawner_places_and_keeps_the_density() -> None:
     assert before - {id(v) for v in road.vehicles}  # some arrived and left ...
     assert {id(v) for v in road.vehicles} - before  # ... and new ones came in
     assert min(counts) >= 90
+
+
+def test_cars_that_do_not_fit_clearance_apart_start_later_none_past_its_lanes_end() -> None:
+    """Asked for more cars than the lanes hold CLEARANCE apart, the spawner places what
+    fits, each on its lane (the layout once ran past the last lane's end: a car put in
+    S's box at 15 m/s crashed in the first second), and the traffic starts without a
+    crash."""
+    road = TownRoad(np_random=np.random.default_rng(0))
+    spawner = Spawner(road, 1)
+    room = int(sum(road.network.get_lane(lane).length for lane in spawner.lanes) // CLEARANCE)
+    spawner = Spawner(road, room + 10)
+    road.spawner = spawner
+    assert room // 2 < spawner.populate() <= room
+    for car in spawner.traffic():
+        s, lat = car.lane.local_coordinates(car.position)
+        assert 0.0 <= s <= car.lane.length and abs(lat) < 1e-6, (car.lane_index, s)
+    for _ in range(10 * FRAME_RATE):
+        road.act()
+        road.step(1 / FRAME_RATE)
+        road.signals.update(1 / FRAME_RATE)
+    assert not any(v.crashed for v in road.vehicles)
 
 
 def test_the_same_seed_gives_the_same_traffic() -> None:

@@ -6,9 +6,10 @@ way at junctions) on random (entry, exit) routes, spread over the town's lanes o
 the junction boxes, each at a speed from which IDM can stop behind the car ahead and, on
 an approach, at its stop line. A car that reaches its exit leaves the map
 (`TownRoad.step`); `refill()` then starts a new one at the start of a random entry lane
-as soon as that lane's start is clear. The town has ~1,990 m of lane outside the junction
-boxes: at 120 cars that is one car per 16.6 m, 60% of the jam density of highway-env's
-IDM (cars stop 10 m apart, centre to centre).
+as soon as that lane's start is clear. The routes use 1,840 m of lane outside the
+junction boxes: at 120 cars that is one car per 15.3 m, 65% of the jam density of
+highway-env's IDM (cars stop 10 m apart, centre to centre); at most 153 cars fit
+CLEARANCE apart, and `populate` places no more.
 """
 
 from __future__ import annotations
@@ -73,13 +74,15 @@ class Spawner:
     def populate(self) -> int:
         """Place the missing cars, then give each the speed it can stop from (`_settle`);
         how many were placed. Places are drawn as N points with gaps of at least CLEARANCE
-        on the town's lanes laid end to end (uniform among such layouts); a place that is
-        not `_clear` of cars on other lanes is drawn again anywhere, up to MAX_DRAWS times
-        (a car is left out where none is found)."""
+        on the town's lanes laid end to end (uniform among such layouts; N at most what
+        the lanes hold that far apart); a place that is not `_clear` of cars on other lanes
+        is drawn again anywhere, up to MAX_DRAWS times (a car is left out where none is
+        found)."""
         rng = self.road.np_random
-        missing = self.count - len(self.traffic())
         lengths = np.array([self.road.network.get_lane(lane).length for lane in self.lanes])
-        free = max(float(lengths.sum()) - missing * CLEARANCE, 0.0)
+        # no more than fit CLEARANCE apart: the rest start later (`refill`)
+        missing = min(self.count - len(self.traffic()), int(lengths.sum() // CLEARANCE))
+        free = float(lengths.sum()) - missing * CLEARANCE
         spread = np.sort(rng.uniform(0.0, free, missing)) + CLEARANCE * np.arange(missing)
         ends = np.cumsum(lengths)
         placed: list[GiveWayTraffic] = []
