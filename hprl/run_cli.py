@@ -4,6 +4,7 @@ program-triggered agents shielded and unshielded, one table per scenario."""
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -113,7 +114,7 @@ def _backend(name: str, workers: int, ray_address: str | None) -> Backend:
 def campaign_rows(names: list[str], seeds: int, first_seed: int, backend: Backend,
                   algos: list[str] | None, proofs: Path, allow_unproved: bool,
                   out: Path | None, as_json: bool, vehicles: int | None = None,
-                  shields: list[bool] | None = None) -> list[Row]:
+                  shields: Sequence[bool] = (True, False)) -> list[Row]:
     """Check what the campaign needs (one-line errors, exit 2), run it, print its table
     (or JSON) and write `out`; the rows."""
     algos = algos or list(ALGO_NAMES)
@@ -141,7 +142,7 @@ def campaign_rows(names: list[str], seeds: int, first_seed: int, backend: Backen
         raise _fail(f"{err}{hint}") from None
     except ModelError as err:
         raise _fail(str(err)) from None
-    todo = campaign.jobs(names, seeds, first_seed, algos, shields or [True, False])
+    todo = campaign.jobs(names, seeds, first_seed, algos, shields)
     film = campaign.filmed(todo) if out is not None else set()
     results = _run_with_progress(setup, todo, backend, record=out is not None, film=film)
     rows = campaign.summarise(results)

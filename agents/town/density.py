@@ -80,9 +80,10 @@ class Spawner:
         found)."""
         rng = self.road.np_random
         lengths = np.array([self.road.network.get_lane(lane).length for lane in self.lanes])
+        total = float(lengths.sum())
         # no more than fit CLEARANCE apart: the rest start later (`refill`)
-        missing = min(self.count - len(self.traffic()), int(lengths.sum() // CLEARANCE))
-        free = float(lengths.sum()) - missing * CLEARANCE
+        missing = min(self.count - len(self.traffic()), int(total // CLEARANCE))
+        free = total - missing * CLEARANCE
         spread = np.sort(rng.uniform(0.0, free, missing)) + CLEARANCE * np.arange(missing)
         ends = np.cumsum(lengths)
         placed: list[GiveWayTraffic] = []
