@@ -184,6 +184,34 @@ def summarise(results: Iterable[EpisodeResult]) -> list[Row]:
     return _with_overhead(rows)
 
 
+def combine(rows: Iterable[Row]) -> list[Row]:
+    """The rows of runs over different seeds (a campaign split over sessions or machines)
+    as `summarise` gives them over all the episodes at once: counts summed, success and
+    speed weighted by episodes, time to goal by goals reached, step costs by steps."""
+    groups: dict[tuple[str, str, bool], list[Row]] = {}
+    for r in rows:
+        groups.setdefault((r.scenario, r.algo, r.shielded), []).append(r)
+    combined = []
+    for (name, algo, shielded), group in groups.items():
+        episodes = sum(r.episodes for r in group)
+        goals = [round(r.success_rate * r.episodes) for r in group]
+        walls = [r.ms_per_step * r.steps / 1000 for r in group]
+        steps, wall = sum(r.steps for r in group), sum(walls)
+        combined.append(Row(
+            name, algo, shielded, episodes, sum(goals) / episodes,
+            sum(r.collisions for r in group), sum(r.off_road for r in group),
+            sum(r.red_light_crossings for r in group),
+            dict(sorted(sum((Counter(r.interventions) for r in group), Counter()).items())),
+            dict(sorted(sum((Counter(r.violations) for r in group), Counter()).items())),
+            sum(r.mean_speed * r.episodes for r in group) / episodes,
+            sum(r.time_to_goal * n for r, n in zip(group, goals, strict=True)
+                if r.time_to_goal is not None) / sum(goals) if sum(goals) else None,
+            steps, 1000 * wall / max(steps, 1),
+            sum(r.shield_share * w for r, w in zip(group, walls, strict=True)) / wall
+            if wall else 0.0))
+    return _with_overhead(combined)
+
+
 def _with_overhead(rows: list[Row]) -> list[Row]:
     """Each shielded row's overhead against its unshielded twin of the same run: what the
     shield costs per step beyond a pass-through that still watches the monitors."""
@@ -284,6 +312,28 @@ def write_outputs(out: Path, spec: Spec, results: Sequence[EpisodeResult],
             written.append(_replace(path, partial(Path.write_bytes, data=r.gif)))
     written.append(_plot(out / "campaign.png", rows))
     return written
+
+
+def read_outputs(out: Path) -> tuple[list[Row], str, list[Job]]:
+    """What `write_outputs` wrote to `out`: its rows, the shield's label (proved or
+    unproved) and the jobs of its episodes (ValueError naming the file that is missing
+    or is not a campaign's)."""
+    results, episodes = out / "results.json", out / "episodes.csv"
+    try:
+        found = json.loads(results.read_text(encoding="utf-8"))
+        labels = {entry.pop("shield") for entry in found}
+        rows = [Row(**entry) for entry in found]
+        with episodes.open(newline="", encoding="utf-8") as stream:
+            done = [Job(e["scenario"], e["algo"], e["shielded"] == "True", int(e["seed"]))
+                    for e in csv.DictReader(stream)]
+    except OSError as err:
+        raise ValueError(f"cannot read {err.filename}: {err.strerror}") from None
+    except (ValueError, TypeError, KeyError, AttributeError) as err:
+        raise ValueError(f"{out}: not the output of `hprl run --out` ({err})") from None
+    if len(labels) != 1:
+        raise ValueError(f"{results}: not the output of `hprl run --out` (shield labels "
+                         f"{sorted(labels)})")
+    return rows, labels.pop(), done
 
 
 def _episodes_csv(results: Sequence[EpisodeResult], path: Path) -> None:

@@ -132,6 +132,8 @@ app.command("eval", short_help="Evaluate a trained agent, or a town handover cha
     agents_cli.evaluate)
 app.command("run", short_help="The campaign: the paper's scenarios, shielded and not.")(
     run_cli.run)
+app.command("report", short_help="The campaign table of `hprl run --out` folders, "
+            "combined.")(run_cli.report)
 app.command("town-stats", short_help="The town's traffic alone: step cost, crashes, stuck "
             "cars.")(agents_cli.town_stats)
 

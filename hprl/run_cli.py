@@ -147,11 +147,7 @@ def campaign_rows(names: list[str], seeds: int, first_seed: int, backend: Backen
     results = _run_with_progress(setup, todo, backend, record=out is not None, film=film)
     rows = campaign.summarise(results)
     label = "unproved" if allow_unproved else "proved"
-    if as_json:
-        typer.echo(json.dumps([{**r.as_dict(), "shield": label} for r in rows], indent=1))
-    else:
-        for line in campaign.render(rows, label):
-            typer.echo(line)
+    _print_rows(rows, label, as_json)
     if out is not None:
         try:
             written = campaign.write_outputs(out, spec, results, rows, label)
@@ -164,6 +160,49 @@ def campaign_rows(names: list[str], seeds: int, first_seed: int, backend: Backen
                    f"GIF{'s' * (gifs != 1)} under {out}/gifs/ and {out}/campaign.png",
                    err=as_json)
     return rows
+
+
+def _print_rows(rows: Sequence[Row], label: str, as_json: bool) -> None:
+    """The campaign's table (one per scenario) or its JSON list, the shield labelled."""
+    from hprl.agents import campaign
+
+    if as_json:
+        typer.echo(json.dumps([{**r.as_dict(), "shield": label} for r in rows], indent=1))
+    else:
+        for line in campaign.render(rows, label):
+            typer.echo(line)
+
+
+def report(
+    runs: Annotated[list[Path], typer.Argument(
+        help="Folders `hprl run --out` wrote, over different seeds", metavar="DIR...")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON list of rows")] =
+        False,
+) -> None:
+    """Print the campaign table of `hprl run --out` folders as of one run: a campaign split
+    over sessions or machines (--first-seed apart), combined. The folders must come from
+    the same code, spec and --vehicles; the same episode in two of them is refused, and
+    the shield is labelled proved only if every folder's was."""
+    from hprl.agents import campaign
+
+    rows: list[Row] = []
+    labels: set[str] = set()
+    seen: dict[Job, Path] = {}
+    for folder in runs:
+        try:
+            found, label, done = campaign.read_outputs(folder)
+        except ValueError as err:
+            raise _fail(str(err)) from None
+        for job in done:
+            if job in seen:
+                setting = "shielded" if job.shielded else "unshielded"
+                raise _fail(f"{seen[job]} and {folder} both ran {job.scenario} {job.algo} "
+                            f"{setting} seed {job.seed}")
+            seen[job] = folder
+        rows += found
+        labels.add(label)
+    _print_rows(campaign.combine(rows), "proved" if labels == {"proved"} else "unproved",
+                as_json)
 
 
 def _run_with_progress(setup: Setup, todo: list[Job], backend: Backend, record: bool,
