@@ -61,8 +61,8 @@ def run(
         "--allow-unproved", help="Run the core and shield text without a passing "
                                  "certificate (labelled unproved)")] = False,
     vehicles: Annotated[int | None, typer.Option(
-        min=0, help="Traffic cars in the scenarios that have traffic (the route task: "
-                    "40)")] = None,
+        min=0, help="Traffic cars in the scenarios that have traffic (default: each "
+                    "one's own, which --list shows)")] = None,
     list_: Annotated[bool, typer.Option("--list", help="List the scenarios and exit")] =
         False,
 ) -> None:
@@ -74,7 +74,8 @@ def run(
 
     if list_:
         for scn in catalogue.SCENARIOS.values():
-            typer.echo(f"{scn.name:<22} {scn.description}")
+            traffic = f" ({scn.vehicles} traffic cars)" if scn.vehicles else ""
+            typer.echo(f"{scn.name:<22} {scn.description}{traffic}")
         return
     try:
         names = catalogue.names(scenarios or [])

@@ -210,6 +210,16 @@ def test_hprl_run_refuses_what_it_cannot_run(tmp_path: Path) -> None:
     assert list((tmp_path / "off" / "gifs" / "lead_braking").iterdir())  # filmed unshielded
 
 
+def test_hprl_run_lists_each_scenario_with_its_traffic() -> None:
+    """`--list` is where a user finds what `--vehicles` overrides: one line per scenario,
+    the traffic count on the lines of scenarios that have traffic."""
+    out = subprocess.run([HPRL, "run", "--list"], capture_output=True, text=True, timeout=120,
+                         check=True, cwd=ROOT).stdout.splitlines()
+    assert [line.split()[0] for line in out] == list(SCENARIOS)
+    for line, scn in zip(out, SCENARIOS.values(), strict=True):
+        assert line.endswith(f"({scn.vehicles} traffic cars)") == (scn.vehicles > 0), line
+
+
 def test_the_docs_example_runs() -> None:
     """docs/program.md's Python example, with the unproved text (the test tree has no
     certificates; `hprl run`'s refusal of that is tested above)."""
