@@ -318,21 +318,29 @@ def read_outputs(out: Path) -> tuple[list[Row], str, list[Job]]:
     """What `write_outputs` wrote to `out`: its rows, the shield's label (proved or
     unproved) and the jobs of its episodes (ValueError naming the file that is missing
     or is not a campaign's)."""
+    from pydantic import TypeAdapter, ValidationError
+
     results, episodes = out / "results.json", out / "episodes.csv"
     try:
-        found = json.loads(results.read_text(encoding="utf-8"))
-        labels = {entry.pop("shield") for entry in found}
-        rows = [Row(**entry) for entry in found]
+        text = results.read_text(encoding="utf-8")
         with episodes.open(newline="", encoding="utf-8") as stream:
             done = [Job(e["scenario"], e["algo"], e["shielded"] == "True", int(e["seed"]))
                     for e in csv.DictReader(stream)]
     except OSError as err:
         raise ValueError(f"cannot read {err.filename}: {err.strerror}") from None
-    except (ValueError, TypeError, KeyError, AttributeError) as err:
-        raise ValueError(f"{out}: not the output of `hprl run --out` ({err})") from None
-    if len(labels) != 1:
+    except (ValueError, KeyError) as err:
+        raise ValueError(f"{episodes}: not the output of `hprl run --out` ({err})") from None
+    try:
+        rows = TypeAdapter(list[Row]).validate_json(text, strict=True)
+    except ValidationError as err:
+        first = err.errors()[0]
+        where = ".".join(map(str, first["loc"]))
+        raise ValueError(f"{results}: not the output of `hprl run --out` "
+                         f"({f'row {where}: ' if where else ''}{first['msg']})") from None
+    labels = {entry.get("shield") for entry in json.loads(text)}
+    if labels not in ({"proved"}, {"unproved"}):
         raise ValueError(f"{results}: not the output of `hprl run --out` (shield labels "
-                         f"{sorted(labels)})")
+                         f"{sorted(map(str, labels))})")
     return rows, labels.pop(), done
 
 

@@ -66,14 +66,22 @@ def test_hprl_report_refuses_what_it_cannot_combine(
     spec = load_spec(SPEC_PATH)
     run = tmp_path / "run"
     campaign.write_outputs(run, spec, episodes, campaign.summarise(episodes), "proved")
-    broken = tmp_path / "broken"
-    broken.mkdir()
-    (broken / "results.json").write_text('[{"scenario": "lead_braking"}]')
-    (broken / "episodes.csv").write_text("scenario,algo,shielded,seed\n")
+    row = json.loads((run / "results.json").read_text())[0]
+    broken: dict[str, Path] = {}
+    for name, rows in (("missing", '[{"scenario": "lead_braking"}]'),
+                       ("mistyped", json.dumps([{**row, "episodes": "ten"}])),
+                       ("unlabelled", json.dumps([{**row, "shield": None}]))):
+        broken[name] = tmp_path / name
+        broken[name].mkdir()
+        (broken[name] / "results.json").write_text(rows)
+        (broken[name] / "episodes.csv").write_text("scenario,algo,shielded,seed\n")
     for args, message in (
             ([run, run], f"{run} and {run} both ran lead_braking ddpg shielded seed 40000"),
             ([run, tmp_path / "none"], f"cannot read {tmp_path / 'none' / 'results.json'}"),
-            ([broken], f"{broken}: not the output of `hprl run --out`")):
+            ([broken["missing"]], "results.json: not the output of `hprl run --out` (row "
+                                  "0.algo: Field required)"),
+            ([broken["mistyped"]], "(row 0.episodes: Input should be a valid integer)"),
+            ([broken["unlabelled"]], "(shield labels ['None'])")):
         out = subprocess.run([HPRL, "report", *map(str, args)], capture_output=True,
                              text=True, timeout=300, check=False)
         assert out.returncode == 2 and out.stdout == "", (args, out.stderr)
