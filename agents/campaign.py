@@ -196,16 +196,16 @@ def combine(rows: Iterable[Row]) -> list[Row]:
         episodes = sum(r.episodes for r in group)
         goals = [round(r.success_rate * r.episodes) for r in group]
         walls = [r.ms_per_step * r.steps / 1000 for r in group]
-        steps, wall = sum(r.steps for r in group), sum(walls)
+        steps, wall, reached = sum(r.steps for r in group), sum(walls), sum(goals)
         combined.append(Row(
-            name, algo, shielded, episodes, sum(goals) / episodes,
+            name, algo, shielded, episodes, reached / episodes,
             sum(r.collisions for r in group), sum(r.off_road for r in group),
             sum(r.red_light_crossings for r in group),
             dict(sorted(sum((Counter(r.interventions) for r in group), Counter()).items())),
             dict(sorted(sum((Counter(r.violations) for r in group), Counter()).items())),
             sum(r.mean_speed * r.episodes for r in group) / episodes,
             sum(r.time_to_goal * n for r, n in zip(group, goals, strict=True)
-                if r.time_to_goal is not None) / sum(goals) if sum(goals) else None,
+                if r.time_to_goal is not None) / reached if reached else None,
             steps, 1000 * wall / max(steps, 1),
             sum(r.shield_share * w for r, w in zip(group, walls, strict=True)) / wall
             if wall else 0.0))
@@ -341,6 +341,9 @@ def read_outputs(out: Path) -> tuple[list[Row], str, list[Job]]:
     if labels not in ({"proved"}, {"unproved"}):
         raise ValueError(f"{results}: not the output of `hprl run --out` (shield labels "
                          f"{sorted(map(str, labels))})")
+    if sum(r.episodes for r in rows) != len(done):
+        raise ValueError(f"{out}: not the output of `hprl run --out` ({len(done)} episodes "
+                         f"in episodes.csv, {sum(r.episodes for r in rows)} in results.json)")
     return rows, labels.pop(), done
 
 

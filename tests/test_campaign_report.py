@@ -70,7 +70,8 @@ def test_hprl_report_refuses_what_it_cannot_combine(
     broken: dict[str, Path] = {}
     for name, rows in (("missing", '[{"scenario": "lead_braking"}]'),
                        ("mistyped", json.dumps([{**row, "episodes": "ten"}])),
-                       ("unlabelled", json.dumps([{**row, "shield": None}]))):
+                       ("unlabelled", json.dumps([{**row, "shield": None}])),
+                       ("uncounted", json.dumps([row]))):
         broken[name] = tmp_path / name
         broken[name].mkdir()
         (broken[name] / "results.json").write_text(rows)
@@ -81,7 +82,8 @@ def test_hprl_report_refuses_what_it_cannot_combine(
             ([broken["missing"]], "results.json: not the output of `hprl run --out` (row "
                                   "0.algo: Field required)"),
             ([broken["mistyped"]], "(row 0.episodes: Input should be a valid integer)"),
-            ([broken["unlabelled"]], "(shield labels ['None'])")):
+            ([broken["unlabelled"]], "(shield labels ['None'])"),
+            ([broken["uncounted"]], "(0 episodes in episodes.csv, 3 in results.json)")):
         out = subprocess.run([HPRL, "report", *map(str, args)], capture_output=True,
                              text=True, timeout=300, check=False)
         assert out.returncode == 2 and out.stdout == "", (args, out.stderr)
