@@ -341,9 +341,10 @@ def read_outputs(out: Path) -> tuple[list[Row], str, list[Job]]:
     if labels not in ({"proved"}, {"unproved"}):
         raise ValueError(f"{results}: not the output of `hprl run --out` (shield labels "
                          f"{sorted(map(str, labels))})")
-    if sum(r.episodes for r in rows) != len(done):
+    counted = sum(r.episodes for r in rows)
+    if counted != len(done):
         raise ValueError(f"{out}: not the output of `hprl run --out` ({len(done)} episodes "
-                         f"in episodes.csv, {sum(r.episodes for r in rows)} in results.json)")
+                         f"in episodes.csv, {counted} in results.json)")
     return rows, labels.pop(), done
 
 
