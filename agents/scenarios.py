@@ -19,18 +19,19 @@ import numpy as np
 
 from hprl.agents.town.events import Event, parse_events
 from hprl.agents.town.signals import PERMISSIVE, PROTECTED
+from hprl.agents.town.world import town_model
 
-#: The route task's default traffic (the paper's route tasks spawn 120 vehicles)
-ROUTE_VEHICLES = 40
-#: Boundary points a route task draws its (start, goal) from
-BOUNDARY = ("S.s", "S.w", "S.n", "U.s", "U.n", "U.e")
+#: The route task's default traffic (paper: its route tasks spawn 120 vehicles); on the
+#: town's ~5,280 m of lane outside the junction boxes, one car per 44 m
+ROUTE_VEHICLES = 120
 
 
 @dataclass(frozen=True)
 class Scenario:
     name: str
     description: str  # Table 2's situation
-    #: (start, goal) boundary points; None: drawn per episode from BOUNDARY (route task)
+    #: (start, goal) named points; None: drawn per episode from the town's boundary
+    #: points (`Town.boundary`: the route task)
     route: tuple[str, str] | None
     properties: tuple[str, ...]  # the spec's properties it exercises
     vehicles: int = 0
@@ -48,7 +49,8 @@ class Scenario:
     def draw(self, rng: np.random.Generator) -> tuple[tuple[str, str], list[Event]]:
         """The episode's (start, goal) and its events, ranges drawn."""
         if self.route is None:
-            start, goal = (str(x) for x in rng.choice(BOUNDARY, 2, replace=False))
+            start, goal = (str(x) for x in rng.choice(town_model().town.boundary, 2,
+                                                      replace=False))
         else:
             start, goal = self.route
         events = [{k: _draw(v, rng) for k, v in e.items()} for e in self.events]

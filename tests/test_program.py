@@ -26,9 +26,8 @@ from hprl.agents.program.core import ProgramError, load_core
 from hprl.agents.program.driver import MAX_TIME, QUEUE_CYCLES, time_limit
 from hprl.agents.program.mission import JUNCTION_OPTIONS, plan
 from hprl.agents.rewards import spec_const
-from hprl.agents.scenarios import BOUNDARY, SCENARIOS
+from hprl.agents.scenarios import SCENARIOS
 from hprl.agents.town.options import FOLLOWERS
-from hprl.agents.town.routes import RouteError
 from hprl.agents.town.world import TownRoad
 from hprl.ltl import load_spec
 from hprl.monitors.trace import check_trace
@@ -47,17 +46,15 @@ CALM = {"light": "green", "speed": 8.0, "dist_lead": 200.0, "lat_gap": 200.0,
 def test_missions_follow_the_options_handover_graph() -> None:
     road = TownRoad()
     missions = 0
-    for start, goal in itertools.permutations(BOUNDARY, 2):
-        try:
-            mission = plan(road.planner, start, goal)
-        except RouteError:
-            continue  # no U-turns on the map
+    points = road.town.entries
+    for start, goal in itertools.permutations(points, 2):
+        mission = plan(road.planner, start, goal)  # every point reaches every other one
         missions += 1
         assert mission.tasks[0] == mission.tasks[-1] == "drive_straight"
         assert all(b in FOLLOWERS[a] for a, b in itertools.pairwise(mission.tasks))
         junctions = sum(lane in road.town.by_connector for lane in mission.route)
         assert sum(t in JUNCTION_OPTIONS for t in mission.tasks) == junctions
-    assert missions == len(BOUNDARY) * (len(BOUNDARY) - 1)
+    assert missions == len(points) * (len(points) - 1)
     via = plan(road.planner, "S.w", "U.e", via=("L.a", "L.b", 1))
     assert "change_right_lane" in via.tasks and ("L.a", "L.b", 1) in via.route
 

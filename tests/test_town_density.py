@@ -62,7 +62,7 @@ def test_the_leader_search_agrees_with_highway_envs_on_every_lane() -> None:
 def test_the_spawner_places_and_keeps_the_density() -> None:
     road = TownRoad(np_random=np.random.default_rng(3))
     spawner = Spawner(road, 120)
-    assert spawner.populate() >= 115  # ~1,990 m of lane: one car per 16.6 m
+    assert spawner.populate() >= 115  # ~5,280 m of lane: one car per 44 m
     road.spawner = spawner
     before = {id(v) for v in road.vehicles}
     counts = []

@@ -56,6 +56,23 @@ def test_routes_join_every_entry_to_every_other_exit_continuously() -> None:
                                           - lane_b.position(0, 0)) < 0.1
 
 
+def test_traffic_enters_and_leaves_at_the_ten_points_on_the_maps_edge() -> None:
+    """The boundary points' entry lanes have no lane before them and their exits none
+    after; the middle row's other points lie on the roads to the outer rows."""
+    graph = lane_graph(TOWN.network)
+    follows = {lane: {edge.to for edge in edges if not edge.lane_change}
+               for lane, edges in graph.items()}
+    before = set().union(*follows.values())
+    assert len(TOWN.junctions) == 6 and len(TOWN.boundary) == 10
+    for point in TOWN.entries:
+        edge = TOWN.entries[point] not in before and not follows[TOWN.exits[point]]
+        assert edge == (point in TOWN.boundary), point
+    assert set(TOWN.entries) - set(TOWN.boundary) == {"S.s", "S.n", "U.s", "U.n"}
+    corner = PLANNER.between("NW.n", "SE.s")  # from corner to corner: four junctions
+    assert len({TOWN.by_connector[lane][0].name for lane in corner
+                if lane in TOWN.by_connector}) == 4
+
+
 def test_one_way_segment_has_lane_changes_and_two_way_segment_runs_both_ways() -> None:
     graph = lane_graph(TOWN.network)
     changes = {(a, e.to) for a, edges in graph.items() for e in edges if e.lane_change}
@@ -98,7 +115,7 @@ def test_planner_changes_lane_only_when_the_goal_needs_it() -> None:
 
     assert changes(PLANNER.between("S.w", "U.e")) == 0
     assert changes(PLANNER.route(TOWN.entries["S.w"], ("L.a", "L.b", 1))) == 1
-    with pytest.raises(RouteError, match="no boundary point 'X'"):
+    with pytest.raises(RouteError, match="no point 'X' on the town"):
         PLANNER.between("X", "U.e")
     with pytest.raises(RouteError, match="no route"):
         PLANNER.route(TOWN.exits["U.e"], TOWN.entries["U.e"])  # no U-turns

@@ -1,15 +1,15 @@
 """Traffic density: N rule-abiding cars on random routes, kept at N by respawning at the
-entries.
+map's edge.
 
 `Spawner(road, count)` places `count` `GiveWayTraffic` cars (they stop at red and give
-way at junctions) on random (entry, exit) routes, spread over the town's lanes outside
-the junction boxes, each at a speed from which IDM can stop behind the car ahead and, on
-an approach, at its stop line. A car that reaches its exit leaves the map
-(`TownRoad.step`); `refill()` then starts a new one at the start of a random entry lane
-as soon as that lane's start is clear. The routes use 1,840 m of lane outside the
-junction boxes: at 120 cars that is one car per 15.3 m, 65% of the jam density of
-highway-env's IDM (cars stop 10 m apart, centre to centre); at most 153 cars fit
-CLEARANCE apart, and `populate` places no more.
+way at junctions) on random routes between the town's boundary points (`Town.boundary`),
+spread over the lanes those routes use outside the junction boxes, each at a speed from
+which IDM can stop behind the car ahead and, on an approach, at its stop line. A car that
+reaches its exit leaves the map (`TownRoad.step`); `refill()` then starts a new one at the
+start of a random boundary entry lane as soon as that lane's start is clear. The routes
+use 5,280 m of lane outside the junction boxes: at 120 cars that is one car per 44 m, a
+quarter of the jam density of highway-env's IDM (cars stop 10 m apart, centre to
+centre); at most 440 cars fit CLEARANCE apart, and `populate` places no more.
 """
 
 from __future__ import annotations
@@ -56,9 +56,9 @@ class Spawner:
         self.road, self.count = road, count
         self.around = list(around)
         town = road.town
-        self.routes = [road.planner.between(entry, exit_) for entry in sorted(town.entries)
-                       for exit_ in sorted(town.exits) if exit_ != entry]
-        self.entries = [town.entries[name] for name in sorted(town.entries)]
+        self.routes = [road.planner.between(entry, exit_) for entry in town.boundary
+                       for exit_ in town.boundary if exit_ != entry]
+        self.entries = [town.entries[name] for name in town.boundary]
         #: lanes a car may be placed on (outside the junction boxes), and the routes
         #: through each
         self.through: dict[LaneIndex, list[Route]] = {}

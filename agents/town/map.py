@@ -1,17 +1,27 @@
 """The town map: one highway-env `RoadNetwork` holding every manoeuvre's road.
 
-Layout (x east, y south, right-hand traffic, 4 m lanes; node names are unique per place):
+Layout (x east, y south, right-hand traffic, 4 m lanes; node names are unique per place),
+six four-way junctions on a 242 m grid, three rows of two:
 
-    S.n              U.n
-     |                |
-S.w -S- link -------- U - two-way segment - U.e
-     |                |
-    S.s              U.s
+     NW.n             NE.n
+      |                |
+NW.w -NW--------------NE- NE.e
+      |                |
+     S.n              U.n
+      |                |
+ S.w -S- link -------- U - two-way segment - U.e
+      |                |
+     S.s              U.s
+      |                |
+SW.w -SW--------------SE- SE.e
+      |                |
+     SW.s             SE.s
 
-- `S`, at the origin: a signalised four-way intersection; `U`, 242 m east: an unsignalised
-  one. Both use highway-env's intersection geometry (right-turn radius 9 m, left 13 m,
+- `S`, at the origin: a signalised junction; `U`, 242 m east: an unsignalised one. Every
+  junction uses highway-env's intersection geometry (right-turn radius 9 m, left 13 m,
   stop lines 11 m from the centre): one approach lane per arm, and from each approach one
-  connector lane to each other arm (left, straight, right).
+  connector lane to each other arm (left, straight, right). The outer row's junctions
+  alternate with the middle row's: `NE` and `SE` are signalised, `NW` and `SW` not.
 - The link S→U is a one-way two-lane carriageway (`L.a`→`L.b`, 120 m) for lane changes; its
   right lane then tapers into the left one over 30 m before U's approach. U→S is one lane.
 - U's east arm is a 200 m two-way segment, one lane each way with a broken centre line,
@@ -19,12 +29,18 @@ S.w -S- link -------- U - two-way segment - U.e
   lane, laid over the oncoming lane in the eastbound direction (no markings of its own).
   It is the target of the lane change into the oncoming lane and back; routes take it
   only around something that blocks the ego (it costs two lane changes), never traffic.
-- The other five arms end at the map boundary: the entry and exit points.
+- Every other road between two junctions is one lane each way.
+
+Named points are where a route may start and end: an entry lane and an exit lane of one
+junction arm, named `<junction>.<arm>`. The ten on the map's edge (`Town.boundary`: the
+outer row's outer arms, `S.w` and `U.e`) are where traffic enters and leaves; `S.s`, `S.n`,
+`U.s` and `U.n` lie between two rows, their lanes the first 100 m of the road out of the
+middle row (exit) and the last 50 m before its approach (entry).
 
 Each junction arm has a 50 m approach lane ending at the stop line (the only lane a light
 governs) and an exit lane starting at the junction box. The parts (`junction`,
-`boundary_arm`, `straight`) take what follows them as arguments, so other layouts are built
-from the same parts (`benchmarks/town_capacity.py`'s grid).
+`boundary_arm`, `link`, `straight`) take what follows them as arguments, so other layouts
+are built from the same parts (`benchmarks/town_capacity.py`'s grid).
 """
 
 from __future__ import annotations
@@ -115,9 +131,12 @@ class Town:
 
     network: RoadNetwork
     junctions: dict[str, Junction]
-    #: boundary point -> the lane a route starts on / ends on there
+    #: named point -> the lane a route starts on / ends on there
     entries: dict[str, LaneIndex]
     exits: dict[str, LaneIndex]
+    #: the points on the map's edge (sorted): no lane leads into their entry lane, none
+    #: follows their exit lane; traffic enters and leaves there
+    boundary: tuple[str, ...] = field(init=False)
     by_connector: dict[LaneIndex, tuple[Junction, Movement]] = field(init=False)
     by_approach: dict[LaneIndex, Junction] = field(init=False)
     #: lane -> where it merges with another lane of its segment (both end at one point:
@@ -133,6 +152,10 @@ class Town:
         self.by_connector = {m.connector: (j, m) for j in self.junctions.values()
                              for m in j.movements}
         self.by_approach = {m.approach: j for j in self.junctions.values() for m in j.movements}
+        ends = {b for tos in self.network.graph.values() for b in tos}
+        self.boundary = tuple(sorted(
+            point for point, entry in self.entries.items()
+            if entry[0] not in ends and self.exits[point][1] not in self.network.graph))
         self.merges = {}
         for a, ends in self.network.graph.items():
             for b, lanes in ends.items():
@@ -225,26 +248,63 @@ def boundary_arm(net: RoadNetwork, name: str, centre: np.ndarray, k: int, exit_l
     return entry, exit_
 
 
-#: What each junction exit leads to: the boundary, the link, or the two-way segment.
-_EXIT_END = {"S": {"s": "S.s.sink", "w": "S.w.sink", "n": "S.n.sink", "e": "L.a"},
-             "U": {"s": "U.s.sink", "n": "U.n.sink", "w": "S.e.app", "e": "U.e.sink"}}
+def link(net: RoadNetwork, name: str, centre: np.ndarray, k: int, other: str,
+         other_centre: np.ndarray, other_k: int) -> LaneIndex:
+    """The exit lane of arm k of junction `name` that runs to the start of arm `other_k`'s
+    approach of the junction `other` facing it (`junction`'s exit_end for that arm is
+    `other.<arm>.app`)."""
+    start, _ = exit_start(centre, k)
+    return straight(net, f"{name}.{ARMS[k]}.exit", f"{other}.{ARMS[other_k]}.app", start,
+                    approach_start(other_centre, other_k), (_S, _C))
+
+
+#: arm -> (row step, column step, the arm of that neighbour that faces it); y grows
+#: southwards
+FACING = {"e": (0, 1, "w"), "w": (0, -1, "e"), "s": (1, 0, "n"), "n": (-1, 0, "s")}
+#: junction -> (row, column) on the SPACING grid; the middle row holds S and U
+GRID = {"S": (1, 0), "U": (1, 1), "NW": (0, 0), "NE": (0, 1), "SW": (2, 0), "SE": (2, 1)}
+#: the middle row's junctions, whose outer arms keep their 50 m feed and 100 m exit as
+#: named points, and whose arms are the ones trained and placed on
+MIDDLE = ("S", "U")
+
+
+def _facing(name: str, arm: str) -> tuple[str, str] | None:
+    """(the junction arm `arm` of `name` faces, its facing arm), None at the map's edge."""
+    dr, dc, back = FACING[arm]
+    r, c = GRID[name]
+    other = next((n for n, rc in GRID.items() if rc == (r + dr, c + dc)), None)
+    return None if other is None else (other, back)
+
+
+def _exit_end(name: str, arm: str) -> str:
+    """The node a junction's exit lane ends at: the link, the middle row's own exits and
+    feeds (the named points), or the facing junction's approach."""
+    special = {("S", "e"): "L.a", ("U", "w"): "S.e.app"}
+    facing = _facing(name, arm)
+    if (name, arm) in special:
+        return special[name, arm]
+    if facing is None or name in MIDDLE:
+        return f"{name}.{arm}.sink"
+    other, back = facing
+    return f"{other}.{back}.src" if other in MIDDLE else f"{other}.{back}.app"
 
 
 def build_town() -> Town:
-    """Build the town network (a few dozen lanes; cheap enough to build per env)."""
+    """Build the town network (a few hundred lanes; cheap enough to build per env)."""
     net = RoadNetwork()
-    s_centre, u_centre = np.array([0.0, 0.0]), np.array([SPACING, 0.0])
-    junctions = {"S": junction(net, "S", s_centre, True, _EXIT_END["S"]),
-                 "U": junction(net, "U", u_centre, False, _EXIT_END["U"])}
+    centres = {name: np.array([c * SPACING, (r - 1) * SPACING]) for name, (r, c) in
+               GRID.items()}
+    junctions = {name: junction(net, name, centres[name], sum(GRID[name]) % 2 == 1,
+                                {arm: _exit_end(name, arm) for arm in ARMS})
+                 for name in MIDDLE}
     entries, exits = {}, {}
-    boundary = {"S": ("s", "w", "n"), "U": ("s", "n", "e")}
-    for name, centre in (("S", s_centre), ("U", u_centre)):
+    for name in MIDDLE:
         for k, arm in enumerate(ARMS):
-            if arm in boundary[name]:
+            if _exit_end(name, arm) == f"{name}.{arm}.sink":
                 length = TWO_WAY if (name, arm) == ("U", "e") else EXIT
                 feed = length - APPROACH if (name, arm) == ("U", "e") else FEED
                 entries[f"{name}.{arm}"], exits[f"{name}.{arm}"] = boundary_arm(
-                    net, name, centre, k, length, feed)
+                    net, name, centres[name], k, length, feed)
     # The link. Eastbound: S's east exit, two lanes, taper, U's west approach.
     y0, y1 = WIDTH / 2, 1.5 * WIDTH
     x = OUTER
@@ -265,4 +325,36 @@ def build_town() -> Town:
     straight(net, east[0], east[1], lane.position(0.0, -WIDTH),
              lane.position(lane.length, -WIDTH), (_N, _N))
     passing = {(east[0], east[1], 1): east}
+    _outer_rows(net, centres, junctions, entries, exits)
     return Town(net, junctions, entries, exits, oncoming, passing)
+
+
+def _outer_rows(net: RoadNetwork, centres: Mapping[str, np.ndarray],
+                junctions: dict[str, Junction], entries: dict[str, LaneIndex],
+                exits: dict[str, LaneIndex]) -> None:
+    """The junctions north and south of the middle row, the roads between them and to the
+    middle row's named points, and their boundary arms (added to the tables given)."""
+    for name in GRID:
+        if name in MIDDLE:
+            continue
+        centre = centres[name]
+        junctions[name] = junction(net, name, centre, sum(GRID[name]) % 2 == 1,
+                                   {arm: _exit_end(name, arm) for arm in ARMS})
+        for k, arm in enumerate(ARMS):
+            facing = _facing(name, arm)
+            if facing is None:
+                entries[f"{name}.{arm}"], exits[f"{name}.{arm}"] = boundary_arm(
+                    net, name, centre, k, EXIT, FEED)
+                continue
+            other, back = facing
+            if other not in MIDDLE:
+                link(net, name, centre, k, other, centres[other], ARMS.index(back))
+                continue
+            # To the middle row's named point `other.back`, and on from its exit lane.
+            point = f"{other}.{back}"
+            start, _ = exit_start(centre, k)
+            straight(net, f"{name}.{arm}.exit", f"{point}.src", start,
+                     net.get_lane(entries[point]).position(0.0, 0.0), (_S, _C))
+            tail = net.get_lane(exits[point])
+            straight(net, f"{point}.sink", f"{name}.{arm}.app",
+                     tail.position(tail.length, 0.0), approach_start(centre, k), (_S, _C))

@@ -110,9 +110,9 @@ class Planner:
         return shortest_route(self.graph, start, goal)
 
     def between(self, entry: str, exit_: str) -> Route:
-        """Route from a boundary entry point to a boundary exit point, e.g. ("S.s", "U.e")."""
+        """Route from a named point's entry lane to another's exit lane, e.g. ("S.s", "U.e")."""
         for point, table in ((entry, self.town.entries), (exit_, self.town.exits)):
             if point not in table:
-                raise RouteError(f"no boundary point {point!r}; expected one of "
+                raise RouteError(f"no point {point!r} on the town; expected one of "
                                  f"{', '.join(sorted(table))}")
         return self.route(self.town.entries[entry], self.town.exits[exit_])

@@ -1,5 +1,6 @@
 """Draw the town map (docs/img/town.png): every lane of the network as highway-env has it,
-the stop lines, the boundary points (where routes enter and leave), and the two junctions.
+the stop lines, the named points (where routes start and end; blue on the map's edge, where
+traffic enters and leaves) and the six junctions.
 
 Run: .venv/bin/python docs/img/draw_town.py [OUT.png]
 """
@@ -32,7 +33,7 @@ def _edges(lane: AbstractLane, samples: int = 40) -> tuple[np.ndarray, np.ndarra
 
 def draw(out: Path) -> None:
     town = build_town()
-    fig, ax = plt.subplots(figsize=(14, 6.5))
+    fig, ax = plt.subplots(figsize=(10, 11.5))
     lanes = [(a, b, i, lane) for a, tos in town.network.graph.items()
              for b, ls in tos.items() for i, lane in enumerate(ls)]
     for *_, lane in lanes:  # the road surface first, then the markings on top
@@ -53,16 +54,17 @@ def draw(out: Path) -> None:
         kind = "signalised" if junction.signalised else "unsignalised"
         ax.annotate(f"{junction.name} ({kind})", junction.centre, xytext=(0, 34),
                     textcoords="offset points", ha="center", fontsize=11, weight="bold")
-    for name, entry in town.entries.items():  # one label per boundary point, outside it
+    for name, entry in town.entries.items():  # one label per named point, outside it
         start = town.lane(entry).position(0.0, 0.0)
         exit_lane = town.lane(town.exits[name])
         mid = (start + exit_lane.position(exit_lane.length, 0.0)) / 2
-        centre = np.array(town.junctions[name[0]].centre)
+        centre = np.array(town.junctions[name.split(".")[0]].centre)
         outward = (mid - centre) / np.linalg.norm(mid - centre)
-        ax.annotate(f"{name} in/out", mid + 9.0 * outward, fontsize=8, ha="center",
-                    va="center", bbox={"fc": "white", "ec": "#1f77b4", "lw": 0.5})
+        edge = "#1f77b4" if name in town.boundary else "#7f7f7f"
+        ax.annotate(name, mid + 9.0 * outward, fontsize=8, ha="center",
+                    va="center", bbox={"fc": "white", "ec": edge, "lw": 0.8})
     link, two_way = town.lane(("L.a", "L.b", 1)), town.lane(town.exits["U.e"])
-    ax.annotate("link: two lanes (lane changes), then a taper", link.position(60.0, 8.0),
+    ax.annotate("link: two lanes (lane changes), then a taper", link.position(60.0, 14.0),
                 ha="center", fontsize=9)
     ax.annotate("two-way segment (passing)", two_way.position(100.0, -9.0), ha="center",
                 fontsize=9)
@@ -70,7 +72,8 @@ def draw(out: Path) -> None:
     ax.invert_yaxis()  # highway-env's y points south
     ax.set_xlabel("x [m] (east)")
     ax.set_ylabel("y [m] (south)")
-    ax.set_title("The town: red stop lines are signalised, black ones give way")
+    ax.set_title("The town: red stop lines are signalised, black ones give way;\n"
+                 "blue points are on the map's edge, grey ones between two junctions")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
