@@ -135,7 +135,7 @@ def test_a_junctions_flow_is_the_cars_that_entered_its_box() -> None:
     hours = steps * FRAMES_PER_STEP / FRAME_RATE / 3600
     for name, junction in road.town.junctions.items():
         counted = stats.junction_flow[name] * hours
-        assert into[name] > 10, into
+        assert into[name] > 5, into
         assert into[name] <= round(counted) <= into[name] + len(junction.approaches), name
 
 

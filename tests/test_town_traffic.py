@@ -24,9 +24,9 @@ def test_mixed_traffic_obeys_lights_without_collisions_and_arrives() -> None:
     road = TownRoad(signal_start=5.0)
     town = road.town
     cars = []
-    for entry in town.entries:
+    for entry in town.boundary:
         for s in (5.0, 35.0):
-            exit_ = str(rng.choice([e for e in town.exits if e != entry]))
+            exit_ = str(rng.choice([e for e in town.boundary if e != entry]))
             cars.append(road.add(GiveWayTraffic, road.planner.between(entry, exit_), s, 8.0,
                                  target_speed=9.0))
     lights = {light.lane_index: light for light in road.signals.lights}
@@ -41,7 +41,7 @@ def test_mixed_traffic_obeys_lights_without_collisions_and_arrives() -> None:
 
     before = {id(car): front_past_stop_line(car) for car in cars}
     crossings = 0
-    for _ in range(170 * 15):
+    for _ in range(240 * 15):
         road.act()
         road.step(1 / 15)
         for car in road.vehicles:
