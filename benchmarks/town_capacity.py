@@ -1,17 +1,16 @@
-"""What a town of more junctions would carry: the shipped town against a grid of its
-junctions, the same traffic in the same run.
+"""What a larger town would carry: the town against a grid of its junctions, the same
+traffic in the same run.
 
-The route task's 120-car bar is not met on the shipped town: its two junctions saturate at
-about 40 cars (docs/performance.md, "What the town carries"). This script measures what a
-larger map of the same parts would carry before anyone redesigns the town around it: a
-ROWS x COLS grid of the town's four-way junctions (`map.junction`, highway-env's
-geometry), `map.SPACING` apart, one lane each way between neighbours, every outer arm a
-boundary arm as on the shipped town (`map.boundary_arm`: a 50 m feed, a 100 m exit), the
-junctions signalised in a checkerboard. Both maps run `stats.traffic_stats` (the
-rule-abiding `GiveWayTraffic` on random boundary-to-boundary routes, no ego) on the same
-seed; the table gives what each carries (cars an hour over all junctions' stop lines),
-the cars that stood still 20 s or more not behind a red, and the ratio of the flows. The
-grid is not the town: no option was trained or scenario placed on it.
+The town is six junctions, three rows of two (docs/agents.md). This script measures what
+a larger map of the same parts would carry: a ROWS x COLS grid of the town's four-way
+junctions (`map.junction`, highway-env's geometry), `map.SPACING` apart, one lane each
+way between neighbours (`map.link`), every outer arm a boundary arm as on the town
+(`map.boundary_arm`: a 50 m feed, a 100 m exit), the junctions signalised in a
+checkerboard. Both maps run `stats.traffic_stats` (the rule-abiding `GiveWayTraffic` on
+random boundary-to-boundary routes, no ego) on the same seed; the table gives what each
+carries (cars an hour over all junctions' stop lines), the cars that stood still 20 s or
+more not behind a red, and the ratio of the flows. The grid is not the town: no option
+was trained or scenario placed on it.
 
 Run: .venv/bin/python benchmarks/town_capacity.py [--vehicles 40 120] [--steps 1500]
      [--rows 2] [--cols 3] [--seed 0] [--json]
@@ -24,26 +23,21 @@ import json
 from dataclasses import dataclass
 
 import numpy as np
-from highway_env.road.lane import LineType
 from highway_env.road.road import RoadNetwork
 
 from hprl.agents.town.map import (
     ARMS,
     EXIT,
+    FACING,
     FEED,
     SPACING,
     Town,
-    approach_start,
     boundary_arm,
-    exit_start,
     junction,
-    straight,
+    link,
 )
 from hprl.agents.town.stats import TrafficStats, traffic_stats
 from hprl.agents.town.world import TownModel, town_model
-
-#: arm -> (row step, column step, the neighbour's arm that faces it); y grows southwards
-FACING = {"e": (0, 1, "w"), "w": (0, -1, "e"), "s": (1, 0, "n"), "n": (-1, 0, "s")}
 
 
 def grid_town(rows: int, cols: int) -> Town:
@@ -63,22 +57,19 @@ def grid_town(rows: int, cols: int) -> Town:
     for rc, name in names.items():
         ends = {}
         for arm in ARMS:
-            link = facing(rc, arm)
-            ends[arm] = f"{name}.{arm}.sink" if link is None else f"{names[link[0]]}.{link[1]}.app"
+            to = facing(rc, arm)
+            ends[arm] = f"{name}.{arm}.sink" if to is None else f"{names[to[0]]}.{to[1]}.app"
         junctions[name] = junction(net, name, centres[rc], sum(rc) % 2 == 0, ends)
     entries, exits = {}, {}
     for rc, name in names.items():
         for k, arm in enumerate(ARMS):
-            link = facing(rc, arm)
-            if link is None:
+            to = facing(rc, arm)
+            if to is None:
                 entries[f"{name}.{arm}"], exits[f"{name}.{arm}"] = boundary_arm(
                     net, name, centres[rc], k, EXIT, FEED)
             else:  # this arm's exit lane runs to the neighbour's approach
-                other, back = link
-                start, _ = exit_start(centres[rc], k)
-                straight(net, f"{name}.{arm}.exit", f"{names[other]}.{back}.app", start,
-                         approach_start(centres[other], ARMS.index(back)),
-                         (LineType.STRIPED, LineType.CONTINUOUS))
+                other, back = to
+                link(net, name, centres[rc], k, names[other], centres[other], ARMS.index(back))
     return Town(net, junctions, entries, exits)
 
 
