@@ -44,8 +44,8 @@ from hprl.shield import Shield
 
 Policy = Callable[[TownOptionEnv, np.ndarray], np.ndarray]
 #: s a mission may take before it counts as not completed, besides queues at lights
-#: (ours: the longest route's driving time, about 60 s, plus two full reds and a held
-#: lane change)
+#: (ours: the longest route's driving time at its lanes' limits, 65 s for the 939 m from
+#: NW.n to SE.s, plus two full reds and a held lane change)
 MAX_TIME = 240.0
 #: cycles of its light a queue on a signalised approach of the route adds to MAX_TIME
 #: (ours: at 40 cars the queue on S's east approach, green 15 s of its 84 s cycle, held
