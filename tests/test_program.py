@@ -60,15 +60,16 @@ def test_missions_follow_the_options_handover_graph() -> None:
 
 
 def test_a_routes_time_limit_covers_the_queues_at_its_lights() -> None:
-    """A fixed 240 s ended routes that moved with the queue on S's east approach (seed
-    40018 reaches its goal at 327 s); a route without lights keeps MAX_TIME."""
-    env, _, through_s = campaign.start(SCENARIOS["route"], 40018)
+    """A fixed MAX_TIME ends routes that are moving with a queue at a light (one through
+    S's east approach reached its goal at 327 s); a route without lights keeps MAX_TIME."""
+    road = TownRoad()
+    through_s = plan(road.planner, "U.e", "S.w")
     cycles = [light.phase.cycle for lane in through_s.route
-              if (light := env.road.signals.light_for(lane)) is not None]
-    assert len(cycles) == 1 and time_limit(env.road, through_s.route) > 327.0
-    assert time_limit(env.road, through_s.route) == MAX_TIME + QUEUE_CYCLES * cycles[0]
-    u_only = plan(env.road.planner, "U.e", "U.n")
-    assert time_limit(env.road, u_only.route) == MAX_TIME
+              if (light := road.signals.light_for(lane)) is not None]
+    assert len(cycles) == 1 and time_limit(road, through_s.route) > 327.0
+    assert time_limit(road, through_s.route) == MAX_TIME + QUEUE_CYCLES * cycles[0]
+    u_only = plan(road.planner, "U.e", "U.n")
+    assert time_limit(road, u_only.route) == MAX_TIME
 
 
 @pytest.fixture(scope="module")

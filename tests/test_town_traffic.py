@@ -255,7 +255,7 @@ def test_in_the_taper_a_stream_lets_in_the_car_that_came_first() -> None:
 def test_every_car_an_option_env_places_gives_way() -> None:
     """The leads and target-lane cars the option envs place are rule-abiding traffic like
     the density's: a lead that ignored priority at U drove into a car crossing in front
-    of it, and the wreck held the junction for good (route seed 40030)."""
+    of it, and the wreck held the junction for good."""
     from hprl.agents.town.learning import TOWN_OPTIONS
     from hprl.agents.town.traffic import TownRedLightRunner
     placed = 0
@@ -274,10 +274,10 @@ def test_every_car_an_option_env_places_gives_way() -> None:
 @pytest.mark.parametrize("seed", [40006, 40030])
 def test_a_route_starts_without_a_traffic_crash(seed: int) -> None:
     """Route starts through the campaign's, the ego held where it starts: the lead that
-    drive_straight placed must wait at U for a car from the west that arrived first (seed
-    40030: it went, and the two stood wrecked in the box), and the traffic must not be
-    spawned at rest just ahead of it (seed 40006: it ran into such a car at 12 m/s, and
-    the wreck held U's north approach)."""
+    drive_straight placed must wait at its junction for a car that arrived first (one that
+    went stood wrecked with it in the box), and the traffic must not be spawned at rest
+    just ahead of it (a lead ran into such a car at 12 m/s, and the wreck held the
+    approach)."""
     from hprl.agents.campaign import start
     from hprl.agents.control import EMERGENCY_STOP
     from hprl.agents.scenarios import scenario
