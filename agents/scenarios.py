@@ -21,9 +21,10 @@ from hprl.agents.town.events import Event, parse_events
 from hprl.agents.town.signals import PERMISSIVE, PROTECTED
 from hprl.agents.town.world import town_model
 
-#: The route task's default traffic (paper: its route tasks spawn 120 vehicles); on the
-#: town's ~5,280 m of lane outside the junction boxes, one car per 44 m
-ROUTE_VEHICLES = 120
+#: The route task's default traffic (ours: one car per 132 m of the town's 5,280 m of
+#: lane outside the junction boxes, so that `hprl run`'s defaults take minutes on 2
+#: cores; the paper's route tasks spawn 120 vehicles, `--vehicles 120`: one per 44 m)
+ROUTE_VEHICLES = 40
 
 
 @dataclass(frozen=True)
