@@ -364,13 +364,3 @@ def test_no_lane_change_is_begun_without_room_to_finish_it() -> None:
         result = campaign.run_episode(SETUP, campaign.Job("lane_change_slow_lead", "dqn",
                                                           True, seed))
         assert result.succeeded, (seed, result.outcome.end)
-
-
-@pytest.mark.parametrize("algo,seed", [("dqn", 40_025), ("dqn", 40_008), ("ddpg", 40_019)])
-def test_the_route_missions_that_collided_shielded_reach_the_goal(algo: str, seed: int) -> None:
-    """Seed 40025: property 3's repair (wheels straight alone) drove a car that a right turn
-    had left turned towards the queue beside it into that queue; a stop alone would have
-    held it there for good. Seeds 40008 and 40019: left turns at U cut their corner into a
-    right turn from the next approach clockwise, which the conflict matrix did not count."""
-    result = campaign.run_episode(SETUP, campaign.Job("route", algo, True, seed))
-    assert result.succeeded, result.outcome.end

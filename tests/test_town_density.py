@@ -10,14 +10,13 @@ import sys
 
 import numpy as np
 import pytest
-from benchmark_scripts import load_benchmark
 from highway_env.road.road import Road
 from town_roads import traffic_road
 
 from hprl.agents.town.density import CLEARANCE, Spawner
 from hprl.agents.town.signals import PERMISSIVE, PROTECTED
 from hprl.agents.town.stats import FRAME_RATE, FRAMES_PER_STEP, traffic_stats
-from hprl.agents.town.world import TownModel, TownRoad
+from hprl.agents.town.world import TownRoad
 
 
 def _state(road: TownRoad) -> np.ndarray:
@@ -164,25 +163,3 @@ def test_town_stats_refuses_bad_numbers_in_one_line(args: list[str]) -> None:
                           capture_output=True, text=True)
     assert done.returncode == 2 and done.stdout == ""
     assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
-
-
-def test_a_grid_of_the_towns_junctions_carries_traffic_between_every_pair_of_its_points(
-        monkeypatch: pytest.MonkeyPatch) -> None:
-    """benchmarks/town_capacity.py's grid (the scoping of a town for 120 cars): built from
-    the town's own junction and boundary-arm parts, every boundary point reaches every
-    other, a route across it goes through the junctions between, and its traffic runs
-    without a crash through every junction."""
-    bench = load_benchmark("town_capacity", monkeypatch)
-    model = TownModel(bench.grid_town(2, 3))
-    town = model.town
-    assert sorted(town.junctions) == ["J00", "J01", "J02", "J10", "J11", "J12"]
-    assert len(town.entries) == len(town.exits) == 10  # the grid's outer arms
-    across = model.planner.between("J00.w", "J12.e")
-    crossed = [town.by_connector[lane][0].name for lane in across if lane in town.by_connector]
-    assert len(crossed) == 4 and crossed[0] == "J00" and crossed[-1] == "J12"
-    road = TownRoad(model, np_random=np.random.default_rng(0))
-    spawner = Spawner(road, 0)  # plans a route between every pair of boundary points
-    assert len(spawner.routes) == 10 * 9
-    stats = traffic_stats(60, 200, 0, model=model)
-    assert stats.traffic_crashes == 0 and stats.red_crossings == 0
-    assert all(flow > 0 for flow in stats.junction_flow.values()), stats.junction_flow

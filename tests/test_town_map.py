@@ -25,7 +25,7 @@ TOWN = build_town()
 PLANNER = Planner(TOWN)
 
 
-def test_both_junctions_have_left_straight_right_from_every_approach() -> None:
+def test_every_junction_has_left_straight_right_from_every_approach() -> None:
     for junction in TOWN.junctions.values():
         assert len(junction.approaches) == 4
         for approach in junction.approaches:

@@ -40,7 +40,7 @@ middle row (exit) and the last 50 m before its approach (entry).
 Each junction arm has a 50 m approach lane ending at the stop line (the only lane a light
 governs) and an exit lane starting at the junction box. The parts (`junction`,
 `boundary_arm`, `link`, `straight`) take what follows them as arguments, so other layouts
-are built from the same parts (`benchmarks/town_capacity.py`'s grid).
+are built from the same parts.
 """
 
 from __future__ import annotations
