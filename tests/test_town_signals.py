@@ -6,6 +6,7 @@ from __future__ import annotations
 from itertools import combinations
 
 import numpy as np
+from matplotlib.path import Path
 
 from hprl.agents.town.conflicts import CONFLICT_DISTANCE, LEFT_TURN_CUT, junction_conflicts
 from hprl.agents.town.map import JUNCTION_SPEED, Movement, build_town
@@ -44,10 +45,18 @@ def _segments_cross(p: np.ndarray, q: np.ndarray) -> bool:
                  & (orient(c, d, a) * orient(c, d, b) < 0)).any())
 
 
+def _strips_overlap(p: np.ndarray, q: np.ndarray) -> bool:
+    """Whether two closed outlines overlap: their edges cross, or a vertex of one lies inside
+    the other (a left turn's band and the right turn beside its end overlap where both
+    strips end on the box's edge, so the edges meet there on one line, not across)."""
+    return (_segments_cross(p, q) or bool(Path(q).contains_points(p[:-1]).any())
+            or bool(Path(p).contains_points(q[:-1]).any()))
+
+
 def test_conflict_matrix_is_crossings_and_merges() -> None:
     """Independent of the matrix's distance test: two movements from different approaches
     conflict exactly when they merge into one exit or the strips their cars can touch
-    (`_outline`) cross."""
+    (`_outline`) overlap."""
     for junction in TOWN.junctions.values():
         matrix = junction_conflicts(TOWN, junction)
         for a in junction.movements:
@@ -55,7 +64,7 @@ def test_conflict_matrix_is_crossings_and_merges() -> None:
                 if a.approach == b.approach:
                     assert (a.connector, b.connector) not in matrix
                     continue
-                expected = a.exit == b.exit or _segments_cross(_outline(a), _outline(b))
+                expected = a.exit == b.exit or _strips_overlap(_outline(a), _outline(b))
                 assert ((a.connector, b.connector) in matrix) == expected, (a.turn, b.turn)
 
 
@@ -75,31 +84,36 @@ def test_a_left_turn_conflicts_with_the_right_turn_its_corner_cut_reaches() -> N
 
 
 def test_every_instant_of_the_cycle_is_conflict_free_with_all_red_clearance() -> None:
+    """At each signalised junction (S, NE, SE): no two conflicting approaches are ever
+    moving together, and a green comes only after the all-red a car that entered at the
+    end of yellow needs to clear the junction's longest path."""
     model = town_model()
-    junction, plan = TOWN.junctions["S"], model.plans[PROTECTED]["S"]
-    clash = approach_conflicts(junction, junction_conflicts(TOWN, junction))
-    assert len(clash) == 6  # single-lane approaches: every pair conflicts
-    # all-red must let a car that entered at the end of yellow clear the longest path
-    longest = max(TOWN.lane(m.connector).length for m in junction.movements)
-    clearance = (longest + TownTraffic.LENGTH) / JUNCTION_SPEED
     road = TownRoad(signal_start=7.0)
-    lights = {light.lane_index: light for light in road.signals.lights}
-    assert set(lights) == set(junction.approaches)  # one light per approach lane
-    ever_green: set[tuple[str, str, int]] = set()
-    last_moving: dict[tuple[str, str, int], float] = {}  # lane -> last instant not red
-    for t in np.arange(0.0, 2 * plan.cycle, 0.05):
-        states = {lane: light.state(float(t)) for lane, light in lights.items()}
-        moving = {lane for lane, state in states.items() if state != "red"}
-        for a, b in combinations(moving, 2):
-            assert frozenset((a, b)) not in clash, (t, states)
-        for lane in moving - {x for x, seen in last_moving.items() if seen > t - 0.06}:
-            # a new green comes at least the all-red clearance after any other movement
-            for other, seen in last_moving.items():
-                if other != lane:
-                    assert t - seen >= clearance, (t, lane, other)
-        last_moving.update(dict.fromkeys(moving, float(t)))
-        ever_green |= {lane for lane, state in states.items() if state == "green"}
-    assert ever_green == set(junction.approaches)
+    assert sorted(model.plans[PROTECTED]) == ["NE", "S", "SE"]
+    for name, plan in model.plans[PROTECTED].items():
+        junction = TOWN.junctions[name]
+        clash = approach_conflicts(junction, junction_conflicts(TOWN, junction))
+        assert len(clash) == 6  # single-lane approaches: every pair conflicts
+        longest = max(TOWN.lane(m.connector).length for m in junction.movements)
+        clearance = (longest + TownTraffic.LENGTH) / JUNCTION_SPEED
+        lights = {light.lane_index: light for light in road.signals.lights
+                  if light.lane_index in junction.approaches}
+        assert set(lights) == set(junction.approaches)  # one light per approach lane
+        ever_green: set[tuple[str, str, int]] = set()
+        last_moving: dict[tuple[str, str, int], float] = {}  # lane -> last instant not red
+        for t in np.arange(0.0, 2 * plan.cycle, 0.05):
+            states = {lane: light.state(float(t)) for lane, light in lights.items()}
+            moving = {lane for lane, state in states.items() if state != "red"}
+            for a, b in combinations(moving, 2):
+                assert frozenset((a, b)) not in clash, (name, t, states)
+            for lane in moving - {x for x, seen in last_moving.items() if seen > t - 0.06}:
+                # a new green comes at least the all-red clearance after any other movement
+                for other, seen in last_moving.items():
+                    if other != lane:
+                        assert t - seen >= clearance, (name, t, lane, other)
+            last_moving.update(dict.fromkeys(moving, float(t)))
+            ever_green |= {lane for lane, state in states.items() if state == "green"}
+        assert ever_green == set(junction.approaches), name
 
 
 def _advance(road: TownRoad, seconds: float) -> None:
