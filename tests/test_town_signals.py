@@ -8,7 +8,12 @@ from itertools import combinations
 import numpy as np
 from matplotlib.path import Path
 
-from hprl.agents.town.conflicts import CONFLICT_DISTANCE, LEFT_TURN_CUT, junction_conflicts
+from hprl.agents.town.conflicts import (
+    CONFLICT_DISTANCE,
+    LEFT_TURN_CUT,
+    RIGHT_TURN_SWING,
+    junction_conflicts,
+)
 from hprl.agents.town.map import JUNCTION_SPEED, Movement, build_town
 from hprl.agents.town.signals import PROTECTED, approach_conflicts
 from hprl.agents.town.traffic import GiveWayTraffic
@@ -25,11 +30,12 @@ def _polyline(movement: Movement, lateral: float = 0.0) -> np.ndarray:
 
 def _outline(movement: Movement) -> np.ndarray:
     """The closed boundary of the strip the movement's cars can touch: its path (the centre
-    line; for a left turn, the band to LEFT_TURN_CUT inside it) widened by half the
-    conflict distance on each side."""
+    line; for a left turn, the band to LEFT_TURN_CUT inside it; for a right turn, the band
+    to RIGHT_TURN_SWING outside it: both to its left) widened by half the conflict
+    distance on each side."""
     margin = CONFLICT_DISTANCE / 2
-    inside = LEFT_TURN_CUT if movement.turn == "left" else 0.0
-    outer, inner = _polyline(movement, margin), _polyline(movement, -inside - margin)
+    band = {"left": LEFT_TURN_CUT, "right": RIGHT_TURN_SWING}.get(movement.turn, 0.0)
+    outer, inner = _polyline(movement, margin), _polyline(movement, -band - margin)
     return np.concatenate([outer, inner[::-1], outer[:1]])
 
 
@@ -81,6 +87,23 @@ def test_a_left_turn_conflicts_with_the_right_turn_its_corner_cut_reaches() -> N
             assert len(beside) == 1, left
             assert (left.connector, beside[0].connector) in matrix
             assert (beside[0].connector, left.connector) in matrix
+
+
+def test_a_right_turn_conflicts_with_the_approach_its_wide_run_reaches() -> None:
+    """Route seed 40002 at 40 cars: a DQN right turn at SW entered at 8.4 m/s, ran 0.69 m
+    wide of its centre line and struck a car going straight from the approach beside the
+    turn's end, 4 m from it centre to centre, which the centre lines alone do not count
+    as a conflict. Every movement from that approach conflicts with the turn."""
+    for junction in TOWN.junctions.values():
+        matrix = junction_conflicts(TOWN, junction)
+        for right in (m for m in junction.movements if m.turn == "right"):
+            end = _polyline(right)[-1]
+            beside = [m for m in junction.movements if m.approach != right.approach
+                      and np.linalg.norm(_polyline(m)[0] - end) < 4.5]
+            assert {m.turn for m in beside} == {"left", "straight", "right"}, right
+            for other in beside:
+                assert (right.connector, other.connector) in matrix
+                assert (other.connector, right.connector) in matrix
 
 
 def test_every_instant_of_the_cycle_is_conflict_free_with_all_red_clearance() -> None:

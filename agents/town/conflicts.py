@@ -1,11 +1,14 @@
 """Which movements through a junction conflict, computed from lane geometry.
 
-Each movement sweeps a path: its connector's centre line, and for a left turn the band
-from the centre line to `LEFT_TURN_CUT` inside it, since no left turn the options may
-drive keeps to its centre line (`benchmarks/left_turn_cut.py`). Two movements from
-different approaches conflict where their paths come closer than `CONFLICT_DISTANCE`
-anywhere in the junction: crossing paths, merges into one exit, and a left turn cutting
-its corner into the right turn that starts beside its end all do.
+Each movement sweeps a path: its connector's centre line, for a left turn the band from
+the centre line to `LEFT_TURN_CUT` inside it, since no left turn the options may drive
+keeps to its centre line (`benchmarks/left_turn_cut.py`), and for a right turn the band
+to `RIGHT_TURN_SWING` outside it, since a fast right turn runs wide
+(`benchmarks/right_turn_swing.py`). Two movements from different approaches conflict
+where their paths come closer than `CONFLICT_DISTANCE` anywhere in the junction: crossing
+paths, merges into one exit, a left turn cutting its corner into the right turn that
+starts beside its end, and a right turn swinging wide into the straight that starts
+beside its end all do.
 Movements from one approach share its lane (they queue, they do not conflict).
 """
 
@@ -24,17 +27,23 @@ CONFLICT_DISTANCE = 2.5  # m
 #: widest path there is, runs 1.65-2.99 m inside from the start range of the turns (front
 #: bumper 0-2 m short of the line), `benchmarks/left_turn_cut.py`.
 LEFT_TURN_CUT = 3.0  # m
-SAMPLE_STEP = 0.25  # m along each connector and across a left turn's band
+#: How far outside its centre line a right turn may reach (ours): the shipped right turns
+#: from the trigger box run their centre up to 0.49 m outside it and their outer front
+#: corner, the heading lagging the lane's, 1.32 m beyond their half-width
+#: (`benchmarks/right_turn_swing.py`, 200 starts each); on route seed 40002 at 40 cars,
+#: where the program's recovery took over in the turn, the centre ran 0.69 m out and the
+#: corner struck the car beside the turn's end, 4 m away centre to centre.
+RIGHT_TURN_SWING = 2.0  # m
+SAMPLE_STEP = 0.25  # m along each connector and across a turn's band
 
 Conflicts = frozenset[tuple[LaneIndex, LaneIndex]]
 
 
 def path_offsets(movement: Movement) -> np.ndarray:
     """Lateral offsets [m] from its centre line that the movement's path spans (negative:
-    left, the inside of a left turn)."""
-    if movement.turn != "left":
-        return np.zeros(1)
-    return -np.linspace(0.0, LEFT_TURN_CUT, round(LEFT_TURN_CUT / SAMPLE_STEP) + 1)
+    left, the inside of a left turn and the outside of a right one)."""
+    band = {"left": LEFT_TURN_CUT, "right": RIGHT_TURN_SWING}.get(movement.turn, 0.0)
+    return -np.linspace(0.0, band, round(band / SAMPLE_STEP) + 1)
 
 
 def path_points(lane: AbstractLane, offsets: np.ndarray) -> np.ndarray:
