@@ -6,12 +6,10 @@ aligned with the lane).
 
 Run: .venv/bin/python benchmarks/right_turn_swing.py [--episodes 200] [--first-seed 50000]
 
-Table 1 steers a right turn at most 0.5, and highway-env's bicycle model turns no tighter
-than 9.5 m at that steer, whatever the speed, against the connector's 9 m: a right turn
-that starts fast and steers little at first runs wide, and its heading lags the lane's, so
-its outer front corner reaches farther still. The car on the approach beside the turn's
-end is a lane width (4 m) away, centre to centre: `conflicts.RIGHT_TURN_SWING` is what the
-conflict matrix allows for it.
+A right turn that starts fast and steers little at first runs wide of the connector's
+9 m arc, and its heading lags the lane's, so its outer front corner reaches farther still.
+The car on the approach beside the turn's end is a lane width (4 m) away, centre to
+centre: `conflicts.RIGHT_TURN_SWING` is what the conflict matrix allows for the wide run.
 """
 
 from __future__ import annotations
