@@ -320,6 +320,8 @@ def read_outputs(out: Path) -> tuple[list[Row], str, list[Job]]:
     or is not a campaign's)."""
     from pydantic import TypeAdapter, ValidationError
 
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"{out}: not a folder (`hprl run --out DIR` writes a folder)")
     results, episodes = out / "results.json", out / "episodes.csv"
     try:
         text = results.read_text(encoding="utf-8")

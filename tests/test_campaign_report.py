@@ -79,6 +79,7 @@ def test_hprl_report_refuses_what_it_cannot_combine(
     for args, message in (
             ([run, run], f"{run} and {run} both ran lead_braking ddpg shielded seed 40000"),
             ([run, tmp_path / "none"], f"cannot read {tmp_path / 'none' / 'results.json'}"),
+            ([run / "episodes.csv"], f"{run / 'episodes.csv'}: not a folder"),
             ([broken["missing"]], "results.json: not the output of `hprl run --out` (row "
                                   "0.algo: Field required)"),
             ([broken["mistyped"]], "(row 0.episodes: Input should be a valid integer)"),
