@@ -21,7 +21,7 @@ import numpy as np
 from hprl.agents.models import load_model
 from hprl.agents.training import learner_env
 
-BANDS = ((0.0, 4.0), (4.0, 7.0), (7.0, 10.0))  # m/s at the start
+BANDS = ((0.0, 4.0), (4.0, 7.0), (7.0, 10.0))  # m/s at the start: [low, high), the last closed
 
 
 def swings(algo: str, episodes: int, first_seed: int) -> np.ndarray:
@@ -65,7 +65,8 @@ def main() -> None:
     for algo in ("dqn", "ddpg"):
         rows = swings(algo, args.episodes, args.first_seed)
         for low, high in BANDS:
-            band = rows[(rows[:, 0] >= low) & (rows[:, 0] <= high)]
+            top = high if (low, high) != BANDS[-1] else np.inf
+            band = rows[(rows[:, 0] >= low) & (rows[:, 0] < top)]
             if len(band):
                 print(f"{algo:<5} {low:4.0f}-{high:<4.0f} m/s {len(band):9d}  "
                       f"{band[:, 1].max():10.2f} m {band[:, 1].mean():6.2f} m  "

@@ -8,12 +8,7 @@ from itertools import combinations
 import numpy as np
 from matplotlib.path import Path
 
-from hprl.agents.town.conflicts import (
-    CONFLICT_DISTANCE,
-    LEFT_TURN_CUT,
-    RIGHT_TURN_SWING,
-    junction_conflicts,
-)
+from hprl.agents.town.conflicts import CONFLICT_DISTANCE, TURN_BAND, junction_conflicts
 from hprl.agents.town.map import JUNCTION_SPEED, Movement, build_town
 from hprl.agents.town.signals import PROTECTED, approach_conflicts
 from hprl.agents.town.traffic import GiveWayTraffic
@@ -30,11 +25,10 @@ def _polyline(movement: Movement, lateral: float = 0.0) -> np.ndarray:
 
 def _outline(movement: Movement) -> np.ndarray:
     """The closed boundary of the strip the movement's cars can touch: its path (the centre
-    line; for a left turn, the band to LEFT_TURN_CUT inside it; for a right turn, the band
-    to RIGHT_TURN_SWING outside it: both to its left) widened by half the conflict
-    distance on each side."""
+    line; for a turn, the band TURN_BAND gives to its left: inside a left turn, outside a
+    right one) widened by half the conflict distance on each side."""
     margin = CONFLICT_DISTANCE / 2
-    band = {"left": LEFT_TURN_CUT, "right": RIGHT_TURN_SWING}.get(movement.turn, 0.0)
+    band = TURN_BAND.get(movement.turn, 0.0)
     outer, inner = _polyline(movement, margin), _polyline(movement, -band - margin)
     return np.concatenate([outer, inner[::-1], outer[:1]])
 

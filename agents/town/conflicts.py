@@ -34,6 +34,8 @@ LEFT_TURN_CUT = 3.0  # m
 #: where the program's recovery took over in the turn, the centre ran 0.69 m out and the
 #: corner struck the car beside the turn's end, 4 m away centre to centre.
 RIGHT_TURN_SWING = 2.0  # m
+#: turn -> how far its path's band reaches to the left of its centre line [m]
+TURN_BAND = {"left": LEFT_TURN_CUT, "right": RIGHT_TURN_SWING}
 SAMPLE_STEP = 0.25  # m along each connector and across a turn's band
 
 Conflicts = frozenset[tuple[LaneIndex, LaneIndex]]
@@ -42,7 +44,7 @@ Conflicts = frozenset[tuple[LaneIndex, LaneIndex]]
 def path_offsets(movement: Movement) -> np.ndarray:
     """Lateral offsets [m] from its centre line that the movement's path spans (negative:
     left, the inside of a left turn and the outside of a right one)."""
-    band = {"left": LEFT_TURN_CUT, "right": RIGHT_TURN_SWING}.get(movement.turn, 0.0)
+    band = TURN_BAND.get(movement.turn, 0.0)
     return -np.linspace(0.0, band, round(band / SAMPLE_STEP) + 1)
 
 

@@ -289,14 +289,19 @@ def _exit_end(name: str, arm: str) -> str:
     return f"{other}.{back}.src" if other in MIDDLE else f"{other}.{back}.app"
 
 
+def _grid_junction(net: RoadNetwork, name: str, centre: np.ndarray) -> Junction:
+    """Junction `name` of GRID at `centre`, signalised on every other grid cell (S, NE,
+    SE), its exits ending where `_exit_end` says."""
+    return junction(net, name, centre, sum(GRID[name]) % 2 == 1,
+                    {arm: _exit_end(name, arm) for arm in ARMS})
+
+
 def build_town() -> Town:
     """Build the town network (a few hundred lanes; cheap enough to build per env)."""
     net = RoadNetwork()
     centres = {name: np.array([c * SPACING, (r - 1) * SPACING]) for name, (r, c) in
                GRID.items()}
-    junctions = {name: junction(net, name, centres[name], sum(GRID[name]) % 2 == 1,
-                                {arm: _exit_end(name, arm) for arm in ARMS})
-                 for name in MIDDLE}
+    junctions = {name: _grid_junction(net, name, centres[name]) for name in MIDDLE}
     entries, exits = {}, {}
     for name in MIDDLE:
         for k, arm in enumerate(ARMS):
@@ -338,8 +343,7 @@ def _outer_rows(net: RoadNetwork, centres: Mapping[str, np.ndarray],
         if name in MIDDLE:
             continue
         centre = centres[name]
-        junctions[name] = junction(net, name, centre, sum(GRID[name]) % 2 == 1,
-                                   {arm: _exit_end(name, arm) for arm in ARMS})
+        junctions[name] = _grid_junction(net, name, centre)
         for k, arm in enumerate(ARMS):
             facing = _facing(name, arm)
             if facing is None:
