@@ -327,10 +327,11 @@ def test_the_oncoming_lane_is_on_the_road_on_the_two_way_segment_only() -> None:
 ])
 def test_keeping_its_lane_from_off_centre_is_moving_away_from_the_neighbour(
         ego_lateral: float, car_lateral: float, away: bool) -> None:
-    """Route seed 40025: a right turn at S ended 1.2 m off its exit lane's centre, towards
-    the queue on the approach beside it. L_e/v holds while no lane change is in progress
-    only if the ego is off its lane's centre towards the neighbour (more than RECENTRE),
-    so that property 3 does not hold it stopped there for good, nor otherwise."""
+    """Route seed 40025 on the two-junction town: a right turn at S ended 1.2 m off its exit
+    lane's centre, towards the queue on the approach beside it. L_e/v holds while no lane
+    change is in progress only if the ego is off its lane's centre towards the neighbour
+    (more than RECENTRE), so that property 3 does not hold it stopped there for good, nor
+    otherwise."""
     road = TownRoad()
     out, back = route(road, "S.s", "U.e"), route(road, "U.s", "S.s")
     exit_, queue = ("S.e.exit", "L.a", 0), ("S.e.app", "S.e.stop", 0)

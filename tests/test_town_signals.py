@@ -69,9 +69,9 @@ def test_conflict_matrix_is_crossings_and_merges() -> None:
 
 
 def test_a_left_turn_conflicts_with_the_right_turn_its_corner_cut_reaches() -> None:
-    """Route seeds 40008 and 40019: a left turn at U ran 1.2-1.6 m inside its centre line
-    into a car turning right from the next approach clockwise, 4.0 m from it centre to
-    centre, which the centre lines alone do not count as a conflict."""
+    """Route seeds 40008 and 40019 on the two-junction town: a left turn at U ran 1.2-1.6 m
+    inside its centre line into a car turning right from the next approach clockwise, 4.0 m
+    from it centre to centre, which the centre lines alone do not count as a conflict."""
     for junction in TOWN.junctions.values():
         matrix = junction_conflicts(TOWN, junction)
         for left in (m for m in junction.movements if m.turn == "left"):
