@@ -121,9 +121,10 @@ def demo(
 #: lead's sudden braking, and a route through traffic
 DEMO_SCENARIOS = ("red_light_runner", "lead_braking", "route")
 #: A mission whose outcome the shield changes with the shipped models (docs/results.md,
-#: the route task): unshielded, DDPG brakes too late for the rival that goes first at U
-#: and collides in its turn; shielded, property 4 stops it on the approach
-SHIELD_DECIDES = ("route", "ddpg", 40_062)
+#: the route task): unshielded, the DQN left turn at SW drives into a slow car ahead of it
+#: in the turn; shielded, property 4 holds it on the approach for a rival, and the slow car
+#: has gone on when it turns
+SHIELD_DECIDES = ("route", "dqn", 40_034)
 
 
 # `hprl train` / `hprl eval` live with the agents (hprl.agents.cli imports nothing heavy)
