@@ -48,8 +48,8 @@ Policy = Callable[[TownOptionEnv, np.ndarray], np.ndarray]
 #: NW.n to SE.s, plus two full reds and a held lane change)
 MAX_TIME = 240.0
 #: cycles of its light a queue on a signalised approach of the route adds to MAX_TIME
-#: (ours: at 40 cars the queue on S's east approach, green 15 s of its 84 s cycle, held
-#: routes through it for up to 340 s: seeds 40018-40095 of the route task)
+#: (ours: on the two-junction town at 40 cars the queue on S's east approach, green 15 s
+#: of its 84 s cycle, held routes through it for up to 340 s)
 QUEUE_CYCLES = 3
 #: m past drive_straight's handover point within which the ego counts as at the line
 AT_LINE_SLACK = 0.5
