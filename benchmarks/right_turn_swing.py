@@ -65,8 +65,8 @@ def main() -> None:
     for algo in ("dqn", "ddpg"):
         rows = swings(algo, args.episodes, args.first_seed)
         for low, high in BANDS:
-            top = high if (low, high) != BANDS[-1] else np.inf
-            band = rows[(rows[:, 0] >= low) & (rows[:, 0] < top)]
+            upper = rows[:, 0] <= high if (low, high) == BANDS[-1] else rows[:, 0] < high
+            band = rows[(rows[:, 0] >= low) & upper]
             if len(band):
                 print(f"{algo:<5} {low:4.0f}-{high:<4.0f} m/s {len(band):9d}  "
                       f"{band[:, 1].max():10.2f} m {band[:, 1].mean():6.2f} m  "
