@@ -142,6 +142,9 @@ class Row:
     collisions: int = 0
     off_road: int = 0
     red_light_crossings: int = 0
+    #: options begun outside their initiation set (`Outcome.outside_initiation`; None:
+    #: not counted, in the output of an older `hprl run`)
+    outside_initiation: int | None = None
     #: property -> policy steps the shield changed the control for it
     interventions: dict[str, int] = field(default_factory=dict)
     #: property -> episodes in which its monitor reported `violated`
@@ -175,7 +178,8 @@ def summarise(results: Iterable[EpisodeResult]) -> list[Row]:
         rows.append(Row(
             name, algo, shielded, len(group), sum(r.succeeded for r in group) / len(group),
             sum(o.collision for o in outs), sum(o.off_road for o in outs),
-            sum(o.red_light_crossings for o in outs), dict(sorted(interventions.items())),
+            sum(o.red_light_crossings for o in outs),
+            sum(o.outside_initiation for o in outs), dict(sorted(interventions.items())),
             dict(sorted(violations.items())),
             float(np.mean([o.mean_speed for o in outs])),
             float(np.mean(goals)) if goals else None, steps,
@@ -201,6 +205,8 @@ def combine(rows: Iterable[Row]) -> list[Row]:
             name, algo, shielded, episodes, reached / episodes,
             sum(r.collisions for r in group), sum(r.off_road for r in group),
             sum(r.red_light_crossings for r in group),
+            None if any(r.outside_initiation is None for r in group)
+            else sum(r.outside_initiation or 0 for r in group),
             dict(sorted(sum((Counter(r.interventions) for r in group), Counter()).items())),
             dict(sorted(sum((Counter(r.violations) for r in group), Counter()).items())),
             sum(r.mean_speed * r.episodes for r in group) / episodes,
@@ -278,6 +284,10 @@ def render(rows: Sequence[Row], shield: str) -> list[str]:
             lines.append(f"  {r.algo:<5} {setting:<11} {r.success_rate:>7.0%} "
                          f"{r.collisions:>5} {r.red_light_crossings:>4} "
                          f"{r.mean_speed:>4.1f} m/s {to_goal:>7}  {act} / {bad}")
+        outside = [f"{r.algo} {shield if r.shielded else 'off'} {r.outside_initiation}"
+                   for r in group_rows if r.outside_initiation is not None]
+        if outside:
+            lines.append("  options begun outside their initiation set: " + ", ".join(outside))
         costs = [f"{r.algo} {r.overhead:.1%} of {r.ms_per_step:.1f} ms" for r in group_rows
                  if r.overhead is not None]
         if costs:
@@ -355,11 +365,12 @@ def _episodes_csv(results: Sequence[EpisodeResult], path: Path) -> None:
     with path.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
         writer.writerow(["scenario", "algo", "shielded", "seed", "end", "time_s",
-                         "distance_m", "tasks_done"])
+                         "distance_m", "tasks_done", "outside_initiation"])
         for r in results:
             o = r.outcome
             writer.writerow([r.job.scenario, r.job.algo, r.job.shielded, r.job.seed, o.end,
-                             f"{o.time:.1f}", f"{o.distance:.1f}", o.tasks_done])
+                             f"{o.time:.1f}", f"{o.distance:.1f}", o.tasks_done,
+                             o.outside_initiation])
 
 
 def _replace(path: Path, write: Callable[[Path], object]) -> Path:

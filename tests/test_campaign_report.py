@@ -90,3 +90,22 @@ def test_hprl_report_refuses_what_it_cannot_combine(
         assert out.returncode == 2 and out.stdout == "", (args, out.stderr)
         assert out.stderr.strip().splitlines() == [out.stderr.strip()], out.stderr
         assert message in out.stderr and "Traceback" not in out.stderr, out.stderr
+
+
+def test_a_run_that_did_not_count_handovers_reads_and_combines_as_not_counted(
+        episodes: list[campaign.EpisodeResult], tmp_path: Path) -> None:
+    """results.json of an `hprl run` older than `outside_initiation` reads as None, and a
+    combination with it stays None: never a 0 that was not measured."""
+    rows = campaign.summarise(episodes)
+    campaign.write_outputs(tmp_path, load_spec(SPEC_PATH), episodes, rows, "proved")
+    results = tmp_path / "results.json"
+    older = [{k: v for k, v in row.items() if k != "outside_initiation"}
+             for row in json.loads(results.read_text())]
+    results.write_text(json.dumps(older))
+    read, _, _ = campaign.read_outputs(tmp_path)
+    assert [r.outside_initiation for r in read] == [None, None]
+    assert [r.outside_initiation for r in campaign.combine([*read, *rows])] == [None, None]
+    counted = [r.outside_initiation for r in rows]
+    assert None not in counted
+    assert [r.outside_initiation for r in campaign.combine([*rows, *rows])] == [
+        2 * (n or 0) for n in counted]

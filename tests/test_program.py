@@ -364,3 +364,16 @@ def test_no_lane_change_is_begun_without_room_to_finish_it() -> None:
         result = campaign.run_episode(SETUP, campaign.Job("lane_change_slow_lead", "dqn",
                                                           True, seed))
         assert result.succeeded, (seed, result.outcome.end)
+
+
+def test_an_option_begun_outside_its_initiation_set_is_counted() -> None:
+    """unprotected_left seed 40010, DQN shielded: drive_straight pulls away from the
+    shield's hold short of the line and reaches its handover point 0.415 m off centre
+    (the trigger box allows 0.4); the left turn begins there, outside its initiation set,
+    and leaves the road. The episode counts that one option; unshielded, the same mission
+    begins every option inside its set and reaches the goal."""
+    job = campaign.Job("unprotected_left", "dqn", True, 40_010)
+    shielded = campaign.run_episode(SETUP, job).outcome
+    assert (shielded.end, shielded.outside_initiation) == ("off road", 1)
+    unshielded = campaign.run_episode(SETUP, dataclasses.replace(job, shielded=False))
+    assert unshielded.succeeded and unshielded.outcome.outside_initiation == 0

@@ -94,6 +94,9 @@ class Outcome:
     violations: Counter[str] = field(default_factory=Counter)
     #: property -> its monitor's verdict at the end (LTL3: violated, satisfied, pending)
     verdicts: dict[str, str] = field(default_factory=dict)
+    #: options that began (their first control let through) outside their initiation
+    #: set: the program triggers at the sub-goal without checking the set
+    outside_initiation: int = 0
     trace: list[dict[str, Any]] = field(default_factory=list)
 
     @property
@@ -131,6 +134,8 @@ class _Drive:
     planned: bool = True  # the lane change in force is the mission's (else an overtake)
     crossings: int = 0  # red lights crossed under the options already ended
     recovering: bool = False  # the program steers the ego back onto its lane
+    begun: bool = False  # the option in force has had a control of its own let through
+    outside: int = 0  # options begun outside their initiation set
 
     def task(self) -> str:
         return self.tasks[self.k]
@@ -188,6 +193,7 @@ class Program:
                 break
         out.verdicts = {p: v.value for p, v in monitor.verdicts.items()}
         out.red_light_crossings = drive.crossings + int(drive.env.red_light_crossings)
+        out.outside_initiation = drive.outside
         out.time = out.steps / policy_hz
         return out
 
@@ -208,7 +214,7 @@ class Program:
         c = self.watch.module.Control(proposal.throttle, proposal.brake, proposal.steer)
         if name in JUNCTION_OPTIONS:
             drive.mode = core.junction_step(drive.mode, self._at_line(drive.env), st, o, c)
-            return EMERGENCY_STOP if core.holds(drive.mode) else proposal
+            return EMERGENCY_STOP if core.holds(drive.mode) else self._begin(drive, proposal)
         if name in LANE_CHANGES and not drive.triggered:
             # clearance as the shield first reads it, a policy step on: the lane change
             # enters its observation only then, the ego possibly held at rest till then
@@ -217,11 +223,22 @@ class Program:
                 perceive(drive.env.goal_lane, after=step)))
             drive.triggered = bool(core.may_change_lane(drive.planned, drive.blocked, st,
                                                         prospective, c))
-            return proposal if drive.triggered else EMERGENCY_STOP
+            return self._begin(drive, proposal) if drive.triggered else EMERGENCY_STOP
         if drive.env.sets.to_program is not None and drive.env.program_takes_over():
             drive.blocked = drive.blocked + 1 if self._blocked(signals) else 0
             return drive.env.program_control()  # drive_straight's hand-back: brake
         drive.blocked = 0
+        return self._begin(drive, proposal)
+
+    @staticmethod
+    def _begin(drive: _Drive, proposal: Control) -> Control:
+        """The option's own control let through; the first time, the option begins here,
+        and a state outside its initiation set is counted (the program does not hold it
+        to the set: `Outcome.outside_initiation`)."""
+        if not drive.begun:
+            drive.begun = True
+            state = drive.env.handover_state(drive.env.ego.lane_index)
+            drive.outside += not drive.env.sets.initiation.contains(*state)
         return proposal
 
     def _send(self, seen: Mapping[str, Any], proposed: Control, out: Outcome) -> Control:
@@ -264,7 +281,7 @@ class Program:
             return True
         drive.crossings += int(info["red_light_crossings"])
         drive.env, drive.obs = trigger(drive.tasks[drive.k], drive.env, seed)
-        drive.mode, drive.triggered = self.core.APPROACH, False
+        drive.mode, drive.triggered, drive.begun = self.core.APPROACH, False, False
         drive.blocked = drive.blocked if not drive.planned else 0  # an overtake counts it
         return False
 
